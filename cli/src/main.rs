@@ -1,0 +1,2 @@
+//! `shearcell`: run the paper's shear-cell scenarios and continuum fits.
+fn main() {}

@@ -1,0 +1,28 @@
+//! # shearcell-kernel
+//!
+//! A `no_std` discrete-element kernel for granular simple shear (Langston, Ai & Yu 2013):
+//! spheres and rounded polyhedra in a shear cell with periodic `x`, frictional walls and a
+//! load-controlled bottom wall, plus the simplified 2D Eulerian continuum model of the paper.
+//!
+//! Units are SI throughout: metres, kilograms, seconds, newtons, pascals, radians.
+//! Stresses and strain rates use the soil-mechanics sign convention: **compression positive**.
+//!
+//! The kernel owns fixed-capacity storage chosen at creation ([`storage`]); stepping never
+//! allocates. It knows nothing about files, threads, the C ABI or the command line.
+#![no_std]
+#![forbid(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
+#[cfg(feature = "alloc")]
+extern crate alloc;
+#[cfg(test)]
+extern crate std;
+
+pub mod contact;
+pub mod continuum;
+pub mod error;
+pub mod math;
+pub mod shape;
+
+pub use error::Error;
+pub use glam::{DMat3, DQuat, DVec3};
