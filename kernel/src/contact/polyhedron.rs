@@ -1,0 +1,1 @@
+//! Contact geometry of rounded polyhedra: to be written.

@@ -1,0 +1,1 @@
+//! Rounded convex polyhedra (sphero-polyhedra): to be written.
