@@ -18,11 +18,28 @@ extern crate alloc;
 #[cfg(test)]
 extern crate std;
 
+pub mod cell;
 pub mod contact;
 pub mod continuum;
 pub mod error;
+mod forces;
+mod integrate;
+pub mod law;
 pub mod math;
+pub mod measure;
+pub mod neighbour;
+pub mod particle;
 pub mod shape;
+pub mod storage;
+pub mod wall;
 
-pub use error::Error;
+pub use cell::{Buffers, CellDef, FixedBuffers, ShearCell, StepDiagnostics};
+pub use error::{Error, Result};
 pub use glam::{DMat3, DQuat, DVec3};
+pub use law::{ContactLaw, NormalDamping};
+pub use measure::{Measurement, Region};
+pub use particle::SphereDef;
+#[cfg(feature = "alloc")]
+pub use storage::Heap;
+pub use storage::{Borrowed, Capacity, Storage};
+pub use wall::{WallControl, WallId};

@@ -1,0 +1,922 @@
+//! The shear cell: owns the particle storage and runs one step.
+//!
+//! A step is one pass down the pipeline: half kick and drift, neighbour-list check (rebuild
+//! when needed), contact forces, half kick. Measurements ([`crate::measure`]) read the state
+//! and never change it; they cost nothing unless asked for.
+
+use crate::contact::Plane;
+use crate::error::{Error, Result, finite, finite_vec, non_negative, positive};
+use crate::forces::{self, LoopParams, LoopStats};
+use crate::integrate;
+use crate::law::ContactLaw;
+use crate::neighbour::{self, BuildInput, RollingState, SpherePair, WallContact};
+use crate::particle::{Body, BodyProps, SPHERE, SphereDef, Wrench};
+use crate::shape;
+use crate::storage::{Borrowed, Capacity, Storage};
+use crate::wall::{WALL_COUNT, Wall, WallControl, WallId};
+use glam::{DQuat, DVec3};
+
+/// Fraction of the smallest contact duration accepted as a time step: velocity Verlet is
+/// unstable beyond `2/ω ≈ 0.64 t_c` for an isolated pair; many simultaneous contacts and
+/// rotational coupling lower that, so steps above `0.2 t_c` are refused
+/// (see `docs/modelling-choices.md`).
+pub const STABLE_FRACTION_OF_CONTACT_TIME: f64 = 0.2;
+
+/// Default time step as a fraction of the smallest contact duration (`t_c / 25`).
+pub const DEFAULT_FRACTION_OF_CONTACT_TIME: f64 = 0.04;
+
+/// Definition of a shear cell. Start from [`CellDef::default`] (the paper's spheres cell,
+/// 8 cm, walls at `z = 0` and `z = 8 cm`) and change what you need.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct CellDef {
+    /// Periodic length in `x`, m.
+    pub length_x: f64,
+    /// Distance between the front (`y = 0`) and back (`y = L_y`) walls, m.
+    pub length_y: f64,
+    /// Initial height of the bottom wall, m.
+    pub bottom_z: f64,
+    /// Height of the top wall, m.
+    pub top_z: f64,
+    /// Contact law and materials.
+    pub law: ContactLaw,
+    /// Neighbour-list skin, m (> 0).
+    pub skin: f64,
+    /// Time step, s; 0 chooses [`DEFAULT_FRACTION_OF_CONTACT_TIME`] of the contact duration
+    /// whenever particles are added.
+    pub time_step: f64,
+    /// Body force per unit mass, m/s² (the paper has none).
+    pub gravity: DVec3,
+    /// Whether the front and back walls exist.
+    pub side_walls: bool,
+}
+
+impl Default for CellDef {
+    fn default() -> Self {
+        CellDef {
+            length_x: 0.08,
+            length_y: 0.08,
+            bottom_z: 0.0,
+            top_z: 0.08,
+            law: ContactLaw::PAPER,
+            skin: 0.6e-3,
+            time_step: 0.0,
+            gravity: DVec3::ZERO,
+            side_walls: true,
+        }
+    }
+}
+
+impl CellDef {
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        positive(self.length_x, "length_x")?;
+        positive(self.length_y, "length_y")?;
+        finite(self.bottom_z, "bottom_z")?;
+        finite(self.top_z, "top_z")?;
+        if self.top_z <= self.bottom_z {
+            return Err(Error::OutOfRange("top_z (must be above bottom_z)"));
+        }
+        self.law.validate()?;
+        positive(self.skin, "skin")?;
+        non_negative(self.time_step, "time_step")?;
+        finite_vec(self.gravity, "gravity")?;
+        Ok(())
+    }
+}
+
+/// Every array a cell uses. The slab lengths are the capacities; the `*_spare` slabs are the
+/// second halves of double-buffered neighbour lists and must match their partners.
+pub struct Buffers<S: Storage> {
+    /// Kinematic state, one per particle.
+    pub bodies: S::Slab<Body>,
+    /// Mass properties, one per particle.
+    pub props: S::Slab<BodyProps>,
+    /// Orientations (body to world), one per particle.
+    pub orientations: S::Slab<DQuat>,
+    /// Force and torque accumulators, one per particle.
+    pub wrenches: S::Slab<Wrench>,
+    /// Positions at the last neighbour build, one per particle.
+    pub reference_positions: S::Slab<DVec3>,
+    /// Bin chains, one per particle.
+    pub bin_next: S::Slab<u32>,
+    /// Bin heads, one per bin.
+    pub bin_head: S::Slab<u32>,
+    /// Sphere-pair neighbour list.
+    pub sphere_pairs: S::Slab<SpherePair>,
+    /// Its spare half.
+    pub sphere_pairs_spare: S::Slab<SpherePair>,
+    /// Rolling state of each sphere pair.
+    pub rolling: S::Slab<RollingState>,
+    /// Its spare half.
+    pub rolling_spare: S::Slab<RollingState>,
+    /// Particle–wall candidates.
+    pub wall_contacts: S::Slab<WallContact>,
+    /// Their spare half.
+    pub wall_contacts_spare: S::Slab<WallContact>,
+}
+
+impl<S: Storage> Buffers<S> {
+    /// The capacity these buffers provide; errors if partner slabs disagree in length.
+    pub fn capacity(&self) -> Result<Capacity> {
+        let n = self.bodies.len();
+        if self.props.len() != n
+            || self.orientations.len() != n
+            || self.wrenches.len() != n
+            || self.reference_positions.len() != n
+            || self.bin_next.len() != n
+        {
+            return Err(Error::BufferSize {
+                what: "per-particle slabs (must all equal bodies.len())",
+                needed: n,
+                given: self
+                    .props
+                    .len()
+                    .min(self.orientations.len())
+                    .min(self.wrenches.len()),
+            });
+        }
+        let p = self.sphere_pairs.len();
+        if self.sphere_pairs_spare.len() != p
+            || self.rolling.len() != p
+            || self.rolling_spare.len() != p
+        {
+            return Err(Error::BufferSize {
+                what: "sphere-pair slabs (must all equal sphere_pairs.len())",
+                needed: p,
+                given: self.sphere_pairs_spare.len().min(self.rolling.len()),
+            });
+        }
+        let w = self.wall_contacts.len();
+        if self.wall_contacts_spare.len() != w {
+            return Err(Error::BufferSize {
+                what: "wall_contacts_spare (must equal wall_contacts.len())",
+                needed: w,
+                given: self.wall_contacts_spare.len(),
+            });
+        }
+        if self.bin_head.len() < 3 {
+            return Err(Error::BufferSize {
+                what: "bin_head",
+                needed: 3,
+                given: self.bin_head.len(),
+            });
+        }
+        Ok(Capacity {
+            particles: n,
+            sphere_pairs: p,
+            shape_pairs: 0,
+            wall_contacts: w,
+            bins: self.bin_head.len(),
+            shapes: 0,
+        })
+    }
+}
+
+#[cfg(feature = "alloc")]
+impl Buffers<crate::storage::Heap> {
+    /// Allocate buffers of the given capacity (the only allocation a cell ever makes).
+    pub fn allocate(capacity: &Capacity) -> Self {
+        use alloc::vec;
+        let n = capacity.particles;
+        let p = capacity.sphere_pairs;
+        let w = capacity.wall_contacts;
+        Buffers {
+            bodies: vec![Body::default(); n].into_boxed_slice(),
+            props: vec![BodyProps::default(); n].into_boxed_slice(),
+            orientations: vec![DQuat::IDENTITY; n].into_boxed_slice(),
+            wrenches: vec![Wrench::default(); n].into_boxed_slice(),
+            reference_positions: vec![DVec3::ZERO; n].into_boxed_slice(),
+            bin_next: vec![0u32; n].into_boxed_slice(),
+            bin_head: vec![0u32; capacity.bins.max(3)].into_boxed_slice(),
+            sphere_pairs: vec![SpherePair::default(); p].into_boxed_slice(),
+            sphere_pairs_spare: vec![SpherePair::default(); p].into_boxed_slice(),
+            rolling: vec![RollingState::default(); p].into_boxed_slice(),
+            rolling_spare: vec![RollingState::default(); p].into_boxed_slice(),
+            wall_contacts: vec![WallContact::default(); w].into_boxed_slice(),
+            wall_contacts_spare: vec![WallContact::default(); w].into_boxed_slice(),
+        }
+    }
+}
+
+/// Statically sized storage for a cell of up to `N` particles, `P` sphere pairs, `W`
+/// wall contacts and `B` bins, for targets without a heap. Place it in a `static` (or on a
+/// large enough stack) and hand [`FixedBuffers::buffers`] to [`ShearCell::new`].
+pub struct FixedBuffers<const N: usize, const P: usize, const W: usize, const B: usize> {
+    bodies: [Body; N],
+    props: [BodyProps; N],
+    orientations: [DQuat; N],
+    wrenches: [Wrench; N],
+    reference_positions: [DVec3; N],
+    bin_next: [u32; N],
+    bin_head: [u32; B],
+    sphere_pairs: [SpherePair; P],
+    sphere_pairs_spare: [SpherePair; P],
+    rolling: [RollingState; P],
+    rolling_spare: [RollingState; P],
+    wall_contacts: [WallContact; W],
+    wall_contacts_spare: [WallContact; W],
+}
+
+impl<const N: usize, const P: usize, const W: usize, const B: usize> Default
+    for FixedBuffers<N, P, W, B>
+{
+    fn default() -> Self {
+        FixedBuffers {
+            bodies: [Body::default(); N],
+            props: [BodyProps::default(); N],
+            orientations: [DQuat::IDENTITY; N],
+            wrenches: [Wrench::default(); N],
+            reference_positions: [DVec3::ZERO; N],
+            bin_next: [0; N],
+            bin_head: [0; B],
+            sphere_pairs: [SpherePair::default(); P],
+            sphere_pairs_spare: [SpherePair::default(); P],
+            rolling: [RollingState::default(); P],
+            rolling_spare: [RollingState::default(); P],
+            wall_contacts: [WallContact::default(); W],
+            wall_contacts_spare: [WallContact::default(); W],
+        }
+    }
+}
+
+impl<const N: usize, const P: usize, const W: usize, const B: usize> FixedBuffers<N, P, W, B> {
+    /// Borrow the arrays as cell buffers.
+    pub fn buffers(&mut self) -> Buffers<Borrowed<'_>> {
+        Buffers {
+            bodies: &mut self.bodies,
+            props: &mut self.props,
+            orientations: &mut self.orientations,
+            wrenches: &mut self.wrenches,
+            reference_positions: &mut self.reference_positions,
+            bin_next: &mut self.bin_next,
+            bin_head: &mut self.bin_head,
+            sphere_pairs: &mut self.sphere_pairs,
+            sphere_pairs_spare: &mut self.sphere_pairs_spare,
+            rolling: &mut self.rolling,
+            rolling_spare: &mut self.rolling_spare,
+            wall_contacts: &mut self.wall_contacts,
+            wall_contacts_spare: &mut self.wall_contacts_spare,
+        }
+    }
+}
+
+/// What the last step saw.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct StepDiagnostics {
+    /// Particle–particle pairs in contact.
+    pub pair_contacts: usize,
+    /// Particle–wall contacts.
+    pub wall_contacts: usize,
+    /// Largest overlap divided by the smaller radius of its contact.
+    pub max_overlap_ratio: f64,
+    /// Whether the neighbour lists were rebuilt during the step.
+    pub rebuilt: bool,
+}
+
+/// A granular simple-shear cell: particles between walls, periodic in `x`.
+pub struct ShearCell<S: Storage> {
+    pub(crate) buf: Buffers<S>,
+    pub(crate) n: usize,
+    pub(crate) n_sphere_pairs: usize,
+    pub(crate) n_wall_contacts: usize,
+    pub(crate) lx: f64,
+    pub(crate) walls: [Wall; WALL_COUNT],
+    wall_offsets_at_build: [f64; WALL_COUNT],
+    pub(crate) law: ContactLaw,
+    skin: f64,
+    dt: f64,
+    auto_dt: bool,
+    gravity: DVec3,
+    time: f64,
+    steps: u64,
+    builds: u64,
+    lists_valid: bool,
+    max_radius: f64,
+    min_mass: f64,
+    last: StepDiagnostics,
+}
+
+impl<S: Storage> ShearCell<S> {
+    /// A cell with no particles, using `buffers` (whose lengths are the capacities).
+    pub fn new(def: &CellDef, buffers: Buffers<S>) -> Result<Self> {
+        def.validate()?;
+        buffers.capacity()?;
+        let walls = [
+            Wall::fixed(Plane {
+                normal: DVec3::Z,
+                offset: def.bottom_z,
+            }),
+            Wall::fixed(Plane {
+                normal: -DVec3::Z,
+                offset: -def.top_z,
+            }),
+            Wall {
+                enabled: def.side_walls,
+                ..Wall::fixed(Plane {
+                    normal: DVec3::Y,
+                    offset: 0.0,
+                })
+            },
+            Wall {
+                enabled: def.side_walls,
+                ..Wall::fixed(Plane {
+                    normal: -DVec3::Y,
+                    offset: -def.length_y,
+                })
+            },
+        ];
+        Ok(ShearCell {
+            buf: buffers,
+            n: 0,
+            n_sphere_pairs: 0,
+            n_wall_contacts: 0,
+            lx: def.length_x,
+            walls,
+            wall_offsets_at_build: [0.0; WALL_COUNT],
+            law: def.law,
+            skin: def.skin,
+            dt: def.time_step,
+            auto_dt: def.time_step == 0.0,
+            gravity: def.gravity,
+            time: 0.0,
+            steps: 0,
+            builds: 0,
+            lists_valid: false,
+            max_radius: 0.0,
+            min_mass: f64::INFINITY,
+            last: StepDiagnostics::default(),
+        })
+    }
+
+    // ----- particles -------------------------------------------------------------------
+
+    /// Add a sphere; returns its index. Fails when the cell is full or the definition is
+    /// invalid (the cell is then unchanged).
+    pub fn add_sphere(&mut self, def: &SphereDef) -> Result<usize> {
+        finite_vec(def.position, "sphere position")?;
+        positive(def.radius, "sphere radius")?;
+        positive(def.density, "sphere density")?;
+        finite_vec(def.velocity, "sphere velocity")?;
+        finite_vec(def.angular_velocity, "sphere angular velocity")?;
+        self.check_inside(def.position)?;
+        if self.n == self.buf.bodies.len() {
+            return Err(Error::CapacityExceeded("particles"));
+        }
+        let volume = shape::sphere::volume(def.radius);
+        let mass = def.density * volume;
+        let inertia = shape::sphere::moment_of_inertia(mass, def.radius);
+        if !(mass.is_finite() && mass > 0.0 && inertia > 0.0 && inertia.is_finite()) {
+            return Err(Error::OutOfRange(
+                "sphere mass (radius and density give no finite mass)",
+            ));
+        }
+        let i = self.n;
+        let mut position = def.position;
+        position.x = neighbour::wrap_x(position.x, self.lx);
+        self.buf.bodies[i] = Body {
+            position,
+            velocity: def.velocity,
+            angular_velocity: def.angular_velocity,
+            radius: def.radius,
+        };
+        self.buf.props[i] = BodyProps {
+            mass,
+            inv_mass: 1.0 / mass,
+            volume,
+            inertia: DVec3::splat(inertia),
+            inv_inertia: DVec3::splat(1.0 / inertia),
+            shape: SPHERE,
+        };
+        self.buf.orientations[i] = DQuat::IDENTITY;
+        self.buf.wrenches[i] = Wrench::default();
+        self.buf.reference_positions[i] = position;
+        self.n += 1;
+        self.max_radius = self.max_radius.max(def.radius);
+        self.min_mass = self.min_mass.min(mass);
+        self.lists_valid = false;
+        if self.auto_dt {
+            self.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+        }
+        Ok(i)
+    }
+
+    fn check_inside(&self, p: DVec3) -> Result<()> {
+        for w in &self.walls {
+            if w.enabled && w.plane.signed_distance(p) < 0.0 {
+                return Err(Error::OutOfRange("particle position (outside the walls)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of particles.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the cell has no particles.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// The capacities of this cell.
+    pub fn capacity(&self) -> Capacity {
+        // Validated at creation.
+        self.buf.capacity().unwrap_or(Capacity::spheres(0))
+    }
+
+    /// Kinematic records of all particles (positions may lie up to half a skin outside
+    /// `[0, L_x)`; use [`ShearCell::position`] for wrapped values).
+    #[inline]
+    pub fn bodies(&self) -> &[Body] {
+        &self.buf.bodies[..self.n]
+    }
+
+    /// Mass properties of all particles.
+    #[inline]
+    pub fn props(&self) -> &[BodyProps] {
+        &self.buf.props[..self.n]
+    }
+
+    /// Orientations (body to world) of all particles.
+    #[inline]
+    pub fn orientations(&self) -> &[DQuat] {
+        &self.buf.orientations[..self.n]
+    }
+
+    /// Position of particle `i` with `x` wrapped into `[0, L_x)`, m.
+    pub fn position(&self, i: usize) -> Result<DVec3> {
+        let b = self.body(i)?;
+        Ok(DVec3::new(
+            neighbour::wrap_x(b.position.x, self.lx),
+            b.position.y,
+            b.position.z,
+        ))
+    }
+
+    /// Kinematic record of particle `i`.
+    pub fn body(&self, i: usize) -> Result<&Body> {
+        self.buf.bodies[..self.n]
+            .get(i)
+            .ok_or(Error::NoSuchObject("particle index"))
+    }
+
+    /// Set the velocity and angular velocity of particle `i`.
+    pub fn set_velocity(
+        &mut self,
+        i: usize,
+        velocity: DVec3,
+        angular_velocity: DVec3,
+    ) -> Result<()> {
+        finite_vec(velocity, "velocity")?;
+        finite_vec(angular_velocity, "angular velocity")?;
+        let b = self.buf.bodies[..self.n]
+            .get_mut(i)
+            .ok_or(Error::NoSuchObject("particle index"))?;
+        b.velocity = velocity;
+        b.angular_velocity = angular_velocity;
+        Ok(())
+    }
+
+    /// Add `dv` to the velocity of every particle (e.g. the initial upward velocity).
+    pub fn add_velocity_to_all(&mut self, dv: DVec3) -> Result<()> {
+        finite_vec(dv, "velocity increment")?;
+        for b in &mut self.buf.bodies[..self.n] {
+            b.velocity += dv;
+        }
+        Ok(())
+    }
+
+    // ----- geometry and walls ----------------------------------------------------------
+
+    /// Periodic length in `x`, m.
+    #[inline]
+    pub fn length_x(&self) -> f64 {
+        self.lx
+    }
+
+    /// Distance between the front and back walls, m.
+    #[inline]
+    pub fn length_y(&self) -> f64 {
+        -self.walls[WallId::Back as usize].plane.offset
+    }
+
+    /// Current height of the bottom wall, m.
+    #[inline]
+    pub fn bottom_z(&self) -> f64 {
+        self.walls[WallId::Bottom as usize].plane.offset
+    }
+
+    /// Current height of the top wall, m.
+    #[inline]
+    pub fn top_z(&self) -> f64 {
+        -self.walls[WallId::Top as usize].plane.offset
+    }
+
+    /// Gap between the bottom and top walls, m.
+    #[inline]
+    pub fn gap(&self) -> f64 {
+        self.top_z() - self.bottom_z()
+    }
+
+    /// A wall.
+    #[inline]
+    pub fn wall(&self, id: WallId) -> &Wall {
+        &self.walls[id as usize]
+    }
+
+    /// Set a wall's velocity, m/s. For a load-controlled wall only the tangential part is
+    /// used; its normal velocity is integrated.
+    pub fn set_wall_velocity(&mut self, id: WallId, velocity: DVec3) -> Result<()> {
+        finite_vec(velocity, "wall velocity")?;
+        let w = &mut self.walls[id as usize];
+        if let WallControl::Load { .. } = w.control {
+            let n = w.plane.normal;
+            let vn = w.velocity.dot(n);
+            w.velocity = velocity - n * velocity.dot(n) + n * vn;
+        } else {
+            w.velocity = velocity;
+        }
+        Ok(())
+    }
+
+    /// Set how a wall moves along its normal.
+    pub fn set_wall_control(&mut self, id: WallId, control: WallControl) -> Result<()> {
+        if let WallControl::Load { mass, load } = control {
+            positive(mass, "wall mass")?;
+            finite(load, "wall load")?;
+        }
+        self.walls[id as usize].control = control;
+        Ok(())
+    }
+
+    /// Enable or disable a wall (only the front and back walls may be disabled).
+    pub fn set_wall_enabled(&mut self, id: WallId, enabled: bool) -> Result<()> {
+        if matches!(id, WallId::Bottom | WallId::Top) && !enabled {
+            return Err(Error::InvalidState(
+                "the bottom and top walls cannot be disabled",
+            ));
+        }
+        self.walls[id as usize].enabled = enabled;
+        self.lists_valid = false;
+        Ok(())
+    }
+
+    // ----- law and time ----------------------------------------------------------------
+
+    /// The contact law.
+    #[inline]
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+
+    /// Replace the contact law (e.g. switch friction on). Histories of a mechanism that is
+    /// switched on or off are erased, so it starts from rest.
+    pub fn set_law(&mut self, law: ContactLaw) -> Result<()> {
+        law.validate()?;
+        let reset_t = law.has_friction() != self.law.has_friction();
+        let reset_wt = law.has_wall_friction() != self.law.has_wall_friction();
+        let reset_r = law.has_rolling() != self.law.has_rolling();
+        self.law = law;
+        if reset_t {
+            for p in &mut self.buf.sphere_pairs[..self.n_sphere_pairs] {
+                p.tangential = DVec3::ZERO;
+            }
+        }
+        if reset_wt {
+            for c in &mut self.buf.wall_contacts[..self.n_wall_contacts] {
+                c.tangential = DVec3::ZERO;
+            }
+        }
+        if reset_r {
+            for r in &mut self.buf.rolling[..self.n_sphere_pairs] {
+                r.torque = DVec3::ZERO;
+            }
+            for c in &mut self.buf.wall_contacts[..self.n_wall_contacts] {
+                c.rolling.torque = DVec3::ZERO;
+            }
+        }
+        // Pair constants depend on the law: rebuild at the next step.
+        self.lists_valid = false;
+        if self.auto_dt && self.n > 0 {
+            self.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+        }
+        Ok(())
+    }
+
+    /// The undamped duration of the shortest contact, s: `π √(m_eff / k_n)` for the two
+    /// lightest particles (`m_eff = m_min / 2`). Infinite when empty.
+    pub fn contact_time(&self) -> f64 {
+        if self.n == 0 {
+            return f64::INFINITY;
+        }
+        core::f64::consts::PI * libm::sqrt(0.5 * self.min_mass / self.law.normal_stiffness)
+    }
+
+    /// Largest accepted time step, s ([`STABLE_FRACTION_OF_CONTACT_TIME`] of
+    /// [`ShearCell::contact_time`]).
+    pub fn stable_time_step(&self) -> f64 {
+        STABLE_FRACTION_OF_CONTACT_TIME * self.contact_time()
+    }
+
+    /// Current time step, s.
+    #[inline]
+    pub fn time_step(&self) -> f64 {
+        self.dt
+    }
+
+    /// Set the time step, s. Refused (and unchanged) when not finite, not positive or above
+    /// [`ShearCell::stable_time_step`].
+    pub fn set_time_step(&mut self, dt: f64) -> Result<()> {
+        positive(dt, "time step")?;
+        let limit = self.stable_time_step();
+        if dt > limit {
+            return Err(Error::UnstableTimeStep {
+                requested: dt,
+                limit,
+            });
+        }
+        self.dt = dt;
+        self.auto_dt = false;
+        Ok(())
+    }
+
+    /// Simulated time, s.
+    #[inline]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    #[inline]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Neighbour-list builds so far.
+    #[inline]
+    pub fn neighbour_builds(&self) -> u64 {
+        self.builds
+    }
+
+    /// Entries in the sphere-pair neighbour list.
+    #[inline]
+    pub fn sphere_pair_count(&self) -> usize {
+        self.n_sphere_pairs
+    }
+
+    /// Neighbour-list skin, m.
+    #[inline]
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+
+    /// Set the neighbour-list skin, m (> 0); the lists are rebuilt at the next step.
+    pub fn set_skin(&mut self, skin: f64) -> Result<()> {
+        positive(skin, "skin")?;
+        self.skin = skin;
+        self.lists_valid = false;
+        Ok(())
+    }
+
+    /// What the last step saw.
+    #[inline]
+    pub fn diagnostics(&self) -> &StepDiagnostics {
+        &self.last
+    }
+
+    /// Body force per unit mass, m/s².
+    #[inline]
+    pub fn gravity(&self) -> DVec3 {
+        self.gravity
+    }
+
+    /// Set the body force per unit mass, m/s².
+    pub fn set_gravity(&mut self, g: DVec3) -> Result<()> {
+        self.gravity = finite_vec(g, "gravity")?;
+        Ok(())
+    }
+
+    // ----- stepping --------------------------------------------------------------------
+
+    /// Advance `count` steps.
+    pub fn step_n(&mut self, count: usize) -> Result<()> {
+        for _ in 0..count {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Advance one time step.
+    ///
+    /// Refused before anything changes when the time step is above the stable limit. A
+    /// failure detected during the step (non-finite state, a full neighbour list) is
+    /// reported with the state as it was at detection.
+    pub fn step(&mut self) -> Result<()> {
+        let limit = self.stable_time_step();
+        if !(self.dt > 0.0) {
+            return Err(Error::OutOfRange(
+                "time step (not set: add particles or set it)",
+            ));
+        }
+        if self.dt > limit {
+            return Err(Error::UnstableTimeStep {
+                requested: self.dt,
+                limit,
+            });
+        }
+        let dt = self.dt;
+        let n = self.n;
+        self.walls_half_kick_and_drift(dt);
+        let max_disp2 = {
+            let b = &mut self.buf;
+            integrate::kick_drift_spheres(
+                &mut b.bodies[..n],
+                &b.props[..n],
+                &b.wrenches[..n],
+                &b.reference_positions[..n],
+                dt,
+                self.gravity,
+            )
+        };
+        let max_disp = libm::sqrt(max_disp2);
+        let mut wall_drift = 0.0f64;
+        for (w, o) in self.walls.iter().zip(&self.wall_offsets_at_build) {
+            wall_drift = wall_drift.max(libm::fabs(w.plane.offset - o));
+        }
+        let rebuilt =
+            !self.lists_valid || 2.0 * max_disp > self.skin || max_disp + wall_drift > self.skin;
+        if rebuilt {
+            self.rebuild()?;
+        }
+        let (pair_stats, wall_stats, on_walls) = self.compute_forces();
+        for (w, f) in self.walls.iter_mut().zip(on_walls) {
+            w.force = f;
+        }
+        let finite_state = {
+            let b = &mut self.buf;
+            integrate::kick_spheres(
+                &mut b.bodies[..n],
+                &b.props[..n],
+                &b.wrenches[..n],
+                dt,
+                self.gravity,
+            )
+        };
+        self.walls_half_kick(dt);
+        self.time += dt;
+        self.steps += 1;
+        self.last = StepDiagnostics {
+            pair_contacts: pair_stats.contacts,
+            wall_contacts: wall_stats.contacts,
+            max_overlap_ratio: pair_stats
+                .max_overlap_ratio
+                .max(wall_stats.max_overlap_ratio),
+            rebuilt,
+        };
+        if !finite_state {
+            return Err(Error::NumericalInstability(
+                "a particle velocity became non-finite",
+            ));
+        }
+        for w in &self.walls {
+            if !(w.plane.offset.is_finite() && w.velocity.is_finite()) {
+                return Err(Error::NumericalInstability(
+                    "a wall state became non-finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Zero the accumulators and run the force loops chosen for this scene.
+    fn compute_forces(&mut self) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
+        let n = self.n;
+        let p = LoopParams::new(&self.law, self.dt);
+        let b = &mut self.buf;
+        b.wrenches[..n].fill(Wrench::default());
+        let pairs = &mut b.sphere_pairs[..self.n_sphere_pairs];
+        let rolling = &mut b.rolling[..self.n_sphere_pairs];
+        let bodies = &b.bodies[..n];
+        let wrenches = &mut b.wrenches[..n];
+        let friction = self.law.has_friction();
+        let rolling_on = self.law.has_rolling();
+        let pair_stats = match (friction, rolling_on) {
+            (false, false) => {
+                forces::sphere_pairs::<false, false>(pairs, rolling, bodies, wrenches, &p)
+            }
+            (true, false) => {
+                forces::sphere_pairs::<true, false>(pairs, rolling, bodies, wrenches, &p)
+            }
+            (false, true) => {
+                forces::sphere_pairs::<false, true>(pairs, rolling, bodies, wrenches, &p)
+            }
+            (true, true) => {
+                forces::sphere_pairs::<true, true>(pairs, rolling, bodies, wrenches, &p)
+            }
+        };
+        let contacts = &mut b.wall_contacts[..self.n_wall_contacts];
+        let wall_friction = self.law.has_wall_friction();
+        let walls = &self.walls;
+        let (on_walls, wall_stats) = match (wall_friction, rolling_on) {
+            (false, false) => {
+                forces::sphere_walls::<false, false>(contacts, bodies, walls, wrenches, &p)
+            }
+            (true, false) => {
+                forces::sphere_walls::<true, false>(contacts, bodies, walls, wrenches, &p)
+            }
+            (false, true) => {
+                forces::sphere_walls::<false, true>(contacts, bodies, walls, wrenches, &p)
+            }
+            (true, true) => {
+                forces::sphere_walls::<true, true>(contacts, bodies, walls, wrenches, &p)
+            }
+        };
+        (pair_stats, wall_stats, on_walls)
+    }
+
+    fn walls_half_kick_and_drift(&mut self, dt: f64) {
+        self.walls_half_kick(dt);
+        for w in &mut self.walls {
+            let n = w.plane.normal;
+            w.plane.offset += w.velocity.dot(n) * dt;
+            w.displacement += (w.velocity - n * w.velocity.dot(n)) * dt;
+        }
+    }
+
+    fn walls_half_kick(&mut self, dt: f64) {
+        for w in &mut self.walls {
+            if let WallControl::Load { mass, load } = w.control {
+                let n = w.plane.normal;
+                let accel = (load + w.force.dot(n)) / mass;
+                w.velocity += n * (accel * 0.5 * dt);
+            }
+        }
+    }
+
+    /// Rebuild the neighbour lists now (also done automatically by [`ShearCell::step`]).
+    /// On failure the previous lists and positions are kept.
+    pub fn rebuild(&mut self) -> Result<()> {
+        let n = self.n;
+        let input = BuildInput {
+            lx: self.lx,
+            skin: self.skin,
+            max_radius: self.max_radius,
+            law: &self.law,
+            walls: &self.walls,
+        };
+        let b = &mut self.buf;
+        let out = neighbour::build(
+            &input,
+            &b.bodies[..n],
+            &b.props[..n],
+            &mut b.bin_head,
+            &mut b.bin_next,
+            &b.sphere_pairs[..self.n_sphere_pairs],
+            &b.rolling[..self.n_sphere_pairs],
+            &mut b.sphere_pairs_spare,
+            &mut b.rolling_spare,
+            &b.wall_contacts[..self.n_wall_contacts],
+            &mut b.wall_contacts_spare,
+        )?;
+        core::mem::swap(&mut b.sphere_pairs, &mut b.sphere_pairs_spare);
+        core::mem::swap(&mut b.rolling, &mut b.rolling_spare);
+        core::mem::swap(&mut b.wall_contacts, &mut b.wall_contacts_spare);
+        self.n_sphere_pairs = out.sphere_pairs;
+        self.n_wall_contacts = out.wall_contacts;
+        for (body, r) in b.bodies[..n]
+            .iter_mut()
+            .zip(b.reference_positions[..n].iter_mut())
+        {
+            body.position.x = neighbour::wrap_x(body.position.x, self.lx);
+            *r = body.position;
+        }
+        for (o, w) in self.wall_offsets_at_build.iter_mut().zip(&self.walls) {
+            *o = w.plane.offset;
+        }
+        self.builds += 1;
+        self.lists_valid = true;
+        Ok(())
+    }
+
+    // ----- crate-internal views for measurement ----------------------------------------
+
+    pub(crate) fn sphere_pairs(&self) -> (&[SpherePair], &[RollingState]) {
+        (
+            &self.buf.sphere_pairs[..self.n_sphere_pairs],
+            &self.buf.rolling[..self.n_sphere_pairs],
+        )
+    }
+
+    pub(crate) fn wall_contact_list(&self) -> &[WallContact] {
+        &self.buf.wall_contacts[..self.n_wall_contacts]
+    }
+
+    pub(crate) fn walls(&self) -> &[Wall; WALL_COUNT] {
+        &self.walls
+    }
+}

@@ -1,0 +1,415 @@
+//! Neighbour search: spatial bins with periodic `x`, and persistent neighbour lists with a
+//! skin. Lists are rebuilt when any particle has moved more than half the skin since the
+//! last build (or a wall has moved enough to matter); tangential and rolling history live in
+//! the list entries and are carried across rebuilds by merging the old and new sorted lists.
+
+use crate::contact::Plane;
+use crate::error::{Error, Result};
+use crate::law::{ContactLaw, PairConstants};
+use crate::particle::{Body, BodyProps};
+use crate::wall::{WALL_COUNT, Wall};
+use glam::DVec3;
+
+/// A neighbour-list entry between two spheres `i < j`. The tangential history is the
+/// accumulated tangential displacement of the Coulomb spring (zero when not in contact).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct SpherePair {
+    /// First particle (the smaller index).
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// `x` offset of the periodic image of `j` that neighbours `i`, m (0 or ±L_x).
+    pub shift: f64,
+    /// Normal dashpot coefficient, N·s/m.
+    pub damping: f64,
+    /// Effective mass, kg.
+    pub effective_mass: f64,
+    /// Tangential spring history ξ, m.
+    pub tangential: DVec3,
+}
+
+/// Rolling-resistance state of a contact (kept apart from [`SpherePair`] so that a scene
+/// without rolling resistance never touches it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct RollingState {
+    /// Spring torque history `M_k`, N·m.
+    pub torque: DVec3,
+    /// Rolling stiffness, N·m/rad.
+    pub stiffness: f64,
+    /// Rolling dashpot, N·m·s/rad.
+    pub dashpot: f64,
+    /// Rolling radius, m.
+    pub radius: f64,
+}
+
+impl RollingState {
+    /// Constants as [`PairConstants`] for the law functions.
+    #[inline]
+    pub fn constants(&self) -> PairConstants {
+        PairConstants {
+            effective_mass: 0.0,
+            damping: 0.0,
+            rolling_stiffness: self.stiffness,
+            rolling_damping: self.dashpot,
+            rolling_radius: self.radius,
+        }
+    }
+}
+
+/// A particle–wall candidate entry (the particle is within its radius plus the skin of the
+/// wall at the last build).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct WallContact {
+    /// Particle index.
+    pub particle: u32,
+    /// Wall index ([`crate::wall::WallId`]).
+    pub wall: u32,
+    /// Normal dashpot coefficient, N·s/m.
+    pub damping: f64,
+    /// Effective mass (the particle's: walls are infinitely heavy), kg.
+    pub effective_mass: f64,
+    /// Tangential spring history ξ, m.
+    pub tangential: DVec3,
+    /// Rolling resistance state.
+    pub rolling: RollingState,
+}
+
+/// Most neighbour candidates of a single particle during a build.
+pub const MAX_NEIGHBOURS_PER_PARTICLE: usize = 1024;
+
+/// The bin grid of one build.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Grid {
+    nx: usize,
+    ny: usize,
+    nz: usize,
+    inv_x: f64,
+    inv_y: f64,
+    inv_z: f64,
+    y0: f64,
+    z0: f64,
+}
+
+impl Grid {
+    /// Bins of edge at least `cutoff` over `[0, lx) × [0, ly] × [z0, z1]`, at most
+    /// `max_bins` of them (bins grow when the capacity is short).
+    pub(crate) fn new(
+        lx: f64,
+        (y0, y1): (f64, f64),
+        (z0, z1): (f64, f64),
+        cutoff: f64,
+        max_bins: usize,
+    ) -> Result<Grid> {
+        let ly = (y1 - y0).max(cutoff);
+        let hz = (z1 - z0).max(cutoff);
+        let fit = |len: f64| libm::floor(len / cutoff).clamp(0.0, 1.0e6) as usize;
+        let mut nx = fit(lx);
+        if nx < 3 {
+            return Err(Error::InvalidState(
+                "periodic length L_x must be at least 3 neighbour cut-offs (2 r_max + skin)",
+            ));
+        }
+        let mut ny = fit(ly).max(1);
+        let mut nz = fit(hz).max(1);
+        // Coarsen the longest dimension until the grid fits the bin capacity.
+        while nx.saturating_mul(ny).saturating_mul(nz) > max_bins {
+            let cx = if nx > 3 { nx } else { 0 };
+            let cy = if ny > 1 { ny } else { 0 };
+            let cz = if nz > 1 { nz } else { 0 };
+            if cx == 0 && cy == 0 && cz == 0 {
+                return Err(Error::CapacityExceeded("bins (need at least 3)"));
+            }
+            if cz >= cy && cz >= cx {
+                nz -= 1;
+            } else if cy >= cx {
+                ny -= 1;
+            } else {
+                nx -= 1;
+            }
+        }
+        Ok(Grid {
+            nx,
+            ny,
+            nz,
+            inv_x: nx as f64 / lx,
+            inv_y: ny as f64 / ly,
+            inv_z: nz as f64 / hz,
+            y0,
+            z0,
+        })
+    }
+
+    #[inline]
+    fn count(&self) -> usize {
+        self.nx * self.ny * self.nz
+    }
+
+    #[inline]
+    fn coords(&self, p: DVec3) -> (usize, usize, usize) {
+        let ix = ((p.x * self.inv_x) as isize).clamp(0, self.nx as isize - 1) as usize;
+        let iy = (((p.y - self.y0) * self.inv_y) as isize).clamp(0, self.ny as isize - 1) as usize;
+        let iz = (((p.z - self.z0) * self.inv_z) as isize).clamp(0, self.nz as isize - 1) as usize;
+        (ix, iy, iz)
+    }
+
+    #[inline]
+    fn index(&self, ix: usize, iy: usize, iz: usize) -> usize {
+        (iz * self.ny + iy) * self.nx + ix
+    }
+}
+
+/// `x` wrapped into `[0, lx)`.
+#[inline]
+pub(crate) fn wrap_x(x: f64, lx: f64) -> f64 {
+    let mut w = x - lx * libm::floor(x / lx);
+    if w >= lx {
+        w -= lx;
+    }
+    if w < 0.0 {
+        w = 0.0;
+    }
+    w
+}
+
+/// Inputs of a neighbour build that are not arrays.
+pub(crate) struct BuildInput<'a> {
+    pub lx: f64,
+    pub skin: f64,
+    pub max_radius: f64,
+    pub law: &'a ContactLaw,
+    pub walls: &'a [Wall; WALL_COUNT],
+}
+
+/// Result of a successful build, to be committed by the caller (swap lists, wrap positions).
+pub(crate) struct BuildOutput {
+    pub sphere_pairs: usize,
+    pub wall_contacts: usize,
+}
+
+/// Build the sphere-pair and wall lists into `new_*`, carrying history over from `old_*`.
+/// Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error nothing the
+/// caller keeps has been touched (bins are scratch).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn build(
+    input: &BuildInput<'_>,
+    bodies: &[Body],
+    props: &[BodyProps],
+    bin_head: &mut [u32],
+    bin_next: &mut [u32],
+    old_pairs: &[SpherePair],
+    old_rolling: &[RollingState],
+    new_pairs: &mut [SpherePair],
+    new_rolling: &mut [RollingState],
+    old_walls: &[WallContact],
+    new_walls: &mut [WallContact],
+) -> Result<BuildOutput> {
+    let n = bodies.len();
+    let lx = input.lx;
+    let half_lx = 0.5 * lx;
+    let cutoff = 2.0 * input.max_radius + input.skin;
+    let (mut y0, mut y1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for b in bodies {
+        y0 = y0.min(b.position.y);
+        y1 = y1.max(b.position.y);
+        z0 = z0.min(b.position.z);
+        z1 = z1.max(b.position.z);
+    }
+    if n == 0 {
+        (y0, y1, z0, z1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let grid = Grid::new(lx, (y0, y1), (z0, z1), cutoff, bin_head.len())?;
+    if bin_next.len() < n {
+        return Err(Error::CapacityExceeded("bin links (one per particle)"));
+    }
+    let head = &mut bin_head[..grid.count()];
+    head.fill(u32::MAX);
+    // Insert in reverse so that each bin lists its particles in increasing index order.
+    for i in (0..n).rev() {
+        let p = bodies[i].position;
+        let w = DVec3::new(wrap_x(p.x, lx), p.y, p.z);
+        let (ix, iy, iz) = grid.coords(w);
+        let b = grid.index(ix, iy, iz);
+        bin_next[i] = head[b];
+        head[b] = i as u32;
+    }
+
+    let law = input.law;
+    let pair_damping = law.damping.resolve(law.clip_normal_force);
+    let wall_damping = law.wall_damping.resolve(law.clip_normal_force);
+    let mut count = 0usize;
+    let mut old_cursor = 0usize;
+    let mut candidates = [(0u32, 0.0f64); MAX_NEIGHBOURS_PER_PARTICLE];
+    for i in 0..n {
+        let bi = &bodies[i];
+        let pi = DVec3::new(wrap_x(bi.position.x, lx), bi.position.y, bi.position.z);
+        let (ix, iy, iz) = grid.coords(pi);
+        let mut found = 0usize;
+        for dz in -1isize..=1 {
+            let z = iz as isize + dz;
+            if z < 0 || z >= grid.nz as isize {
+                continue;
+            }
+            for dy in -1isize..=1 {
+                let y = iy as isize + dy;
+                if y < 0 || y >= grid.ny as isize {
+                    continue;
+                }
+                for dx in -1isize..=1 {
+                    let x = (ix as isize + dx).rem_euclid(grid.nx as isize);
+                    let mut j = head[grid.index(x as usize, y as usize, z as usize)];
+                    while j != u32::MAX {
+                        let ju = j as usize;
+                        if ju > i {
+                            let bj = &bodies[ju];
+                            let xj = wrap_x(bj.position.x, lx);
+                            let mut dxp = pi.x - xj;
+                            let shift = if dxp > half_lx {
+                                lx
+                            } else if dxp < -half_lx {
+                                -lx
+                            } else {
+                                0.0
+                            };
+                            dxp -= shift;
+                            let d = DVec3::new(dxp, pi.y - bj.position.y, pi.z - bj.position.z);
+                            let reach = bi.radius + bj.radius + input.skin;
+                            if d.length_squared() < reach * reach {
+                                if found == MAX_NEIGHBOURS_PER_PARTICLE {
+                                    return Err(Error::CapacityExceeded(
+                                        "neighbour candidates of one particle",
+                                    ));
+                                }
+                                candidates[found] = (j, shift);
+                                found += 1;
+                            }
+                        }
+                        j = bin_next[ju];
+                    }
+                }
+            }
+        }
+        // Sort this particle's neighbours by index (insertion sort: lists are short).
+        let list = &mut candidates[..found];
+        for a in 1..list.len() {
+            let mut b = a;
+            while b > 0 && list[b - 1].0 > list[b].0 {
+                list.swap(b - 1, b);
+                b -= 1;
+            }
+        }
+        for &(j, shift) in list.iter() {
+            if count == new_pairs.len() {
+                return Err(Error::CapacityExceeded(
+                    "sphere pairs of the neighbour list",
+                ));
+            }
+            let (pa, pb) = (&props[i], &props[j as usize]);
+            let (ra, rb) = (bi.radius, bodies[j as usize].radius);
+            let c = PairConstants::new(
+                law,
+                &pair_damping,
+                pa.mass,
+                pb.mass,
+                ra,
+                rb,
+                pa.inertia.x + pa.mass * ra * ra,
+                pb.inertia.x + pb.mass * rb * rb,
+            );
+            let mut entry = SpherePair {
+                i: i as u32,
+                j,
+                shift,
+                damping: c.damping,
+                effective_mass: c.effective_mass,
+                tangential: DVec3::ZERO,
+            };
+            let mut rolling = RollingState {
+                torque: DVec3::ZERO,
+                stiffness: c.rolling_stiffness,
+                dashpot: c.rolling_damping,
+                radius: c.rolling_radius,
+            };
+            while old_cursor < old_pairs.len()
+                && (old_pairs[old_cursor].i, old_pairs[old_cursor].j) < (i as u32, j)
+            {
+                old_cursor += 1;
+            }
+            if old_cursor < old_pairs.len()
+                && old_pairs[old_cursor].i == i as u32
+                && old_pairs[old_cursor].j == j
+            {
+                entry.tangential = old_pairs[old_cursor].tangential;
+                rolling.torque = old_rolling[old_cursor].torque;
+            }
+            new_pairs[count] = entry;
+            new_rolling[count] = rolling;
+            count += 1;
+        }
+    }
+
+    // Wall candidates, sorted by (particle, wall).
+    let mut walls = 0usize;
+    let mut old_cursor = 0usize;
+    for (i, b) in bodies.iter().enumerate() {
+        for (w, wall) in input.walls.iter().enumerate() {
+            if !wall.enabled {
+                continue;
+            }
+            let plane: &Plane = &wall.plane;
+            if plane.signed_distance(b.position) >= b.radius + input.skin {
+                continue;
+            }
+            if walls == new_walls.len() {
+                return Err(Error::CapacityExceeded(
+                    "wall contacts of the neighbour list",
+                ));
+            }
+            let p = &props[i];
+            let c = PairConstants::new(
+                law,
+                &wall_damping,
+                p.mass,
+                f64::INFINITY,
+                b.radius,
+                f64::INFINITY,
+                p.inertia.x + p.mass * b.radius * b.radius,
+                f64::INFINITY,
+            );
+            let mut entry = WallContact {
+                particle: i as u32,
+                wall: w as u32,
+                damping: c.damping,
+                effective_mass: c.effective_mass,
+                tangential: DVec3::ZERO,
+                rolling: RollingState {
+                    torque: DVec3::ZERO,
+                    stiffness: c.rolling_stiffness,
+                    dashpot: c.rolling_damping,
+                    radius: c.rolling_radius,
+                },
+            };
+            while old_cursor < old_walls.len()
+                && (old_walls[old_cursor].particle, old_walls[old_cursor].wall)
+                    < (i as u32, w as u32)
+            {
+                old_cursor += 1;
+            }
+            if old_cursor < old_walls.len()
+                && old_walls[old_cursor].particle == i as u32
+                && old_walls[old_cursor].wall == w as u32
+            {
+                entry.tangential = old_walls[old_cursor].tangential;
+                entry.rolling.torque = old_walls[old_cursor].rolling.torque;
+            }
+            new_walls[walls] = entry;
+            walls += 1;
+        }
+    }
+    Ok(BuildOutput {
+        sphere_pairs: count,
+        wall_contacts: walls,
+    })
+}

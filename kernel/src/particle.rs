@@ -1,0 +1,81 @@
+//! Per-particle records. Kinematic state that the contact loop reads for both bodies of a
+//! pair is packed in one record ([`Body`]) so that a pair touches as few cache lines as
+//! possible; mass properties and accumulators live in their own arrays.
+
+use glam::DVec3;
+
+/// The shape index of a sphere in [`BodyProps::shape`]. Polyhedra use `1 + index` into the
+/// cell's shape table.
+pub const SPHERE: u32 = 0;
+
+/// Kinematic state of a particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct Body {
+    /// Centre of mass, m. Between neighbour-list builds `x` may leave `[0, L_x)` by up to
+    /// half the skin; read positions through the cell's accessors, which wrap them.
+    pub position: DVec3,
+    /// Velocity, m/s.
+    pub velocity: DVec3,
+    /// Angular velocity in the world frame, rad/s.
+    pub angular_velocity: DVec3,
+    /// Sphere radius, or bounding radius of a polyhedron about its centre of mass, m.
+    pub radius: f64,
+}
+
+/// Mass properties of a particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct BodyProps {
+    /// Mass, kg.
+    pub mass: f64,
+    /// `1 / mass`, 1/kg.
+    pub inv_mass: f64,
+    /// Solid volume, m³.
+    pub volume: f64,
+    /// Principal moments of inertia in the body frame, kg·m².
+    pub inertia: DVec3,
+    /// Reciprocals of the principal moments, 1/(kg·m²).
+    pub inv_inertia: DVec3,
+    /// [`SPHERE`] or `1 + shape-table index`.
+    pub shape: u32,
+}
+
+/// Force and torque accumulated on a particle during a step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct Wrench {
+    /// Force, N.
+    pub force: DVec3,
+    /// Torque about the centre of mass, N·m.
+    pub torque: DVec3,
+}
+
+/// Definition of a sphere to add to a cell (Box2D-style: start from [`SphereDef::default`]
+/// and set what you need).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct SphereDef {
+    /// Centre, m.
+    pub position: DVec3,
+    /// Radius, m (> 0).
+    pub radius: f64,
+    /// Solid density, kg/m³ (> 0).
+    pub density: f64,
+    /// Initial velocity, m/s.
+    pub velocity: DVec3,
+    /// Initial angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+}
+
+impl Default for SphereDef {
+    fn default() -> Self {
+        SphereDef {
+            position: DVec3::ZERO,
+            radius: 2.415e-3,
+            density: 2600.0,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+        }
+    }
+}
