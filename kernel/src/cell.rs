@@ -375,12 +375,7 @@ impl<S: Storage> ShearCell<S> {
         let i = self.n;
         let mut position = def.position;
         position.x = neighbour::wrap_x(position.x, self.lx);
-        self.buf.bodies[i] = Body {
-            position,
-            velocity: def.velocity,
-            angular_velocity: def.angular_velocity,
-            radius: def.radius,
-        };
+        self.buf.bodies[i] = Body::new(position, def.radius, def.velocity, def.angular_velocity);
         self.buf.props[i] = BodyProps {
             mass,
             inv_mass: 1.0 / mass,
@@ -477,8 +472,7 @@ impl<S: Storage> ShearCell<S> {
         let b = self.buf.bodies[..self.n]
             .get_mut(i)
             .ok_or(Error::NoSuchObject("particle index"))?;
-        b.velocity = velocity;
-        b.angular_velocity = angular_velocity;
+        *b = Body::new(b.position, b.radius, velocity, angular_velocity);
         Ok(())
     }
 
@@ -487,6 +481,7 @@ impl<S: Storage> ShearCell<S> {
         finite_vec(dv, "velocity increment")?;
         for b in &mut self.buf.bodies[..self.n] {
             b.velocity += dv;
+            b.half_velocity = b.velocity;
         }
         Ok(())
     }
@@ -541,6 +536,7 @@ impl<S: Storage> ShearCell<S> {
         } else {
             w.velocity = velocity;
         }
+        w.half_velocity = w.velocity;
         Ok(())
     }
 
@@ -718,7 +714,7 @@ impl<S: Storage> ShearCell<S> {
     /// reported with the state as it was at detection.
     pub fn step(&mut self) -> Result<()> {
         let limit = self.stable_time_step();
-        if !(self.dt > 0.0) {
+        if self.dt.is_nan() || self.dt <= 0.0 {
             return Err(Error::OutOfRange(
                 "time step (not set: add particles or set it)",
             ));
@@ -839,22 +835,30 @@ impl<S: Storage> ShearCell<S> {
         (pair_stats, wall_stats, on_walls)
     }
 
+    /// First half kick and drift of the walls; `velocity` becomes the end-of-step prediction.
     fn walls_half_kick_and_drift(&mut self, dt: f64) {
-        self.walls_half_kick(dt);
         for w in &mut self.walls {
             let n = w.plane.normal;
-            w.plane.offset += w.velocity.dot(n) * dt;
-            w.displacement += (w.velocity - n * w.velocity.dot(n)) * dt;
+            let dv = match w.control {
+                WallControl::Load { mass, load } => n * ((load + w.force.dot(n)) / mass * 0.5 * dt),
+                WallControl::Kinematic => DVec3::ZERO,
+            };
+            w.half_velocity = w.velocity + dv;
+            w.velocity = w.half_velocity + dv;
+            w.plane.offset += w.half_velocity.dot(n) * dt;
+            w.displacement += (w.half_velocity - n * w.half_velocity.dot(n)) * dt;
         }
     }
 
+    /// Second half kick of the walls with the forces of this step.
     fn walls_half_kick(&mut self, dt: f64) {
         for w in &mut self.walls {
             if let WallControl::Load { mass, load } = w.control {
                 let n = w.plane.normal;
                 let accel = (load + w.force.dot(n)) / mass;
-                w.velocity += n * (accel * 0.5 * dt);
+                w.velocity = w.half_velocity + n * (accel * 0.5 * dt);
             }
+            w.half_velocity = w.velocity;
         }
     }
 

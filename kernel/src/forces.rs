@@ -90,6 +90,19 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
             if ROLLING {
                 rolling.torque = DVec3::ZERO;
             }
+            if pair.touching != 0 {
+                pair.touching = 0;
+                let dv_half = bi.half_velocity - bj.half_velocity;
+                return release_tail(
+                    d,
+                    dist2,
+                    reach,
+                    bi.velocity - bj.velocity,
+                    dv_half,
+                    pair.damping,
+                    p,
+                );
+            }
         }
         return None;
     }
@@ -98,20 +111,31 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
     let overlap = reach - dist;
     let dv = bi.velocity - bj.velocity;
     let vn = dv.dot(n);
-    let fn_mag = law::normal_force(p.kn, pair.damping, overlap, vn, p.force_floor);
+    let mut damping = pair.damping;
+    if COMMIT {
+        if pair.touching == 0 {
+            let vn_half = (bi.half_velocity - bj.half_velocity).dot(n);
+            damping *= law::onset_dashpot_scale(overlap, vn_half, p.dt);
+        }
+        pair.touching = 1;
+    }
+    let fn_mag = law::normal_force(p.kn, damping, overlap, vn, p.force_floor);
     let mut force = n * fn_mag;
     let mut torque_i = DVec3::ZERO;
     let mut torque_j = DVec3::ZERO;
     if FRICTION {
         // Contact-point velocity of i relative to j (arms -r_i n and +r_j n).
-        let vrel =
-            dv - (bi.angular_velocity * bi.radius + bj.angular_velocity * bj.radius).cross(n);
+        let (ri, rj) = (bi.radius, bj.radius);
+        let vrel = dv - (bi.angular_velocity * ri + bj.angular_velocity * rj).cross(n);
         let vt = vrel - n * vrel.dot(n);
         let dashpot = pair.effective_mass * p.gamma_t;
         let ft = if COMMIT {
+            let slip = (bi.half_velocity - bj.half_velocity)
+                - (bi.half_angular_velocity * ri + bj.half_angular_velocity * rj).cross(n);
             law::tangential_force(
                 &mut pair.tangential,
                 n,
+                slip - n * slip.dot(n),
                 vt,
                 p.dt,
                 p.kt,
@@ -131,9 +155,11 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
         let c = rolling.constants();
         let w = bi.angular_velocity - bj.angular_velocity;
         let m = if COMMIT {
+            let w_half = bi.half_angular_velocity - bj.half_angular_velocity;
             law::rolling_torque(
                 &mut rolling.torque,
                 n,
+                w_half,
                 w,
                 p.dt,
                 &c,
@@ -155,6 +181,39 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
     })
 }
 
+/// The dashpot impulse correction of a contact that opened during the last step (see
+/// [`law::release_dashpot_scale`]); reported with a negative overlap.
+#[cold]
+fn release_tail(
+    d: DVec3,
+    dist2: f64,
+    reach: f64,
+    dv: DVec3,
+    dv_half: DVec3,
+    damping: f64,
+    p: &LoopParams,
+) -> Option<SphereContactForce> {
+    if dist2 == 0.0 {
+        return None;
+    }
+    let dist = libm::sqrt(dist2);
+    let n = d * (1.0 / dist);
+    let vn = dv.dot(n);
+    // The drift moved the bodies with the mid-step velocity: it dates the opening exactly.
+    let scale = law::release_dashpot_scale(dist - reach, dv_half.dot(n), p.dt);
+    if scale == 0.0 {
+        return None;
+    }
+    let f = (-damping * vn).max(p.force_floor) * scale;
+    Some(SphereContactForce {
+        force: n * f,
+        torque_i: DVec3::ZERO,
+        torque_j: DVec3::ZERO,
+        normal: n,
+        overlap: reach - dist,
+    })
+}
+
 /// All sphere pairs of a step: forces and torques are added to `wrenches`.
 pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
     pairs: &mut [SpherePair],
@@ -170,7 +229,7 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         let (bi, bj) = (&bodies[i], &bodies[j]);
         let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
-            stats.contacts += 1;
+            stats.contacts += usize::from(c.overlap > 0.0);
             let ratio = c.overlap / bi.radius.min(bj.radius);
             if ratio > stats.max_overlap_ratio {
                 stats.max_overlap_ratio = ratio;
@@ -217,13 +276,36 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
             if ROLLING {
                 contact.rolling.torque = DVec3::ZERO;
             }
+            if contact.touching != 0 {
+                contact.touching = 0;
+                let vn = (b.velocity - wall.velocity).dot(n);
+                let vn_half = (b.half_velocity - wall.half_velocity).dot(n);
+                let scale = law::release_dashpot_scale(s - b.radius, vn_half, p.dt);
+                if scale != 0.0 {
+                    let f = (-contact.damping * vn).max(p.force_floor) * scale;
+                    return Some(WallContactForce {
+                        force: n * f,
+                        torque: DVec3::ZERO,
+                        point: b.position - n * b.radius,
+                        overlap: b.radius - s,
+                    });
+                }
+            }
         }
         return None;
     }
     let overlap = b.radius - s;
     let dv = b.velocity - wall.velocity;
     let vn = dv.dot(n);
-    let fn_mag = law::normal_force(p.kn, contact.damping, overlap, vn, p.force_floor);
+    let mut damping = contact.damping;
+    if COMMIT {
+        if contact.touching == 0 {
+            let vn_half = (b.half_velocity - wall.half_velocity).dot(n);
+            damping *= law::onset_dashpot_scale(overlap, vn_half, p.dt);
+        }
+        contact.touching = 1;
+    }
+    let fn_mag = law::normal_force(p.kn, damping, overlap, vn, p.force_floor);
     let mut force = n * fn_mag;
     let mut torque = DVec3::ZERO;
     if FRICTION {
@@ -231,9 +313,12 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
         let vt = vrel - n * vrel.dot(n);
         let dashpot = contact.effective_mass * p.gamma_t;
         let ft = if COMMIT {
+            let slip = (b.half_velocity - wall.half_velocity)
+                - (b.half_angular_velocity * b.radius).cross(n);
             law::tangential_force(
                 &mut contact.tangential,
                 n,
+                slip - n * slip.dot(n),
                 vt,
                 p.dt,
                 p.kt,
@@ -260,6 +345,7 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
             law::rolling_torque(
                 &mut contact.rolling.torque,
                 n,
+                b.half_angular_velocity,
                 b.angular_velocity,
                 p.dt,
                 &c,
@@ -301,7 +387,7 @@ pub(crate) fn sphere_walls<const FRICTION: bool, const ROLLING: bool>(
         let i = c.particle as usize;
         let w = c.wall as usize;
         if let Some(f) = sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
-            stats.contacts += 1;
+            stats.contacts += usize::from(f.overlap > 0.0);
             let ratio = f.overlap / bodies[i].radius;
             if ratio > stats.max_overlap_ratio {
                 stats.max_overlap_ratio = ratio;

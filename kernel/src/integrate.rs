@@ -1,7 +1,11 @@
 //! Time integration: velocity Verlet (kick–drift–kick) for translation and rotation.
 //!
 //! A step is: half kick with the forces of the previous step, drift, new forces, half kick.
-//! Velocity-dependent forces (dashpots) see the half-step velocity, as in LAMMPS `nve/sphere`.
+//! Velocity-dependent forces (dashpots) see the velocity predicted for the end of the step,
+//! `v(t) + a(t) dt`, rather than the mid-step velocity (as LAMMPS `nve/sphere` does): the
+//! dashpot then lags by O(dt²) instead of O(dt), which is what makes the restitution of a
+//! binary collision accurate to well under 1 % at `dt = t_c/50`. Spring histories advance
+//! with the mid-step velocity.
 
 use crate::particle::{Body, BodyProps, Wrench};
 use glam::DVec3;
@@ -20,9 +24,13 @@ pub(crate) fn kick_drift_spheres(
     let half = 0.5 * dt;
     let mut max_disp2 = 0.0f64;
     for (((b, p), w), r) in bodies.iter_mut().zip(props).zip(wrenches).zip(reference) {
-        b.velocity += (w.force * p.inv_mass + gravity) * half;
-        b.angular_velocity += w.torque * (p.inv_inertia.x * half);
-        b.position += b.velocity * dt;
+        let dv = (w.force * p.inv_mass + gravity) * half;
+        let dw = w.torque * (p.inv_inertia.x * half);
+        b.half_velocity = b.velocity + dv;
+        b.half_angular_velocity = b.angular_velocity + dw;
+        b.velocity = b.half_velocity + dv;
+        b.angular_velocity = b.half_angular_velocity + dw;
+        b.position += b.half_velocity * dt;
         let d2 = (b.position - *r).length_squared();
         max_disp2 = max_disp2.max(d2);
     }
@@ -41,8 +49,10 @@ pub(crate) fn kick_spheres(
     let half = 0.5 * dt;
     let mut sum = 0.0;
     for ((b, p), w) in bodies.iter_mut().zip(props).zip(wrenches) {
-        b.velocity += (w.force * p.inv_mass + gravity) * half;
-        b.angular_velocity += w.torque * (p.inv_inertia.x * half);
+        b.velocity = b.half_velocity + (w.force * p.inv_mass + gravity) * half;
+        b.angular_velocity = b.half_angular_velocity + w.torque * (p.inv_inertia.x * half);
+        b.half_velocity = b.velocity;
+        b.half_angular_velocity = b.angular_velocity;
         sum += b.velocity.element_sum() + b.angular_velocity.element_sum();
     }
     sum.is_finite()

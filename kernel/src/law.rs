@@ -48,6 +48,37 @@ impl NormalDamping {
     }
 }
 
+/// Dashpot scale for the first step of a new contact.
+///
+/// Velocity Verlet treats the force sampled at `t_n` as acting over `[t_n − dt/2, t_n + dt/2]`.
+/// The dashpot force jumps to `c v` at touch-down, so a contact that began `τ` before `t_n`
+/// (from the overlap and the mid-step approach speed, which moved the bodies) has really been damped over
+/// `τ + dt/2`, not `dt`: scaling the first step's dashpot by `(τ + dt/2)/dt` removes the
+/// O(dt) touch-down error and leaves the restitution error O(dt²) whatever the phase.
+#[inline]
+pub fn onset_dashpot_scale(overlap: f64, normal_velocity: f64, dt: f64) -> f64 {
+    if normal_velocity >= 0.0 {
+        return 1.0;
+    }
+    let tau = (overlap / -normal_velocity).min(dt);
+    (tau + 0.5 * dt) / dt
+}
+
+/// Dashpot correction for the step on which a contact is found to have opened.
+///
+/// The counterpart of [`onset_dashpot_scale`]: the last in-contact force was treated as
+/// acting until `t_{n−1} + dt/2`, but the contact opened `τ = gap / v_n` before `t_n`; the
+/// missing (or excess) dashpot impulse is applied as `scale · F_dashpot` on this step, with
+/// `scale = 1/2 − τ/dt` (0 when the contact opened more than a step ago).
+#[inline]
+pub fn release_dashpot_scale(gap: f64, normal_velocity: f64, dt: f64) -> f64 {
+    if normal_velocity <= 0.0 {
+        return 0.0;
+    }
+    let tau = gap / normal_velocity;
+    if tau >= dt { 0.0 } else { 0.5 - tau / dt }
+}
+
 /// Smallest restitution a floored (clipped) underdamped spring–dashpot can reach: `e⁻²`,
 /// attained at critical damping.
 pub const MIN_CLIPPED_RESTITUTION: f64 = 0.135_335_283_236_612_7;
@@ -346,25 +377,28 @@ pub fn normal_force(
 /// Advance the tangential spring `history` (the accumulated tangential displacement ξ, m) by
 /// one step and return the tangential force on A, N.
 ///
-/// `tangential_velocity` is the relative tangential velocity of A's contact point with respect
-/// to B's. Every step ξ is projected onto the current tangent plane and advanced by
-/// `v_t dt`; the force `−k_t ξ − m_eff γ_t v_t` is limited to `μ |F_n|`, and on sliding ξ is
+/// `slip_velocity` is the mid-step relative tangential velocity of A's contact point with
+/// respect to B's, which advances the spring; `dashpot_velocity` the end-of-step one, which
+/// the dashpot sees. Every step ξ is projected onto the current tangent plane and advanced by
+/// `v_t dt`; the force `−k_t ξ − c_t v_t` is limited to `μ |F_n|`, and on sliding ξ is
 /// reset to what the limited force implies.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn tangential_force(
     history: &mut DVec3,
     normal: DVec3,
-    tangential_velocity: DVec3,
+    slip_velocity: DVec3,
+    dashpot_velocity: DVec3,
     dt: f64,
     stiffness: f64,
     dashpot: f64,
     friction: f64,
     normal_force: f64,
 ) -> DVec3 {
+    let tangential_velocity = dashpot_velocity;
     let mut xi = *history;
     xi -= normal * normal.dot(xi);
-    xi += tangential_velocity * dt;
+    xi += slip_velocity * dt;
     let spring = xi * -stiffness;
     let mut force = spring - tangential_velocity * dashpot;
     let limit = friction * libm::fabs(normal_force);
@@ -406,15 +440,17 @@ pub fn tangential_force_of_history(
 /// Advance the rolling spring torque `history` (N·m) and return the rolling-resistance torque
 /// on A, N·m (Ai et al. 2011, model C).
 ///
-/// `relative_angular_velocity` is `ω_A − ω_B` (rad/s). Its component along the normal (twist)
-/// is ignored. The spring torque `M_k ← M_k − k_r ω_r dt` saturates at `μ_r R_r |F_n|`; the
-/// dashpot `−C_r ω_r` acts only while the spring is below the limit.
+/// `relative_angular_velocity` is the mid-step `ω_A − ω_B` (rad/s), which advances the
+/// spring; `dashpot_angular_velocity` the end-of-step one. Components along the normal
+/// (twist) are ignored. The spring torque `M_k ← M_k − k_r ω_r dt` saturates at
+/// `μ_r R_r |F_n|`; the dashpot `−C_r ω_r` acts only while the spring is below the limit.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn rolling_torque(
     history: &mut DVec3,
     normal: DVec3,
     relative_angular_velocity: DVec3,
+    dashpot_angular_velocity: DVec3,
     dt: f64,
     constants: &PairConstants,
     rolling_friction: f64,
@@ -424,6 +460,7 @@ pub fn rolling_torque(
     let mut m = *history;
     m -= normal * normal.dot(m);
     m -= w * (constants.rolling_stiffness * dt);
+    let w = dashpot_angular_velocity - normal * normal.dot(dashpot_angular_velocity);
     let limit = rolling_friction * constants.rolling_radius * libm::fabs(normal_force);
     let m2 = m.length_squared();
     if m2 > limit * limit {
@@ -483,16 +520,46 @@ mod tests {
         let mut xi = DVec3::ZERO;
         let n = DVec3::Z;
         // Large tangential slip: force saturates at mu*Fn and history follows.
-        let f = tangential_force(&mut xi, n, DVec3::X * 10.0, 1e-3, 100.0, 0.0, 0.5, 2.0);
+        let f = tangential_force(
+            &mut xi,
+            n,
+            DVec3::X * 10.0,
+            DVec3::ZERO,
+            1e-3,
+            100.0,
+            0.0,
+            0.5,
+            2.0,
+        );
         assert!((f.length() - 1.0).abs() < 1e-12);
         assert!((xi.x - 0.01).abs() < 1e-12);
         // Small slip: pure spring.
         let mut xi = DVec3::ZERO;
-        let f = tangential_force(&mut xi, n, DVec3::X * 1e-3, 1e-3, 100.0, 0.0, 0.5, 2.0);
+        let f = tangential_force(
+            &mut xi,
+            n,
+            DVec3::X * 1e-3,
+            DVec3::ZERO,
+            1e-3,
+            100.0,
+            0.0,
+            0.5,
+            2.0,
+        );
         assert!((f.x + 1e-4).abs() < 1e-15);
         // History rotates out of the normal direction.
         let mut xi = DVec3::new(1e-3, 0.0, 1e-3);
-        tangential_force(&mut xi, n, DVec3::ZERO, 1e-3, 100.0, 0.0, 0.5, 2.0);
+        tangential_force(
+            &mut xi,
+            n,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            1e-3,
+            100.0,
+            0.0,
+            0.5,
+            2.0,
+        );
         assert_eq!(xi.z, 0.0);
     }
 
@@ -510,7 +577,16 @@ mod tests {
             1e-10,
         );
         let mut m = DVec3::ZERO;
-        let t = rolling_torque(&mut m, DVec3::Z, DVec3::X * 1e3, 1.0, &c, 0.005, 1.0);
+        let t = rolling_torque(
+            &mut m,
+            DVec3::Z,
+            DVec3::X * 1e3,
+            DVec3::ZERO,
+            1.0,
+            &c,
+            0.005,
+            1.0,
+        );
         let limit = 0.005 * 1e-3 * 1.0;
         assert!((t.length() - limit).abs() < 1e-15);
         assert!(t.x < 0.0);

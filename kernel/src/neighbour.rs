@@ -27,6 +27,8 @@ pub struct SpherePair {
     pub effective_mass: f64,
     /// Tangential spring history ξ, m.
     pub tangential: DVec3,
+    /// 1 while the pair is in contact (set after its first step in contact), else 0.
+    pub touching: u32,
 }
 
 /// Rolling-resistance state of a contact (kept apart from [`SpherePair`] so that a scene
@@ -73,6 +75,8 @@ pub struct WallContact {
     pub effective_mass: f64,
     /// Tangential spring history ξ, m.
     pub tangential: DVec3,
+    /// 1 while the particle touches the wall (after its first step in contact), else 0.
+    pub touching: u32,
     /// Rolling resistance state.
     pub rolling: RollingState,
 }
@@ -325,6 +329,7 @@ pub(crate) fn build(
                 damping: c.damping,
                 effective_mass: c.effective_mass,
                 tangential: DVec3::ZERO,
+                touching: 0,
             };
             let mut rolling = RollingState {
                 torque: DVec3::ZERO,
@@ -342,6 +347,7 @@ pub(crate) fn build(
                 && old_pairs[old_cursor].j == j
             {
                 entry.tangential = old_pairs[old_cursor].tangential;
+                entry.touching = old_pairs[old_cursor].touching;
                 rolling.torque = old_rolling[old_cursor].torque;
             }
             new_pairs[count] = entry;
@@ -384,6 +390,7 @@ pub(crate) fn build(
                 damping: c.damping,
                 effective_mass: c.effective_mass,
                 tangential: DVec3::ZERO,
+                touching: 0,
                 rolling: RollingState {
                     torque: DVec3::ZERO,
                     stiffness: c.rolling_stiffness,
@@ -402,6 +409,7 @@ pub(crate) fn build(
                 && old_walls[old_cursor].wall == w as u32
             {
                 entry.tangential = old_walls[old_cursor].tangential;
+                entry.touching = old_walls[old_cursor].touching;
                 entry.rolling.torque = old_walls[old_cursor].rolling.torque;
             }
             new_walls[walls] = entry;

@@ -8,19 +8,42 @@ use glam::DVec3;
 /// cell's shape table.
 pub const SPHERE: u32 = 0;
 
-/// Kinematic state of a particle.
+/// Kinematic state of a particle: exactly two cache lines.
+///
+/// Between steps `velocity == half_velocity` (and likewise for rotation). During a step's
+/// force computation `velocity` holds the velocity *predicted* for the end of the step
+/// (`v(t) + a(t) dt`), which the dashpots use, while the spring histories advance with the
+/// mid-step velocity `half_velocity` — this keeps both second-order accurate.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C)]
+#[repr(C, align(64))]
 pub struct Body {
     /// Centre of mass, m. Between neighbour-list builds `x` may leave `[0, L_x)` by up to
     /// half the skin; read positions through the cell's accessors, which wrap them.
     pub position: DVec3,
+    /// Sphere radius, or bounding radius of a polyhedron about its centre of mass, m.
+    pub radius: f64,
     /// Velocity, m/s.
     pub velocity: DVec3,
     /// Angular velocity in the world frame, rad/s.
     pub angular_velocity: DVec3,
-    /// Sphere radius, or bounding radius of a polyhedron about its centre of mass, m.
-    pub radius: f64,
+    /// Mid-step velocity of the current (or last) step, m/s.
+    pub half_velocity: DVec3,
+    /// Mid-step angular velocity of the current (or last) step, rad/s.
+    pub half_angular_velocity: DVec3,
+}
+
+impl Body {
+    /// A body at rest in the sense of the integrator: both velocity sets equal.
+    pub fn new(position: DVec3, radius: f64, velocity: DVec3, angular_velocity: DVec3) -> Self {
+        Body {
+            position,
+            radius,
+            velocity,
+            angular_velocity,
+            half_velocity: velocity,
+            half_angular_velocity: angular_velocity,
+        }
+    }
 }
 
 /// Mass properties of a particle.

@@ -57,8 +57,11 @@ pub enum WallControl {
 pub struct Wall {
     /// Current plane; its normal points into the particles.
     pub plane: Plane,
-    /// Velocity of the wall, m/s (its normal part is integrated into `plane.offset`).
+    /// Velocity of the wall, m/s (its normal part is integrated into `plane.offset`). During
+    /// a step's force computation, the velocity predicted for the end of the step.
     pub velocity: DVec3,
+    /// Mid-step velocity of the current (or last) step, m/s.
+    pub half_velocity: DVec3,
     /// Normal control.
     pub control: WallControl,
     /// Whether the wall exists (a disabled wall has no contacts).
@@ -75,6 +78,7 @@ impl Wall {
         Wall {
             plane,
             velocity: DVec3::ZERO,
+            half_velocity: DVec3::ZERO,
             control: WallControl::Kinematic,
             enabled: true,
             force: DVec3::ZERO,
