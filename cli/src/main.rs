@@ -1,2 +1,51 @@
-//! `shearcell`: run the paper's shear-cell scenarios and continuum fits.
-fn main() {}
+//! `shearcell`: run the paper's shear-cell scenarios and the peer benchmark scene.
+
+mod cputime;
+mod peer;
+mod run;
+mod series;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "shearcell",
+    version,
+    about = "Granular simple shear: DEM of spheres and rounded polyhedra (Langston, Ai & Yu 2013)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run one of the paper's shear-cell scenarios: series.csv, figure.svg and VTK files.
+    Run(run::RunArgs),
+    /// Run the shear5000 benchmark scene of ../shared/peers/SCENE.md and report throughput.
+    PeerScene(peer::PeerArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version are not errors.
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = match cli.command {
+        Command::Run(args) => run::run(&args),
+        Command::PeerScene(args) => peer::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("shearcell: error: {message}");
+            ExitCode::from(1)
+        }
+    }
+}

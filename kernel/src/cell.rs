@@ -397,6 +397,80 @@ impl<S: Storage> ShearCell<S> {
         Ok(i)
     }
 
+    /// Renumber the particles in spatial order (bins of the neighbour cut-off, `z` slowest,
+    /// then `y`, then `x`) so that neighbours sit close in memory: the contact loop then
+    /// hits the cache far more often. Allowed only before the first step (particle indices
+    /// change; nothing else does). Sorting is in place and allocation-free.
+    pub fn reorder_for_locality(&mut self) -> Result<()> {
+        if self.steps != 0 {
+            return Err(Error::InvalidState(
+                "particles can only be reordered before the first step",
+            ));
+        }
+        let n = self.n;
+        if n < 2 {
+            return Ok(());
+        }
+        let bin = (2.0 * self.max_radius + self.skin).max(f64::MIN_POSITIVE);
+        let (mut y0, mut z0) = (f64::MAX, f64::MAX);
+        for b in &self.buf.bodies[..n] {
+            y0 = y0.min(b.position.y);
+            z0 = z0.min(b.position.z);
+        }
+        let lx = self.lx;
+        let key = |b: &Body| -> u64 {
+            let ix = (neighbour::wrap_x(b.position.x, lx) / bin) as u64;
+            let iy = ((b.position.y - y0) / bin) as u64;
+            let iz = ((b.position.z - z0) / bin) as u64;
+            (iz.min(0x1F_FFFF) << 42) | (iy.min(0x1F_FFFF) << 21) | ix.min(0x1F_FFFF)
+        };
+        // Heapsort over the parallel per-particle arrays.
+        let buf = &mut self.buf;
+        let swap = |buf: &mut Buffers<S>, a: usize, b: usize| {
+            buf.bodies.swap(a, b);
+            buf.props.swap(a, b);
+            buf.orientations.swap(a, b);
+            buf.wrenches.swap(a, b);
+            buf.reference_positions.swap(a, b);
+        };
+        let sift_down = |buf: &mut Buffers<S>, mut root: usize, end: usize| loop {
+            let mut child = 2 * root + 1;
+            if child >= end {
+                break;
+            }
+            if child + 1 < end && key(&buf.bodies[child]) < key(&buf.bodies[child + 1]) {
+                child += 1;
+            }
+            if key(&buf.bodies[root]) < key(&buf.bodies[child]) {
+                swap(buf, root, child);
+                root = child;
+            } else {
+                break;
+            }
+        };
+        for start in (0..n / 2).rev() {
+            sift_down(buf, start, n);
+        }
+        for end in (1..n).rev() {
+            swap(buf, 0, end);
+            sift_down(buf, 0, end);
+        }
+        self.lists_valid = false;
+        self.n_sphere_pairs = 0;
+        self.n_wall_contacts = 0;
+        Ok(())
+    }
+
+    /// Remove every particle (time, walls and law are kept).
+    pub fn clear(&mut self) {
+        self.n = 0;
+        self.n_sphere_pairs = 0;
+        self.n_wall_contacts = 0;
+        self.max_radius = 0.0;
+        self.min_mass = f64::INFINITY;
+        self.lists_valid = false;
+    }
+
     fn check_inside(&self, p: DVec3) -> Result<()> {
         for w in &self.walls {
             if w.enabled && w.plane.signed_distance(p) < 0.0 {

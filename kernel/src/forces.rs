@@ -83,26 +83,25 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
     let reach = bi.radius + bj.radius;
     let dist2 = d.length_squared();
     if dist2 >= reach * reach || dist2 == 0.0 {
-        if COMMIT {
+        // Histories are non-zero only while touching: erase them once, on release.
+        if COMMIT && pair.touching != 0 {
+            pair.touching = 0;
             if FRICTION {
                 pair.tangential = DVec3::ZERO;
             }
             if ROLLING {
                 rolling.torque = DVec3::ZERO;
             }
-            if pair.touching != 0 {
-                pair.touching = 0;
-                let dv_half = bi.half_velocity - bj.half_velocity;
-                return release_tail(
-                    d,
-                    dist2,
-                    reach,
-                    bi.velocity - bj.velocity,
-                    dv_half,
-                    pair.damping,
-                    p,
-                );
-            }
+            let dv_half = bi.half_velocity - bj.half_velocity;
+            return release_tail(
+                d,
+                dist2,
+                reach,
+                bi.velocity - bj.velocity,
+                dv_half,
+                pair.damping,
+                p,
+            );
         }
         return None;
     }
@@ -126,9 +125,14 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
     if FRICTION {
         // Contact-point velocity of i relative to j (arms -r_i n and +r_j n).
         let (ri, rj) = (bi.radius, bj.radius);
-        let vrel = dv - (bi.angular_velocity * ri + bj.angular_velocity * rj).cross(n);
-        let vt = vrel - n * vrel.dot(n);
         let dashpot = pair.effective_mass * p.gamma_t;
+        // The end-of-step tangential velocity matters only to a tangential dashpot.
+        let vt = if dashpot > 0.0 {
+            let vrel = dv - (bi.angular_velocity * ri + bj.angular_velocity * rj).cross(n);
+            vrel - n * vrel.dot(n)
+        } else {
+            DVec3::ZERO
+        };
         let ft = if COMMIT {
             let slip = (bi.half_velocity - bj.half_velocity)
                 - (bi.half_angular_velocity * ri + bj.half_angular_velocity * rj).cross(n);
@@ -230,9 +234,9 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
             stats.contacts += usize::from(c.overlap > 0.0);
-            let ratio = c.overlap / bi.radius.min(bj.radius);
-            if ratio > stats.max_overlap_ratio {
-                stats.max_overlap_ratio = ratio;
+            let r_min = bi.radius.min(bj.radius);
+            if c.overlap > stats.max_overlap_ratio * r_min {
+                stats.max_overlap_ratio = c.overlap / r_min;
             }
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
@@ -269,15 +273,15 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
     let n = wall.plane.normal;
     let s = wall.plane.signed_distance(b.position);
     if s >= b.radius {
-        if COMMIT {
+        if COMMIT && contact.touching != 0 {
+            contact.touching = 0;
             if FRICTION {
                 contact.tangential = DVec3::ZERO;
             }
             if ROLLING {
                 contact.rolling.torque = DVec3::ZERO;
             }
-            if contact.touching != 0 {
-                contact.touching = 0;
+            {
                 let vn = (b.velocity - wall.velocity).dot(n);
                 let vn_half = (b.half_velocity - wall.half_velocity).dot(n);
                 let scale = law::release_dashpot_scale(s - b.radius, vn_half, p.dt);
@@ -309,9 +313,13 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
     let mut force = n * fn_mag;
     let mut torque = DVec3::ZERO;
     if FRICTION {
-        let vrel = dv - (b.angular_velocity * b.radius).cross(n);
-        let vt = vrel - n * vrel.dot(n);
         let dashpot = contact.effective_mass * p.gamma_t;
+        let vt = if dashpot > 0.0 {
+            let vrel = dv - (b.angular_velocity * b.radius).cross(n);
+            vrel - n * vrel.dot(n)
+        } else {
+            DVec3::ZERO
+        };
         let ft = if COMMIT {
             let slip = (b.half_velocity - wall.half_velocity)
                 - (b.half_angular_velocity * b.radius).cross(n);

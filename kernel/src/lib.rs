@@ -29,6 +29,8 @@ pub mod math;
 pub mod measure;
 pub mod neighbour;
 pub mod particle;
+pub mod protocol;
+pub mod scenario;
 pub mod shape;
 pub mod storage;
 pub mod wall;
@@ -39,6 +41,8 @@ pub use glam::{DMat3, DQuat, DVec3};
 pub use law::{ContactLaw, NormalDamping};
 pub use measure::{Measurement, Region};
 pub use particle::SphereDef;
+pub use protocol::{ProtocolRun, ShearProtocol, Stage};
+pub use scenario::{SampleDef, Scenario};
 #[cfg(feature = "alloc")]
 pub use storage::Heap;
 pub use storage::{Borrowed, Capacity, Storage};

@@ -1,0 +1,1 @@
+//! The columns of `series.csv`: one row per output interval.

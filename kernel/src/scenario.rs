@@ -1,0 +1,312 @@
+//! The paper's samples (Section 2.2, Table 1): particles of the paper's volume, created
+//! non-contacting at random (seeded) positions in a column above the bottom wall.
+
+use crate::cell::{CellDef, ShearCell};
+use crate::error::{Error, Result, non_negative, positive};
+use crate::law::ContactLaw;
+use crate::math::Rng;
+use crate::particle::SphereDef;
+use crate::protocol::ShearProtocol;
+use crate::shape;
+use crate::storage::Storage;
+use glam::DVec3;
+
+/// Volume of the paper's particles, m³: a sharp regular tetrahedron of circumradius 0.5 cm
+/// rounded by 0.05 cm inside its faces (core circumradius 0.35 cm), by the Steiner formula
+/// `V_core + A r + M r² + 4/3 π r³` (see `docs/modelling-choices.md`).
+pub fn paper_particle_volume() -> f64 {
+    let rc = 0.35e-2;
+    let r = 0.05e-2;
+    let a = rc * libm::sqrt(8.0 / 3.0);
+    let v_core = a * a * a / (6.0 * core::f64::consts::SQRT_2);
+    let area = libm::sqrt(3.0) * a * a;
+    let exterior = core::f64::consts::PI - libm::acos(1.0 / 3.0);
+    let mean_width_term = 0.5 * 6.0 * a * exterior;
+    v_core + area * r + mean_width_term * r * r + shape::sphere::volume(r)
+}
+
+/// Diameter of the sphere of the paper's particle volume (4.83 mm), m.
+pub fn paper_sphere_diameter() -> f64 {
+    2.0 * shape::sphere::radius_of_volume(paper_particle_volume())
+}
+
+/// The paper's four samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Scenario {
+    /// All spheres, dense preparation.
+    SpheresDense = 0,
+    /// All spheres, loose preparation.
+    SpheresLoose = 1,
+    /// Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
+    MixDense = 2,
+    /// The mixture, loose preparation.
+    MixLoose = 3,
+}
+
+impl Scenario {
+    /// Whether the sample is the polyhedra mixture.
+    pub fn is_mix(self) -> bool {
+        matches!(self, Scenario::MixDense | Scenario::MixLoose)
+    }
+    /// Whether the preparation is dense.
+    pub fn is_dense(self) -> bool {
+        matches!(self, Scenario::SpheresDense | Scenario::MixDense)
+    }
+    /// Name used on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::SpheresDense => "spheres-dense",
+            Scenario::SpheresLoose => "spheres-loose",
+            Scenario::MixDense => "mix-dense",
+            Scenario::MixLoose => "mix-loose",
+        }
+    }
+    /// Parse a command-line name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        [
+            Scenario::SpheresDense,
+            Scenario::SpheresLoose,
+            Scenario::MixDense,
+            Scenario::MixLoose,
+        ]
+        .into_iter()
+        .find(|s| s.name() == name)
+    }
+}
+
+/// Definition of a sample. Start from [`SampleDef::paper`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct SampleDef {
+    /// Which of the paper's samples.
+    pub scenario: Scenario,
+    /// Number of particles.
+    pub particles: usize,
+    /// Cell side `L_x = L_y`, m (8 cm for spheres, 8.5 cm for the mixture in the paper).
+    pub cell_length: f64,
+    /// Seed of the random placement and size spread.
+    pub seed: u64,
+    /// Half-width of the uniform diameter spread of the all-spheres sample, as a fraction
+    /// of the mean diameter (0.05: diameters within ±5 %); radii are then rescaled so that
+    /// the total volume equals `particles ×` the paper's particle volume.
+    pub size_spread: f64,
+    /// Solid fraction of the column the particles are created in.
+    pub initial_solid_fraction: f64,
+    /// Particle solid density, kg/m³.
+    pub density: f64,
+    /// Neighbour-list skin as a fraction of the volume-equivalent diameter.
+    pub skin_fraction: f64,
+    /// Time step as a fraction of the shortest contact duration.
+    pub time_step_fraction: f64,
+    /// Contact law with friction on.
+    pub law: ContactLaw,
+}
+
+impl SampleDef {
+    /// The paper's sample for `scenario`, with this project's defaults for what it leaves
+    /// open.
+    pub fn paper(scenario: Scenario) -> Self {
+        SampleDef {
+            scenario,
+            particles: 5000,
+            cell_length: if scenario.is_mix() { 0.085 } else { 0.08 },
+            seed: 1,
+            size_spread: 0.05,
+            initial_solid_fraction: 0.3,
+            density: 2600.0,
+            skin_fraction: 0.125,
+            time_step_fraction: crate::cell::DEFAULT_FRACTION_OF_CONTACT_TIME,
+            law: ContactLaw::PAPER,
+        }
+    }
+
+    /// Check every field.
+    pub fn validate(&self) -> Result<()> {
+        if self.particles == 0 {
+            return Err(Error::OutOfRange("particles (must be at least 1)"));
+        }
+        positive(self.cell_length, "cell_length")?;
+        non_negative(self.size_spread, "size_spread")?;
+        if self.size_spread >= 0.5 {
+            return Err(Error::OutOfRange("size_spread (must be below 0.5)"));
+        }
+        positive(self.initial_solid_fraction, "initial_solid_fraction")?;
+        if self.initial_solid_fraction > 0.35 {
+            return Err(Error::OutOfRange("initial_solid_fraction (at most 0.35)"));
+        }
+        positive(self.density, "density")?;
+        positive(self.skin_fraction, "skin_fraction")?;
+        positive(self.time_step_fraction, "time_step_fraction")?;
+        if self.time_step_fraction > crate::cell::STABLE_FRACTION_OF_CONTACT_TIME {
+            return Err(Error::UnstableTimeStep {
+                requested: self.time_step_fraction,
+                limit: crate::cell::STABLE_FRACTION_OF_CONTACT_TIME,
+            });
+        }
+        self.law.validate()
+    }
+
+    /// The protocol of this scenario.
+    pub fn protocol(&self) -> ShearProtocol {
+        let base = if self.scenario.is_dense() {
+            ShearProtocol::dense()
+        } else {
+            ShearProtocol::loose()
+        };
+        ShearProtocol {
+            law: self.law,
+            ..base
+        }
+    }
+
+    /// Height of the creation column, m.
+    pub fn column_height(&self) -> f64 {
+        self.particles as f64 * paper_particle_volume()
+            / (self.initial_solid_fraction * self.cell_length * self.cell_length)
+    }
+
+    /// The cell this sample is created in: bottom wall at `z = 0`, top wall at the column
+    /// height (it stays there; the bottom wall rises under the load).
+    pub fn cell_def(&self) -> CellDef {
+        CellDef {
+            length_x: self.cell_length,
+            length_y: self.cell_length,
+            bottom_z: 0.0,
+            top_z: self.column_height(),
+            law: self.law,
+            skin: self.skin_fraction * paper_sphere_diameter(),
+            time_step: 0.0,
+            ..CellDef::default()
+        }
+    }
+
+    /// Fill `cell` (created from [`SampleDef::cell_def`], empty) with the sample and set the
+    /// time step. Fails with the cell unchanged when it is not empty or too small.
+    pub fn populate<S: Storage>(&self, cell: &mut ShearCell<S>) -> Result<()> {
+        self.validate()?;
+        if !cell.is_empty() {
+            return Err(Error::InvalidState("populate needs an empty cell"));
+        }
+        if cell.capacity().particles < self.particles {
+            return Err(Error::CapacityExceeded("particles (for this sample)"));
+        }
+        if self.scenario.is_mix() {
+            return Err(Error::InvalidState(
+                "the polyhedra mixture is not available yet",
+            ));
+        }
+        let mut rng = Rng::new(self.seed);
+        let d0 = paper_sphere_diameter();
+        let target_volume = self.particles as f64 * paper_particle_volume();
+        // Radii: uniform diameters within the spread (each from its own seeded stream, so a
+        // radius does not depend on placement attempts), rescaled to the target volume.
+        let radius_of = |k: u64| -> f64 {
+            let mut r = Rng::new(self.seed ^ k.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+            0.5 * d0 * (1.0 + self.size_spread * r.range(-1.0, 1.0))
+        };
+        let mut volume = 0.0;
+        for k in 0..self.particles as u64 {
+            volume += shape::sphere::volume(radius_of(k));
+        }
+        let scale = libm::cbrt(target_volume / volume);
+        let r_max = 0.5 * d0 * (1.0 + self.size_spread) * scale;
+        place_spheres(cell, self, &mut rng, |k| radius_of(k as u64) * scale, r_max)?;
+        cell.reorder_for_locality()?;
+        let dt = self.time_step_fraction * cell.contact_time();
+        cell.set_time_step(dt)
+    }
+}
+
+/// Random sequential addition of `def.particles` spheres without contact, using the cell's
+/// bins as scratch. On failure the cell is emptied again.
+fn place_spheres<S: Storage>(
+    cell: &mut ShearCell<S>,
+    def: &SampleDef,
+    rng: &mut Rng,
+    radius: impl Fn(usize) -> f64,
+    r_max: f64,
+) -> Result<()> {
+    let l = def.cell_length;
+    let z0 = cell.bottom_z();
+    let z1 = cell.top_z();
+    let bin = 2.0 * r_max;
+    let nx = (libm::floor(l / bin) as usize).max(1);
+    let nz = (libm::floor((z1 - z0) / bin) as usize).max(1);
+    let bins = nx * nx * nz;
+    if bins > cell.buf.bin_head.len() {
+        return Err(Error::CapacityExceeded("bins (for sample creation)"));
+    }
+    let head = &mut cell.buf.bin_head[..bins];
+    head.fill(u32::MAX);
+    let index = |p: DVec3| -> (usize, usize, usize) {
+        let ix = ((p.x / l * nx as f64) as usize).min(nx - 1);
+        let iy = ((p.y / l * nx as f64) as usize).min(nx - 1);
+        let iz = (((p.z - z0) / (z1 - z0) * nz as f64) as usize).min(nz - 1);
+        (ix, iy, iz)
+    };
+    const ATTEMPTS: usize = 20_000;
+    for k in 0..def.particles {
+        let r = radius(k);
+        let mut placed = None;
+        'attempt: for _ in 0..ATTEMPTS {
+            let p = DVec3::new(
+                rng.range(0.0, l),
+                rng.range(r, l - r),
+                rng.range(z0 + r, z1 - r),
+            );
+            let (ix, iy, iz) = index(p);
+            for dz in -1isize..=1 {
+                let z = iz as isize + dz;
+                if z < 0 || z >= nz as isize {
+                    continue;
+                }
+                for dy in -1isize..=1 {
+                    let y = iy as isize + dy;
+                    if y < 0 || y >= nx as isize {
+                        continue;
+                    }
+                    for dx in -1isize..=1 {
+                        let x = (ix as isize + dx).rem_euclid(nx as isize) as usize;
+                        let mut j = cell.buf.bin_head[(z as usize * nx + y as usize) * nx + x];
+                        while j != u32::MAX {
+                            let b = &cell.buf.bodies[j as usize];
+                            let mut d = p - b.position;
+                            d.x -= l * libm::round(d.x / l);
+                            let reach = r + b.radius;
+                            if d.length_squared() < reach * reach {
+                                continue 'attempt;
+                            }
+                            j = cell.buf.bin_next[j as usize];
+                        }
+                    }
+                }
+            }
+            placed = Some(p);
+            break;
+        }
+        let Some(p) = placed else {
+            cell.clear();
+            return Err(Error::InvalidState(
+                "could not place a particle without contact: lower the initial solid fraction",
+            ));
+        };
+        let i = match cell.add_sphere(&SphereDef {
+            position: p,
+            radius: r,
+            density: def.density,
+            ..SphereDef::default()
+        }) {
+            Ok(i) => i,
+            Err(e) => {
+                cell.clear();
+                return Err(e);
+            }
+        };
+        let (ix, iy, iz) = index(p);
+        let b = (iz * nx + iy) * nx + ix;
+        cell.buf.bin_next[i] = cell.buf.bin_head[b];
+        cell.buf.bin_head[b] = i as u32;
+    }
+    Ok(())
+}
