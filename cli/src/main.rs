@@ -1,6 +1,7 @@
 //! `shearcell`: run the paper's shear-cell scenarios and the peer benchmark scene.
 
 mod cputime;
+mod output;
 mod peer;
 mod run;
 mod series;

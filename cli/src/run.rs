@@ -1,11 +1,228 @@
-//! `shearcell run`: the paper's shear-cell scenarios.
+//! `shearcell run`: one of the paper's four shear-cell scenarios, from sample creation to the
+//! end of shear, writing `series.csv`, `summary.txt`, `figure.svg` and VTK snapshots.
+
+use crate::series::{self, SeriesWriter};
 use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use shearcell_kernel::{
+    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, Stage, WallId,
+};
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
 
 /// Options of `shearcell run`.
-#[derive(Args, Debug)]
-pub struct RunArgs {}
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// spheres-dense, spheres-loose, mix-dense or mix-loose.
+    #[arg(long, default_value = "spheres-dense")]
+    pub scenario: String,
+    /// Number of particles.
+    #[arg(long, default_value_t = 5000)]
+    pub particles: i64,
+    /// End time, s (shear runs from 3.0 s).
+    #[arg(long, default_value_t = 6.0)]
+    pub t_end: f64,
+    /// Seed of the random sample.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output directory (default: runs/<scenario>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Simulated time between rows of series.csv, s.
+    #[arg(long, default_value_t = 0.01)]
+    pub output_interval: f64,
+    /// Times at which VTK snapshots are written, s (comma separated).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 2.5, 3.0, 6.0])]
+    pub vtk_times: Vec<f64>,
+    /// Cell side, m (default 0.08 for spheres, 0.085 for the mixture).
+    #[arg(long)]
+    pub cell_length: Option<f64>,
+    /// Half-width of the uniform diameter spread of the spheres sample (fraction).
+    #[arg(long, default_value_t = 0.05)]
+    pub size_spread: f64,
+    /// Time step as a fraction of the shortest contact duration.
+    #[arg(long, default_value_t = shearcell_kernel::cell::DEFAULT_FRACTION_OF_CONTACT_TIME)]
+    pub dt_fraction: f64,
+    /// Neighbour skin as a fraction of the particle diameter.
+    #[arg(long, default_value_t = 0.125)]
+    pub skin_fraction: f64,
+    /// Normal contact stiffness, N/m.
+    #[arg(long)]
+    pub stiffness: Option<f64>,
+    /// Do not draw a progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
 
-/// Run a scenario.
-pub fn run(_args: &RunArgs) -> Result<(), String> {
-    Err("not yet".into())
+/// The sample definition the options describe.
+pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
+    let scenario = Scenario::from_name(&args.scenario).ok_or_else(|| {
+        format!(
+            "unknown scenario '{}' (expected spheres-dense, spheres-loose, mix-dense or mix-loose)",
+            args.scenario
+        )
+    })?;
+    if args.particles <= 0 {
+        return Err(format!(
+            "--particles {} must be a positive count",
+            args.particles
+        ));
+    }
+    let mut def = SampleDef::paper(scenario);
+    def.particles = args.particles as usize;
+    def.seed = args.seed;
+    def.size_spread = args.size_spread;
+    def.time_step_fraction = args.dt_fraction;
+    def.skin_fraction = args.skin_fraction;
+    if let Some(l) = args.cell_length {
+        def.cell_length = l;
+    } else if def.particles != 5000 {
+        // Keep the paper's solid fraction: scale the cell with the cube root of the count.
+        def.cell_length *= (def.particles as f64 / 5000.0).cbrt();
+    }
+    if let Some(k) = args.stiffness {
+        def.law.normal_stiffness = k;
+    }
+    def.validate().map_err(|e| format!("invalid sample: {e}"))?;
+    Ok(def)
+}
+
+fn check_args(args: &RunArgs) -> Result<(), String> {
+    if !(args.t_end.is_finite() && args.t_end > 0.0) {
+        return Err(format!("--t-end {} must be a positive time", args.t_end));
+    }
+    if !(args.output_interval.is_finite() && args.output_interval > 0.0) {
+        return Err(format!(
+            "--output-interval {} must be a positive time",
+            args.output_interval
+        ));
+    }
+    if let Some(t) = args.vtk_times.iter().find(|t| !t.is_finite() || **t < 0.0) {
+        return Err(format!("--vtk-times: {t} is not a valid time"));
+    }
+    Ok(())
+}
+
+/// A cell of the right capacity, populated with the sample.
+pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
+    let capacity = if def.scenario.is_mix() {
+        Capacity::mixed(def.particles)
+    } else {
+        Capacity::spheres(def.particles)
+    };
+    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity))
+        .map_err(|e| format!("cannot create the cell: {e}"))?;
+    def.populate(&mut cell)
+        .map_err(|e| format!("cannot create the sample: {e}"))?;
+    Ok(cell)
+}
+
+/// Run the scenario.
+pub fn run(args: &RunArgs) -> Result<(), String> {
+    check_args(args)?;
+    let def = sample_def(args)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&args.scenario));
+    std::fs::create_dir_all(&out)
+        .map_err(|e| format!("cannot create output directory {}: {e}", out.display()))?;
+    let started = Instant::now();
+    let mut cell = build_cell(&def)?;
+    let mut protocol = ProtocolRun::start(def.protocol(), &mut cell).map_err(|e| e.to_string())?;
+    let dt = cell.time_step();
+    let steps_per_row = ((args.output_interval / dt).round() as usize).max(1);
+    let total_steps = (args.t_end / dt).ceil() as u64;
+    let mut series = SeriesWriter::create(&out.join("series.csv"))?;
+    let mut vtk_pending: Vec<f64> = args
+        .vtk_times
+        .iter()
+        .copied()
+        .filter(|t| *t <= args.t_end)
+        .collect();
+    vtk_pending.sort_by(f64::total_cmp);
+    let mut snapshots = crate::output::Snapshots::new(&out);
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(total_steps)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} ETA {eta}")
+            .map_err(|e| e.to_string())?,
+    );
+    let shear_start = def.protocol().shear_start_time;
+    let mut x_at_shear_start = None;
+    while cell.steps() < total_steps {
+        if vtk_pending
+            .first()
+            .is_some_and(|t| cell.time() >= *t - 0.5 * dt)
+        {
+            snapshots.write(&cell)?;
+            vtk_pending.remove(0);
+        }
+        let n = steps_per_row.min((total_steps - cell.steps()) as usize);
+        for _ in 0..n {
+            protocol.step(&mut cell).map_err(|e| {
+                format!("step {} (t = {:.6} s): {e}", cell.steps() + 1, cell.time())
+            })?;
+        }
+        let region = cell.central_region(0.8).map_err(|e| e.to_string())?;
+        let m = cell.measure(&region).map_err(|e| e.to_string())?;
+        let relative_x =
+            cell.wall(WallId::Bottom).displacement.x - cell.wall(WallId::Top).displacement.x;
+        let shearing = protocol.stage() == Stage::Shear || cell.time() >= shear_start - 0.5 * dt;
+        if shearing && x_at_shear_start.is_none() {
+            x_at_shear_start = Some(relative_x);
+            protocol.record_k0(m.ratio_xx_zz);
+        }
+        let strain = x_at_shear_start.map_or(0.0, |x0| (relative_x - x0) / cell.gap());
+        series.write(&series::row(
+            &m,
+            protocol.stage() as u32,
+            strain,
+            protocol.k0(),
+        ))?;
+        bar.set_position(cell.steps());
+        bar.set_message(format!(
+            "t={:.3}/{:.2} s  {:?}  σzz={:.2} kPa  η={:.3}",
+            cell.time(),
+            args.t_end,
+            protocol.stage(),
+            m.stress_entry(2, 2) * 1e-3,
+            m.solid_fraction_region
+        ));
+    }
+    if !vtk_pending.is_empty() {
+        snapshots.write(&cell)?;
+    }
+    series.flush()?;
+    bar.finish_and_clear();
+    snapshots.finish()?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let summary = format!(
+        "scenario={}\nparticles={}\nseed={}\ncell_length_m={}\ntime_step_s={:e}\nsteps={}\n\
+         neighbour_builds={}\nk0={}\nwall_seconds={:.1}\nparticle_steps_per_s={:.4e}\n",
+        def.scenario.name(),
+        def.particles,
+        def.seed,
+        def.cell_length,
+        dt,
+        cell.steps(),
+        cell.neighbour_builds(),
+        protocol
+            .k0()
+            .map_or("undefined".to_string(), |k| format!("{k:.4}")),
+        elapsed,
+        cell.len() as f64 * cell.steps() as f64 / elapsed
+    );
+    std::fs::File::create(out.join("summary.txt"))
+        .and_then(|mut f| f.write_all(summary.as_bytes()))
+        .map_err(|e| format!("cannot write summary: {e}"))?;
+    crate::output::write_figure(&out, &def)?;
+    print!("{summary}");
+    println!("wrote {}", out.display());
+    Ok(())
 }
