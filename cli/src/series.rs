@@ -36,6 +36,8 @@ pub const COLUMNS: &[&str] = &[
     "wall_tau_top",
     "wall_tau_bottom",
     "contacts_per_particle",
+    "mean_overlap_ratio",
+    "max_overlap_ratio",
     "kinetic_energy",
     "particles_in_region",
 ];
@@ -77,6 +79,8 @@ pub fn row(m: &Measurement, stage: u32, shear_strain: f64, k0: Option<f64>) -> V
         m.wall_tau_top,
         m.wall_tau_bottom,
         m.contacts_per_particle,
+        m.mean_overlap_ratio,
+        m.max_overlap_ratio,
         m.kinetic_energy,
         m.particles_in_region as f64,
     ]

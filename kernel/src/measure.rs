@@ -75,6 +75,10 @@ pub struct Measurement {
     pub wall_tau_bottom: f64,
     /// Particle–particle contacts per particle, each contact counted on both particles.
     pub contacts_per_particle: f64,
+    /// Mean overlap of particle–particle contacts over the mean diameter of the pair.
+    pub mean_overlap_ratio: f64,
+    /// Largest overlap of a particle–particle contact over the mean diameter of the pair.
+    pub max_overlap_ratio: f64,
     /// Translational plus rotational kinetic energy, J.
     pub kinetic_energy: f64,
     /// Gap between the bottom and top walls, m.
@@ -173,6 +177,7 @@ impl<S: Storage> ShearCell<S> {
         let rolling = self.law.has_rolling();
         let mut moment = DMat3::ZERO;
         let mut pair_contacts = 0usize;
+        let (mut overlap_sum, mut overlap_max) = (0.0f64, 0.0f64);
         let (pairs, rolls) = self.sphere_pairs();
         for (pair, roll) in pairs.iter().zip(rolls) {
             let (i, j) = (pair.i as usize, pair.j as usize);
@@ -210,6 +215,9 @@ impl<S: Storage> ShearCell<S> {
             };
             let Some(c) = c else { continue };
             pair_contacts += 1;
+            let ratio = c.overlap / (bodies[i].radius + bodies[j].radius);
+            overlap_sum += ratio;
+            overlap_max = overlap_max.max(ratio);
             let (in_i, in_j) = (inside(i), inside(j));
             if !(in_i || in_j) {
                 continue;
@@ -329,6 +337,12 @@ impl<S: Storage> ShearCell<S> {
             } else {
                 0.0
             },
+            mean_overlap_ratio: if pair_contacts > 0 {
+                overlap_sum / pair_contacts as f64
+            } else {
+                0.0
+            },
+            max_overlap_ratio: overlap_max,
             kinetic_energy: self.kinetic_energy(),
             gap,
         })
