@@ -629,6 +629,14 @@ impl<R: Ranged<ValueType = f64>> Ranged for Coord<R> {
                     .filter(|v| *v >= r.start.min(r.end) && *v <= r.start.max(r.end))
                     .collect()
             }
+            _ if self.log => {
+                let r = self.inner.range();
+                log_ticks(
+                    (r.start, r.end),
+                    hint.max_num_points(),
+                    hint.weight().allow_light_points(),
+                )
+            }
             _ => self.inner.key_points(hint),
         }
     }
@@ -647,6 +655,50 @@ impl<R: Ranged<ValueType = f64>> ValueFormatter<f64> for Coord<R> {
         let r = self.inner.range();
         let ticks = self.key_points(BoldPoints(TICKS));
         format_tick(*value, (r.start, r.end), &ticks, self.log)
+    }
+}
+
+/// Ticks of a log axis over `(a, b)` (both > 0): powers of ten (every n-th one over many
+/// decades), with 2× and 5× (or 2×, 3×, 5×) them over few decades, linear-style ticks in a
+/// range too narrow for those; with `light`, every integer multiple when not too many.
+fn log_ticks((a, b): (f64, f64), max: usize, light: bool) -> Vec<f64> {
+    let (lo, hi) = (a.min(b), a.max(b));
+    if !(lo > 0.0 && hi.is_finite()) || max == 0 {
+        return Vec::new();
+    }
+    let decades = (hi / lo).log10();
+    let (k0, k1) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let with = |mults: &[f64], every: i32| -> Vec<f64> {
+        (k0..=k1)
+            .filter(|k| (k - k0) % every == 0)
+            .flat_map(|k| mults.iter().map(move |m| m * 10f64.powi(k)))
+            .filter(|v| *v >= lo * (1.0 - 1e-12) && *v <= hi * (1.0 + 1e-12))
+            .collect()
+    };
+    if light {
+        let t = with(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0], 1);
+        if t.len() <= max {
+            return t;
+        }
+        return log_ticks((lo, hi), max, false);
+    }
+    let mults: &[f64] = if decades > 2.5 {
+        &[1.0]
+    } else if decades > 1.0 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0, 2.0, 3.0, 5.0]
+    };
+    let t = with(mults, 1);
+    if t.len() < 2 {
+        RangedCoordf64::from(lo..hi).key_points(max)
+    } else if t.len() <= max {
+        t
+    } else {
+        (1..)
+            .map(|every| with(&[1.0], every))
+            .find(|t| t.len() <= max)
+            .unwrap_or_default()
     }
 }
 
@@ -2023,6 +2075,35 @@ mod tests {
     }
 
     #[test]
+    fn log_axes_get_enough_ticks() {
+        assert_eq!(
+            log_ticks((1e-3, 1e3), 7, false),
+            [1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3]
+        );
+        assert_eq!(
+            log_ticks((1e-12, 1.0), 7, false),
+            [1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-2, 1.0]
+        );
+        assert_eq!(
+            log_ticks((1.5e-3, 6e-2), 7, false),
+            [2e-3, 5e-3, 1e-2, 2e-2, 5e-2]
+        );
+        assert_eq!(
+            log_ticks((30.0, 800.0), 7, false),
+            [50.0, 100.0, 200.0, 500.0]
+        );
+        // Narrow range: linear-looking ticks rather than none.
+        let t = log_ticks((110.0, 130.0), 7, false);
+        assert!(
+            t.len() >= 2 && t.iter().all(|v| (110.0..=130.0).contains(v)),
+            "{t:?}"
+        );
+        let light = log_ticks((1.0, 100.0), 30, true);
+        assert_eq!(light.len(), 19);
+        assert_eq!(log_ticks((1e-12, 1.0), 7, true).len(), 7);
+    }
+
+    #[test]
     fn legend_goes_where_the_data_are_not() {
         let x: Vec<f64> = (0..50).map(f64::from).collect();
         let rising = |k: f64| Series::new("rising", x.clone(), x.iter().map(|v| k * v).collect());
@@ -2153,7 +2234,7 @@ mod tests {
         ));
         std::fs::remove_dir_all(&dir).unwrap();
 
-        // Optional: keep a copy for eyeballing.
+        // Optional: keep copies for eyeballing (SHEARCELL_FIGURE_DIR=/some/dir).
         if let Some(out) = std::env::var_os("SHEARCELL_FIGURE_DIR") {
             let out = std::path::PathBuf::from(out);
             std::fs::create_dir_all(&out).unwrap();
@@ -2164,6 +2245,66 @@ mod tests {
                 Some(2.8),
             )
             .write_svg(&out.join("dem.svg"))
+            .unwrap();
+            // A smoother "continuum" version of the same, overlaid on the DEM curves.
+            let smooth = |name: &str| {
+                let v = dem.column(name).unwrap();
+                (0..v.len())
+                    .map(|i| {
+                        let w = &v[i.saturating_sub(15)..(i + 16).min(v.len())];
+                        let ok: Vec<f64> = w.iter().copied().filter(|x| x.is_finite()).collect();
+                        if ok.is_empty() {
+                            f64::NAN
+                        } else {
+                            ok.iter().sum::<f64>() / ok.len() as f64
+                        }
+                    })
+                    .collect::<Vec<f64>>()
+            };
+            let cont = Table::from_columns(vec![
+                ("t", dem.column("t").unwrap().to_vec()),
+                ("sigma_xx", smooth("sigma_xx")),
+                ("sigma_zz", smooth("sigma_zz")),
+                ("sigma_xz", smooth("sigma_xz")),
+                ("angle_stress_deg", smooth("angle_stress_deg")),
+                ("angle_strain_rate_deg", smooth("angle_strain_rate_deg")),
+                ("ratio_xx_zz", smooth("ratio_xx_zz")),
+                ("ratio_xz_zz", smooth("ratio_xz_zz")),
+                ("solid_fraction", smooth("solid_fraction_region")),
+            ])
+            .unwrap();
+            continuum_figure(
+                "Synthetic continuum vs DEM (Figs. 9–10 layout)",
+                &cont,
+                Some(&dem),
+                Some(2.8),
+            )
+            .write_svg(&out.join("continuum.svg"))
+            .unwrap();
+            let points: Vec<ScatterPoint> = [
+                ("spheres", "dt", 3e-2, 40.0),
+                ("spheres", "dt/2", 8e-3, 80.0),
+                ("spheres", "dt/4", 2e-3, 160.0),
+                ("polyhedra", "dt", 5e-2, 180.0),
+                ("polyhedra", "dt/2", 1.2e-2, 370.0),
+                ("polyhedra", "dt/4", 3e-3, 740.0),
+            ]
+            .into_iter()
+            .map(|(g, l, x, y)| ScatterPoint {
+                group: g.into(),
+                label: l.into(),
+                x,
+                y,
+            })
+            .collect();
+            scatter_figure(
+                "Run time against error (synthetic)",
+                "relative error",
+                "run time (s)",
+                &points,
+                true,
+            )
+            .write_svg(&out.join("scatter.svg"))
             .unwrap();
         }
     }
