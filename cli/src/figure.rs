@@ -348,6 +348,9 @@ fn plot_err(e: impl fmt::Display) -> FigureError {
 // Preparing a panel: ranges, gaps, clipping. Everything here works in "axis space", where
 // a log axis holds log10 of the value, so that clipping follows the drawn straight lines.
 
+/// Largest magnitude drawn; larger values are gaps (keeps every span finite).
+const MAX_ABS: f64 = 1e300;
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Axis {
     log: bool,
@@ -355,7 +358,7 @@ struct Axis {
 
 impl Axis {
     fn valid(self, v: f64) -> bool {
-        v.is_finite() && (!self.log || v > 0.0)
+        v.is_finite() && v.abs() <= MAX_ABS && (!self.log || v > 0.0)
     }
     fn fwd(self, v: f64) -> f64 {
         if self.log { v.log10() } else { v }
@@ -1863,6 +1866,69 @@ mod tests {
             .push(Series::new("v", vec![1.0; 3], vec![0.0, 1.0, 2.0]));
         let prep = prepare(&panel);
         assert!(prep.x.0 < 1.0 && prep.x.1 > 1.0);
+    }
+
+    #[test]
+    fn awkward_input_renders_without_panicking() {
+        // No panels at all.
+        let svg = Figure::new("empty", 2).render_svg_string().unwrap();
+        roxmltree::Document::parse(&svg).unwrap();
+
+        let mut fig = Figure::new("", 3);
+        let mut add = |p: Panel| fig.panels.push(p);
+        // x and y of different lengths: the extra x values are ignored.
+        let mut p = Panel::new("lengths", "x", "y");
+        p.series
+            .push(Series::new("a", vec![0.0, 1.0, 2.0, 3.0], vec![1.0, 2.0]));
+        assert_eq!(prepare(&p).items[0].lines, [vec![(0.0, 1.0), (1.0, 2.0)]]);
+        add(p);
+        // Infinities and magnitudes beyond 1e300 are gaps; ranges stay finite.
+        let mut p = Panel::new("huge", "x", "y");
+        p.series.push(Series::new(
+            "b",
+            vec![0.0, 1.0, 2.0, 3.0],
+            vec![-1e299, f64::INFINITY, 1e299, 1e308],
+        ));
+        let prep = prepare(&p);
+        assert!(prep.y.0.is_finite() && prep.y.1.is_finite() && prep.y.0 < prep.y.1);
+        assert_eq!(prep.items[0].dots.len(), 2);
+        add(p);
+        // Subnormal values and a tiny span around a large value.
+        let mut p = Panel::new("tiny", "x", "y");
+        p.series
+            .push(Series::new("t", vec![0.0, 1.0], vec![1e-310, 3e-310]));
+        p.series
+            .push(Series::new("u", vec![0.0, 1.0], vec![1.0, 1.0 + 1e-15]));
+        add(p);
+        // Log axes with nothing positive: no data, default range.
+        let mut p = Panel::new("log", "x", "y");
+        p.x_log = true;
+        p.y_log = true;
+        p.series
+            .push(Series::new("c", vec![-1.0, 0.0], vec![1.0, 2.0]));
+        assert!(prepare(&p).items.is_empty());
+        add(p);
+        // Reversed and zero-width fixed ranges are repaired.
+        let mut p = Panel::new("ranges", "x", "y");
+        p.x_range = Some((5.0, 1.0));
+        p.y_range = Some((2.0, 2.0));
+        p.series
+            .push(Series::new("d", vec![1.0, 5.0], vec![2.0, 2.0]));
+        let prep = prepare(&p);
+        assert_eq!(prep.x, (1.0, 5.0));
+        assert!(prep.y.0 < 2.0 && prep.y.1 > 2.0);
+        add(p);
+        // A point label on a line series, labels shorter than the data, an empty label.
+        let mut p = Panel::new("labels", "x", "y");
+        p.series.push(
+            Series::new("", vec![0.0, 1.0, 2.0], vec![0.0, 1.0, 0.0])
+                .with_point_labels(vec!["x".into()]),
+        );
+        add(p);
+        let svg = fig.render_svg_string().unwrap();
+        roxmltree::Document::parse(&svg).unwrap();
+        assert_eq!(fig.grid(), (2, 3));
+        assert_eq!(fig.panels.len(), 6);
     }
 
     #[test]
