@@ -1,11 +1,15 @@
-//! Figures and VTK snapshots of a run (wired to the figure and VTK modules).
+//! Figures and VTK snapshots of a run.
 
+use shearcell_cli::figure::{Table, dem_figure};
+use shearcell_cli::vtk::{self, CellBounds, ParticleView, PvdWriter};
 use shearcell_kernel::{Heap, SampleDef, ShearCell};
 use std::path::{Path, PathBuf};
 
-/// VTK snapshots of a run and their ParaView collection.
+/// VTK snapshots of a run (`vtk/particles_NNNN.vtp`, `vtk/walls_NNNN.vtp`) and their
+/// ParaView collection `vtk/particles.pvd`.
 pub struct Snapshots {
     dir: PathBuf,
+    pvd: Option<PvdWriter>,
     count: usize,
 }
 
@@ -13,23 +17,86 @@ impl Snapshots {
     /// Snapshots under `dir/vtk/`.
     pub fn new(dir: &Path) -> Self {
         Snapshots {
-            dir: dir.to_path_buf(),
+            dir: dir.join("vtk"),
+            pvd: None,
             count: 0,
         }
     }
+
     /// Write a snapshot of `cell`.
-    pub fn write(&mut self, _cell: &ShearCell<Heap>) -> Result<(), String> {
-        let _ = &self.dir;
+    pub fn write(&mut self, cell: &ShearCell<Heap>) -> Result<(), String> {
+        let err = |e: std::io::Error| format!("cannot write VTK snapshot: {e}");
+        std::fs::create_dir_all(&self.dir).map_err(err)?;
+        if self.pvd.is_none() {
+            self.pvd = Some(PvdWriter::in_dir(&self.dir));
+        }
+        let n = cell.len();
+        let mut positions = Vec::with_capacity(n);
+        for i in 0..n {
+            positions.push(cell.position(i).map_err(|e| e.to_string())?.to_array());
+        }
+        let bodies = cell.bodies();
+        let velocities: Vec<[f64; 3]> = bodies.iter().map(|b| b.velocity.to_array()).collect();
+        let spins: Vec<[f64; 3]> = bodies
+            .iter()
+            .map(|b| b.angular_velocity.to_array())
+            .collect();
+        let radii: Vec<f64> = bodies.iter().map(|b| b.radius).collect();
+        let shape: Vec<u32> = cell.props().iter().map(|p| p.shape).collect();
+        let orientations: Vec<[f64; 4]> =
+            cell.orientations().iter().map(|q| q.to_array()).collect();
+        let view = ParticleView {
+            positions: &positions,
+            velocities: &velocities,
+            angular_velocities: &spins,
+            radii: &radii,
+            shape: &shape,
+            orientations: &orientations,
+        };
+        let k = self.count;
+        let t = cell.time();
+        let pvd = self.pvd.as_mut().expect("created above");
+        let spheres = self.dir.join(format!("spheres_{k:04}.vtp"));
+        vtk::write_spheres_vtp(&spheres, &view, |i| shape[i] == 0).map_err(err)?;
+        pvd.add_part(t, 0, &spheres);
+        let walls = self.dir.join(format!("walls_{k:04}.vtp"));
+        let bounds = CellBounds {
+            min: [0.0, 0.0, cell.bottom_z()],
+            max: [cell.length_x(), cell.length_y(), cell.top_z()],
+        };
+        vtk::write_walls_vtp(&walls, &bounds).map_err(err)?;
+        pvd.add_part(t, 1, &walls);
+        pvd.write().map_err(err)?;
         self.count += 1;
         Ok(())
     }
+
     /// Finish the collection file.
     pub fn finish(&mut self) -> Result<(), String> {
+        if let Some(pvd) = &self.pvd {
+            pvd.write()
+                .map_err(|e| format!("cannot write particles.pvd: {e}"))?;
+        }
         Ok(())
     }
 }
 
-/// Write `figure.svg` from `dir/series.csv`.
-pub fn write_figure(_dir: &Path, _def: &SampleDef) -> Result<(), String> {
+/// Write `figure.svg` (from 0.2 s before shear start, as the paper's Figs. 4–7) and
+/// `figure_full.svg` (the whole run) from `dir/series.csv`.
+pub fn write_figure(dir: &Path, def: &SampleDef) -> Result<(), String> {
+    let table = Table::from_csv(&dir.join("series.csv")).map_err(|e| format!("series.csv: {e}"))?;
+    let start = def.protocol().shear_start_time - 0.2;
+    let title = format!(
+        "{} — {} particles, seed {}",
+        def.scenario.name(),
+        def.particles,
+        def.seed
+    );
+    dem_figure(&title, &table, Some(start))
+        .write_svg(&dir.join("figure.svg"))
+        .map_err(|e| format!("figure.svg: {e}"))?;
+    dem_figure(&format!("{title} (whole run)"), &table, None)
+        .write_svg(&dir.join("figure_full.svg"))
+        .map_err(|e| format!("figure_full.svg: {e}"))?;
     Ok(())
 }
