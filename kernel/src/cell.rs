@@ -14,7 +14,7 @@ use crate::particle::{Body, BodyProps, SPHERE, SphereDef, Wrench};
 use crate::shape;
 use crate::storage::{Borrowed, Capacity, Storage};
 use crate::wall::{WALL_COUNT, Wall, WallControl, WallId};
-use glam::{DQuat, DVec3};
+use glam::{DMat3, DQuat, DVec3};
 
 /// Fraction of the smallest contact duration accepted as a time step: velocity Verlet is
 /// unstable beyond `2/ω ≈ 0.64 t_c` for an isolated pair; many simultaneous contacts and
@@ -283,19 +283,23 @@ pub struct ShearCell<S: Storage> {
     pub(crate) n_wall_contacts: usize,
     pub(crate) lx: f64,
     pub(crate) walls: [Wall; WALL_COUNT],
-    wall_offsets_at_build: [f64; WALL_COUNT],
+    pub(crate) wall_offsets_at_build: [f64; WALL_COUNT],
     pub(crate) law: ContactLaw,
-    skin: f64,
-    dt: f64,
-    auto_dt: bool,
-    gravity: DVec3,
-    time: f64,
-    steps: u64,
-    builds: u64,
-    lists_valid: bool,
-    max_radius: f64,
-    min_mass: f64,
-    last: StepDiagnostics,
+    pub(crate) skin: f64,
+    pub(crate) dt: f64,
+    pub(crate) auto_dt: bool,
+    pub(crate) gravity: DVec3,
+    pub(crate) time: f64,
+    pub(crate) steps: u64,
+    pub(crate) builds: u64,
+    pub(crate) lists_valid: bool,
+    pub(crate) max_radius: f64,
+    pub(crate) min_mass: f64,
+    pub(crate) last: StepDiagnostics,
+    /// Velocity gradient imposed on the walls and the periodic length, if any.
+    pub(crate) imposed_gradient: Option<DMat3>,
+    /// `L_x` at the last neighbour build.
+    pub(crate) lx_at_build: f64,
 }
 
 impl<S: Storage> ShearCell<S> {
@@ -347,6 +351,8 @@ impl<S: Storage> ShearCell<S> {
             max_radius: 0.0,
             min_mass: f64::INFINITY,
             last: StepDiagnostics::default(),
+            imposed_gradient: None,
+            lx_at_build: def.length_x,
         })
     }
 
@@ -636,6 +642,79 @@ impl<S: Storage> ShearCell<S> {
         Ok(())
     }
 
+    /// Impose a macroscopic velocity gradient `L` (1/s, `L_ij = ∂v_i/∂x_j`, tension-positive
+    /// kinematics) on the cell boundaries, as a representative volume under a continuum
+    /// host's deformation: every wall becomes kinematic with the velocity `L (x − x_c)` of its
+    /// centre `x_c` relative to the cell centre, and the periodic length changes at the rate
+    /// `L_xx`. Walls are updated every step as the cell deforms, until
+    /// [`ShearCell::release_velocity_gradient`]. The column `∂/∂x` other than `L_xx` cannot be
+    /// imposed by walls normal to y and z and must be zero. With `affine`, particle
+    /// velocities are also set to the affine field (a start without a velocity shock).
+    pub fn impose_velocity_gradient(&mut self, l: DMat3, affine: bool) -> Result<()> {
+        if !l.is_finite() {
+            return Err(Error::NotFinite("velocity gradient"));
+        }
+        if l.col(0).y != 0.0 || l.col(0).z != 0.0 {
+            return Err(Error::OutOfRange(
+                "velocity gradient: dv_y/dx and dv_z/dx need a sheared periodic cell; only L_xx \
+                 of the x column can be imposed",
+            ));
+        }
+        for id in WallId::ALL {
+            self.walls[id as usize].control = WallControl::Kinematic;
+        }
+        self.imposed_gradient = Some(l);
+        self.apply_gradient_to_walls();
+        if affine {
+            let c = self.center();
+            let lx = self.lx;
+            for b in &mut self.buf.bodies[..self.n] {
+                let mut d = b.position - c;
+                d.x -= lx * libm::round(d.x / lx);
+                *b = Body::new(b.position, b.radius, l * d, b.angular_velocity);
+            }
+        }
+        Ok(())
+    }
+
+    /// Stop imposing a velocity gradient: walls keep their current velocities and control.
+    pub fn release_velocity_gradient(&mut self) {
+        self.imposed_gradient = None;
+    }
+
+    /// The imposed velocity gradient, if any.
+    pub fn imposed_velocity_gradient(&self) -> Option<DMat3> {
+        self.imposed_gradient
+    }
+
+    /// Centre of the cell, m.
+    pub fn center(&self) -> DVec3 {
+        DVec3::new(
+            0.5 * self.lx,
+            0.5 * self.length_y(),
+            0.5 * (self.bottom_z() + self.top_z()),
+        )
+    }
+
+    fn apply_gradient_to_walls(&mut self) {
+        let Some(l) = self.imposed_gradient else {
+            return;
+        };
+        let half_h = 0.5 * self.gap();
+        let half_y = 0.5 * self.length_y();
+        let offsets = [
+            (WallId::Bottom, DVec3::new(0.0, 0.0, -half_h)),
+            (WallId::Top, DVec3::new(0.0, 0.0, half_h)),
+            (WallId::Front, DVec3::new(0.0, -half_y, 0.0)),
+            (WallId::Back, DVec3::new(0.0, half_y, 0.0)),
+        ];
+        for (id, d) in offsets {
+            let w = &mut self.walls[id as usize];
+            w.velocity = l * d;
+            w.half_velocity = w.velocity;
+        }
+    }
+
     // ----- law and time ----------------------------------------------------------------
 
     /// The contact law.
@@ -801,6 +880,11 @@ impl<S: Storage> ShearCell<S> {
         }
         let dt = self.dt;
         let n = self.n;
+        if let Some(l) = self.imposed_gradient {
+            self.apply_gradient_to_walls();
+            // The periodic length stretches at L_xx (exponential over the step).
+            self.lx *= libm::exp(l.col(0).x * dt);
+        }
         self.walls_half_kick_and_drift(dt);
         let max_disp2 = {
             let b = &mut self.buf;
@@ -818,6 +902,8 @@ impl<S: Storage> ShearCell<S> {
         for (w, o) in self.walls.iter().zip(&self.wall_offsets_at_build) {
             wall_drift = wall_drift.max(libm::fabs(w.plane.offset - o));
         }
+        // A changing periodic length moves the images like a wall.
+        wall_drift = wall_drift.max(libm::fabs(self.lx - self.lx_at_build));
         let rebuilt =
             !self.lists_valid || 2.0 * max_disp > self.skin || max_disp + wall_drift > self.skin;
         if rebuilt {
@@ -866,7 +952,7 @@ impl<S: Storage> ShearCell<S> {
     /// Zero the accumulators and run the force loops chosen for this scene.
     fn compute_forces(&mut self) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
         let n = self.n;
-        let p = LoopParams::new(&self.law, self.dt);
+        let p = LoopParams::new(&self.law, self.dt, self.lx);
         let b = &mut self.buf;
         b.wrenches[..n].fill(Wrench::default());
         let pairs = &mut b.sphere_pairs[..self.n_sphere_pairs];
@@ -976,6 +1062,7 @@ impl<S: Storage> ShearCell<S> {
         for (o, w) in self.wall_offsets_at_build.iter_mut().zip(&self.walls) {
             *o = w.plane.offset;
         }
+        self.lx_at_build = self.lx;
         self.builds += 1;
         self.lists_valid = true;
         Ok(())

@@ -19,10 +19,11 @@ pub(crate) struct LoopParams {
     pub wall_friction: f64,
     pub rolling_friction: f64,
     pub force_floor: f64,
+    pub lx: f64,
 }
 
 impl LoopParams {
-    pub(crate) fn new(law: &ContactLaw, dt: f64) -> Self {
+    pub(crate) fn new(law: &ContactLaw, dt: f64, lx: f64) -> Self {
         LoopParams {
             dt,
             kn: law.normal_stiffness,
@@ -36,6 +37,7 @@ impl LoopParams {
             } else {
                 f64::NEG_INFINITY
             },
+            lx,
         }
     }
 }
@@ -76,7 +78,7 @@ pub(crate) fn sphere_pair<const FRICTION: bool, const ROLLING: bool, const COMMI
     p: &LoopParams,
 ) -> Option<SphereContactForce> {
     let d = DVec3::new(
-        bi.position.x - (bj.position.x + pair.shift),
+        bi.position.x - (bj.position.x + pair.image * p.lx),
         bi.position.y - bj.position.y,
         bi.position.z - bj.position.z,
     );

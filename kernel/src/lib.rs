@@ -32,6 +32,7 @@ pub mod particle;
 pub mod protocol;
 pub mod scenario;
 pub mod shape;
+pub mod snapshot;
 pub mod storage;
 pub mod wall;
 

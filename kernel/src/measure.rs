@@ -161,9 +161,37 @@ impl<S: Storage> ShearCell<S> {
         if !region.center.is_finite() {
             return Err(Error::NotFinite("region centre"));
         }
+        self.measure_over(
+            region.center,
+            region.radius * region.radius,
+            region.volume(),
+        )
+    }
+
+    /// Measure the whole sample: every particle, over the cell volume `L_x L_y gap` (the
+    /// stress a representative volume returns to a continuum host).
+    pub fn measure_cell(&self) -> Result<Measurement> {
+        let center = DVec3::new(
+            0.5 * self.length_x(),
+            0.5 * self.length_y(),
+            0.5 * (self.bottom_z() + self.top_z()),
+        );
+        self.measure_over(
+            center,
+            f64::INFINITY,
+            self.length_x() * self.length_y() * self.gap(),
+        )
+    }
+
+    /// Measure over the particles whose centres lie within `sqrt(r2)` of `center`, with
+    /// `volume` in eq. 2a.
+    fn measure_over(&self, center: DVec3, r2: f64, volume: f64) -> Result<Measurement> {
+        let region = Region {
+            center,
+            radius: libm::sqrt(r2),
+        };
         let bodies = self.bodies();
         let props = self.props();
-        let r2 = region.radius * region.radius;
         let inside = |i: usize| {
             self.offset_from(region.center, bodies[i].position)
                 .length_squared()
@@ -171,7 +199,7 @@ impl<S: Storage> ShearCell<S> {
         };
 
         // Stress (eq. 2): contact forces, re-evaluated from the state without changing it.
-        let p = LoopParams::new(&self.law, self.time_step());
+        let p = LoopParams::new(&self.law, self.time_step(), self.length_x());
         let friction = self.law.has_friction();
         let wall_friction = self.law.has_wall_friction();
         let rolling = self.law.has_rolling();
@@ -258,7 +286,6 @@ impl<S: Storage> ShearCell<S> {
                 moment += outer(f.point - bodies[i].position, f.force);
             }
         }
-        let volume = region.volume();
         let stress = moment * (-1.0 / volume);
 
         // Strain rate (eq. 3) and solid fraction over the region.
@@ -373,7 +400,7 @@ impl<S: Storage> ShearCell<S> {
             .filter(|p| {
                 let (bi, bj) = (&bodies[p.i as usize], &bodies[p.j as usize]);
                 let mut d = bi.position - bj.position;
-                d.x -= p.shift;
+                d.x -= p.image * self.length_x();
                 let reach = bi.radius + bj.radius;
                 d.length_squared() < reach * reach
             })

@@ -19,8 +19,9 @@ pub struct SpherePair {
     pub i: u32,
     /// Second particle.
     pub j: u32,
-    /// `x` offset of the periodic image of `j` that neighbours `i`, m (0 or ±L_x).
-    pub shift: f64,
+    /// Periodic image of `j` that neighbours `i`: its `x` is offset by `image × L_x`
+    /// (`image` ∈ {−1, 0, 1}; stored as a multiple so that a changing `L_x` stays exact).
+    pub image: f64,
     /// Normal dashpot coefficient, N·s/m.
     pub damping: f64,
     /// Effective mass, kg.
@@ -270,14 +271,14 @@ pub(crate) fn build(
                             let bj = &bodies[ju];
                             let xj = wrap_x(bj.position.x, lx);
                             let mut dxp = pi.x - xj;
-                            let shift = if dxp > half_lx {
-                                lx
+                            let image = if dxp > half_lx {
+                                1.0
                             } else if dxp < -half_lx {
-                                -lx
+                                -1.0
                             } else {
                                 0.0
                             };
-                            dxp -= shift;
+                            dxp -= image * lx;
                             let d = DVec3::new(dxp, pi.y - bj.position.y, pi.z - bj.position.z);
                             let reach = bi.radius + bj.radius + input.skin;
                             if d.length_squared() < reach * reach {
@@ -286,7 +287,7 @@ pub(crate) fn build(
                                         "neighbour candidates of one particle",
                                     ));
                                 }
-                                candidates[found] = (j, shift);
+                                candidates[found] = (j, image);
                                 found += 1;
                             }
                         }
@@ -304,7 +305,7 @@ pub(crate) fn build(
                 b -= 1;
             }
         }
-        for &(j, shift) in list.iter() {
+        for &(j, image) in list.iter() {
             if count == new_pairs.len() {
                 return Err(Error::CapacityExceeded(
                     "sphere pairs of the neighbour list",
@@ -325,7 +326,7 @@ pub(crate) fn build(
             let mut entry = SpherePair {
                 i: i as u32,
                 j,
-                shift,
+                image,
                 damping: c.damping,
                 effective_mass: c.effective_mass,
                 tangential: DVec3::ZERO,

@@ -1,0 +1,532 @@
+//! Snapshots of a cell's whole state into a caller buffer, exact restore, and a state hash.
+//!
+//! A snapshot holds everything that decides how the cell evolves: particles, mass properties,
+//! orientations, the last step's forces, neighbour lists with their contact histories, walls,
+//! contact law, time step and counters. Restoring it and stepping gives the same bits as the
+//! run it was taken from. Scratch arrays (bins) are not part of it.
+//!
+//! Layout: a fixed header (magic, format version, counts, payload length, checksum) followed
+//! by the payload, every value little-endian. A restore checks the header, the capacity of
+//! the target cell and the checksum before it changes anything.
+
+use crate::cell::{ShearCell, StepDiagnostics};
+use crate::contact::Plane;
+use crate::error::{Error, Result};
+use crate::law::{ContactLaw, NormalDamping};
+use crate::neighbour::{RollingState, SpherePair, WallContact};
+use crate::particle::{Body, BodyProps, Wrench};
+use crate::storage::Storage;
+use crate::wall::{WALL_COUNT, Wall, WallControl};
+use glam::{DMat3, DQuat, DVec3};
+
+const MAGIC: u64 = u64::from_le_bytes(*b"SHEARCL\0");
+/// Version of the snapshot format.
+pub const FORMAT_VERSION: u32 = 1;
+/// Bytes of the header.
+pub const HEADER_BYTES: usize = 8 + 4 + 4 + 8 * 4 + 8 + 8;
+
+/// Where serialised words go.
+pub(crate) trait Sink {
+    fn word(&mut self, w: u64);
+}
+
+/// Counts bytes.
+struct Counter(usize);
+impl Sink for Counter {
+    fn word(&mut self, _: u64) {
+        self.0 += 8;
+    }
+}
+
+/// FNV-1a over 64-bit words with a final avalanche: equal states give equal hashes.
+pub(crate) struct Hasher(u64);
+impl Hasher {
+    pub(crate) fn new() -> Self {
+        Hasher(0xcbf2_9ce4_8422_2325)
+    }
+    pub(crate) fn finish(&self) -> u64 {
+        let mut x = self.0;
+        x ^= x >> 33;
+        x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        x ^= x >> 33;
+        x = x.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
+        x ^ (x >> 33)
+    }
+}
+impl Sink for Hasher {
+    fn word(&mut self, w: u64) {
+        for b in w.to_le_bytes() {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+}
+
+/// Writes into a byte slice known to be large enough.
+struct Writer<'a> {
+    out: &'a mut [u8],
+    pos: usize,
+}
+impl Sink for Writer<'_> {
+    fn word(&mut self, w: u64) {
+        self.out[self.pos..self.pos + 8].copy_from_slice(&w.to_le_bytes());
+        self.pos += 8;
+    }
+}
+
+/// Reads words from a byte slice whose length has been checked.
+pub(crate) struct Reader<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+impl Reader<'_> {
+    fn word(&mut self) -> u64 {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&self.data[self.pos..self.pos + 8]);
+        self.pos += 8;
+        u64::from_le_bytes(b)
+    }
+    fn f64(&mut self) -> f64 {
+        f64::from_bits(self.word())
+    }
+    fn u32(&mut self) -> u32 {
+        self.word() as u32
+    }
+    fn bool(&mut self) -> bool {
+        self.word() != 0
+    }
+    fn vec3(&mut self) -> DVec3 {
+        DVec3::new(self.f64(), self.f64(), self.f64())
+    }
+}
+
+/// A value that can be written to and read from a snapshot.
+pub(crate) trait Persist: Sized {
+    fn save(&self, s: &mut impl Sink);
+    fn load(r: &mut Reader<'_>) -> Self;
+}
+
+impl Persist for f64 {
+    fn save(&self, s: &mut impl Sink) {
+        s.word(self.to_bits());
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.f64()
+    }
+}
+impl Persist for u32 {
+    fn save(&self, s: &mut impl Sink) {
+        s.word(*self as u64);
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.u32()
+    }
+}
+impl Persist for u64 {
+    fn save(&self, s: &mut impl Sink) {
+        s.word(*self);
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.word()
+    }
+}
+impl Persist for usize {
+    fn save(&self, s: &mut impl Sink) {
+        s.word(*self as u64);
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.word() as usize
+    }
+}
+impl Persist for bool {
+    fn save(&self, s: &mut impl Sink) {
+        s.word(*self as u64);
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.bool()
+    }
+}
+impl Persist for DVec3 {
+    fn save(&self, s: &mut impl Sink) {
+        for c in self.to_array() {
+            c.save(s);
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        r.vec3()
+    }
+}
+impl Persist for DQuat {
+    fn save(&self, s: &mut impl Sink) {
+        for c in self.to_array() {
+            c.save(s);
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        DQuat::from_xyzw(r.f64(), r.f64(), r.f64(), r.f64())
+    }
+}
+
+/// Implement [`Persist`] for a struct field by field.
+macro_rules! persist_struct {
+    ($t:ty { $($f:ident),* $(,)? }) => {
+        impl Persist for $t {
+            fn save(&self, s: &mut impl Sink) {
+                $( self.$f.save(s); )*
+            }
+            fn load(r: &mut Reader<'_>) -> Self {
+                Self { $( $f: Persist::load(r), )* }
+            }
+        }
+    };
+}
+
+persist_struct!(Body {
+    position,
+    radius,
+    velocity,
+    angular_velocity,
+    half_velocity,
+    half_angular_velocity
+});
+persist_struct!(BodyProps {
+    mass,
+    inv_mass,
+    volume,
+    inertia,
+    inv_inertia,
+    shape
+});
+persist_struct!(Wrench { force, torque });
+persist_struct!(SpherePair {
+    i,
+    j,
+    image,
+    damping,
+    effective_mass,
+    tangential,
+    touching
+});
+persist_struct!(RollingState {
+    torque,
+    stiffness,
+    dashpot,
+    radius
+});
+persist_struct!(WallContact {
+    particle,
+    wall,
+    damping,
+    effective_mass,
+    tangential,
+    touching,
+    rolling
+});
+persist_struct!(Plane { normal, offset });
+persist_struct!(Wall {
+    plane,
+    velocity,
+    half_velocity,
+    control,
+    enabled,
+    force,
+    displacement
+});
+persist_struct!(StepDiagnostics {
+    pair_contacts,
+    wall_contacts,
+    max_overlap_ratio,
+    rebuilt
+});
+persist_struct!(ContactLaw {
+    normal_stiffness,
+    tangential_stiffness_ratio,
+    damping,
+    wall_damping,
+    tangential_damping,
+    friction,
+    wall_friction,
+    rolling_friction,
+    rolling_damping_ratio,
+    clip_normal_force,
+});
+
+impl Persist for WallControl {
+    fn save(&self, s: &mut impl Sink) {
+        match *self {
+            WallControl::Kinematic => {
+                0u64.save(s);
+                0.0f64.save(s);
+                0.0f64.save(s);
+            }
+            WallControl::Load { mass, load } => {
+                1u64.save(s);
+                mass.save(s);
+                load.save(s);
+            }
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        let tag = r.word();
+        let (mass, load) = (r.f64(), r.f64());
+        if tag == 1 {
+            WallControl::Load { mass, load }
+        } else {
+            WallControl::Kinematic
+        }
+    }
+}
+
+impl Persist for NormalDamping {
+    fn save(&self, s: &mut impl Sink) {
+        match *self {
+            NormalDamping::Restitution(e) => {
+                0u64.save(s);
+                e.save(s);
+            }
+            NormalDamping::Rate(g) => {
+                1u64.save(s);
+                g.save(s);
+            }
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        let tag = r.word();
+        let v = r.f64();
+        if tag == 1 {
+            NormalDamping::Rate(v)
+        } else {
+            NormalDamping::Restitution(v)
+        }
+    }
+}
+
+impl<S: Storage> ShearCell<S> {
+    /// Serialise the scalar (non-array) state.
+    fn save_scalars(&self, s: &mut impl Sink) {
+        self.n.save(s);
+        self.n_sphere_pairs.save(s);
+        self.n_wall_contacts.save(s);
+        self.lx.save(s);
+        for w in &self.walls {
+            w.save(s);
+        }
+        for o in &self.wall_offsets_at_build {
+            o.save(s);
+        }
+        self.law.save(s);
+        self.skin.save(s);
+        self.dt.save(s);
+        self.auto_dt.save(s);
+        self.gravity.save(s);
+        self.time.save(s);
+        self.steps.save(s);
+        self.builds.save(s);
+        self.lists_valid.save(s);
+        self.max_radius.save(s);
+        self.min_mass.save(s);
+        self.last.save(s);
+        self.lx_at_build.save(s);
+        self.imposed_gradient.is_some().save(s);
+        for c in self.imposed_gradient.unwrap_or(DMat3::ZERO).to_cols_array() {
+            c.save(s);
+        }
+    }
+
+    fn load_scalars(&mut self, r: &mut Reader<'_>, n: usize, np: usize, nw: usize) {
+        let _: (usize, usize, usize) = (Persist::load(r), Persist::load(r), Persist::load(r));
+        self.n = n;
+        self.n_sphere_pairs = np;
+        self.n_wall_contacts = nw;
+        self.lx = Persist::load(r);
+        for k in 0..WALL_COUNT {
+            self.walls[k] = Persist::load(r);
+        }
+        for k in 0..WALL_COUNT {
+            self.wall_offsets_at_build[k] = Persist::load(r);
+        }
+        self.law = Persist::load(r);
+        self.skin = Persist::load(r);
+        self.dt = Persist::load(r);
+        self.auto_dt = Persist::load(r);
+        self.gravity = Persist::load(r);
+        self.time = Persist::load(r);
+        self.steps = Persist::load(r);
+        self.builds = Persist::load(r);
+        self.lists_valid = Persist::load(r);
+        self.max_radius = Persist::load(r);
+        self.min_mass = Persist::load(r);
+        self.last = Persist::load(r);
+        self.lx_at_build = Persist::load(r);
+        let imposed: bool = Persist::load(r);
+        let mut cols = [0.0f64; 9];
+        for c in &mut cols {
+            *c = Persist::load(r);
+        }
+        self.imposed_gradient = imposed.then(|| DMat3::from_cols_array(&cols));
+    }
+
+    /// Serialise the scalar state and the active part of every array into `s`.
+    fn save_payload(&self, s: &mut impl Sink) {
+        let (n, np, nw) = (self.n, self.n_sphere_pairs, self.n_wall_contacts);
+        self.save_scalars(s);
+        for i in 0..n {
+            self.buf.bodies[i].save(s);
+            self.buf.props[i].save(s);
+            self.buf.orientations[i].save(s);
+            self.buf.wrenches[i].save(s);
+            self.buf.reference_positions[i].save(s);
+        }
+        for k in 0..np {
+            self.buf.sphere_pairs[k].save(s);
+            self.buf.rolling[k].save(s);
+        }
+        for k in 0..nw {
+            self.buf.wall_contacts[k].save(s);
+        }
+    }
+
+    /// Bytes a snapshot of this cell takes now (it grows with particles and contacts).
+    pub fn snapshot_size(&self) -> usize {
+        let mut c = Counter(0);
+        self.save_payload(&mut c);
+        HEADER_BYTES + c.0
+    }
+
+    /// Write a snapshot into `out`; returns the bytes written. Fails with
+    /// [`Error::BufferSize`] (nothing written) when `out` is too small.
+    pub fn write_snapshot(&self, out: &mut [u8]) -> Result<usize> {
+        let size = self.snapshot_size();
+        if out.len() < size {
+            return Err(Error::BufferSize {
+                what: "snapshot",
+                needed: size,
+                given: out.len(),
+            });
+        }
+        let mut hasher = Hasher::new();
+        self.save_payload(&mut hasher);
+        let mut w = Writer {
+            out: &mut out[..size],
+            pos: 0,
+        };
+        w.word(MAGIC);
+        w.word(FORMAT_VERSION as u64);
+        for v in [self.n, self.n_sphere_pairs, self.n_wall_contacts, 0] {
+            w.word(v as u64);
+        }
+        w.word((size - HEADER_BYTES) as u64);
+        w.word(hasher.finish());
+        self.save_payload(&mut w);
+        debug_assert_eq!(w.pos, size);
+        Ok(size)
+    }
+
+    /// Restore a snapshot written by [`ShearCell::write_snapshot`] of a cell with the same
+    /// layout. The cell must have at least the capacity the snapshot needs. On any error the
+    /// cell is unchanged.
+    pub fn restore_snapshot(&mut self, data: &[u8]) -> Result<()> {
+        if data.len() < HEADER_BYTES {
+            return Err(Error::BadSnapshot("shorter than the header"));
+        }
+        let mut r = Reader { data, pos: 0 };
+        if r.word() != MAGIC {
+            return Err(Error::BadSnapshot("not a shearcell snapshot (magic)"));
+        }
+        if r.word() != FORMAT_VERSION as u64 {
+            return Err(Error::BadSnapshot("unsupported format version"));
+        }
+        let n = r.word() as usize;
+        let np = r.word() as usize;
+        let nw = r.word() as usize;
+        let _reserved = r.word();
+        let payload = r.word() as usize;
+        let checksum = r.word();
+        if data.len() != HEADER_BYTES.saturating_add(payload) {
+            return Err(Error::BadSnapshot("length does not match its header"));
+        }
+        let cap = self.capacity();
+        if n > cap.particles {
+            return Err(Error::CapacityExceeded(
+                "particles (to restore the snapshot)",
+            ));
+        }
+        if np > cap.sphere_pairs {
+            return Err(Error::CapacityExceeded(
+                "sphere pairs (to restore the snapshot)",
+            ));
+        }
+        if nw > cap.wall_contacts {
+            return Err(Error::CapacityExceeded(
+                "wall contacts (to restore the snapshot)",
+            ));
+        }
+        let expected = {
+            let mut c = Counter(0);
+            self.save_scalars(&mut c);
+            c.0 + n * Self::particle_bytes() + np * Self::pair_bytes() + nw * Self::wall_bytes()
+        };
+        if payload != expected {
+            return Err(Error::BadSnapshot("payload size does not match its counts"));
+        }
+        let mut hasher = Hasher::new();
+        for chunk in data[HEADER_BYTES..].chunks_exact(8) {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(chunk);
+            hasher.word(u64::from_le_bytes(b));
+        }
+        if hasher.finish() != checksum {
+            return Err(Error::BadSnapshot("checksum mismatch (corrupted)"));
+        }
+        // Everything checked: now overwrite the state.
+        self.load_scalars(&mut r, n, np, nw);
+        for i in 0..n {
+            self.buf.bodies[i] = Persist::load(&mut r);
+            self.buf.props[i] = Persist::load(&mut r);
+            self.buf.orientations[i] = Persist::load(&mut r);
+            self.buf.wrenches[i] = Persist::load(&mut r);
+            self.buf.reference_positions[i] = Persist::load(&mut r);
+        }
+        for k in 0..np {
+            self.buf.sphere_pairs[k] = Persist::load(&mut r);
+            self.buf.rolling[k] = Persist::load(&mut r);
+        }
+        for k in 0..nw {
+            self.buf.wall_contacts[k] = Persist::load(&mut r);
+        }
+        debug_assert_eq!(r.pos, data.len());
+        Ok(())
+    }
+
+    /// A 64-bit hash of the whole state (positions, velocities, orientations, forces,
+    /// contact histories, walls, time): equal states give equal hashes, so two runs can be
+    /// compared bit for bit without copying their state.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = Hasher::new();
+        self.save_payload(&mut h);
+        h.finish()
+    }
+
+    fn particle_bytes() -> usize {
+        let mut c = Counter(0);
+        Body::default().save(&mut c);
+        BodyProps::default().save(&mut c);
+        DQuat::IDENTITY.save(&mut c);
+        Wrench::default().save(&mut c);
+        DVec3::ZERO.save(&mut c);
+        c.0
+    }
+
+    fn pair_bytes() -> usize {
+        let mut c = Counter(0);
+        SpherePair::default().save(&mut c);
+        RollingState::default().save(&mut c);
+        c.0
+    }
+
+    fn wall_bytes() -> usize {
+        let mut c = Counter(0);
+        WallContact::default().save(&mut c);
+        c.0
+    }
+}

@@ -1,0 +1,155 @@
+//! Snapshot and exact restore (rollback), the state hash, and the representative-volume
+//! controls (an imposed velocity gradient in, the sample's stress out).
+
+use glam::DMat3;
+use shearcell_kernel::{
+    Capacity, Error, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
+};
+use shearcell_tests::cell;
+
+fn loaded_cell(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
+    let mut def = SampleDef::paper(Scenario::SpheresLoose);
+    def.particles = n;
+    def.cell_length = 0.08 * (n as f64 / 5000.0).cbrt();
+    let mut c = cell(&def.cell_def(), Capacity::spheres(n));
+    def.populate(&mut c).unwrap();
+    let protocol = ShearProtocol {
+        shear_start_time: 0.2,
+        approach_velocity: 0.5,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
+    while c.time() < 0.22 {
+        run.step(&mut c).unwrap();
+    }
+    (c, run)
+}
+
+#[test]
+fn restoring_a_snapshot_replays_the_same_bits() {
+    let (mut c, mut run) = loaded_cell(200);
+    let mut buf = vec![0u8; c.snapshot_size()];
+    let written = c.write_snapshot(&mut buf).unwrap();
+    assert_eq!(written, buf.len());
+    let run_saved = run;
+    let h0 = c.state_hash();
+    for _ in 0..500 {
+        run.step(&mut c).unwrap();
+    }
+    let h_after = c.state_hash();
+    assert_ne!(h0, h_after);
+    // Roll back and replay.
+    c.restore_snapshot(&buf).unwrap();
+    assert_eq!(c.state_hash(), h0);
+    let mut run = run_saved;
+    for _ in 0..500 {
+        run.step(&mut c).unwrap();
+    }
+    assert_eq!(
+        c.state_hash(),
+        h_after,
+        "replay after rollback is bit-identical"
+    );
+    // Into a fresh cell with the same capacity.
+    let (mut other, _) = loaded_cell(200);
+    other.step().unwrap();
+    other.restore_snapshot(&buf).unwrap();
+    assert_eq!(other.state_hash(), h0);
+}
+
+#[test]
+fn bad_snapshots_are_refused_and_the_state_kept() {
+    let (mut c, _) = loaded_cell(120);
+    let size = c.snapshot_size();
+    let mut small = vec![0u8; size - 1];
+    assert!(matches!(
+        c.write_snapshot(&mut small),
+        Err(Error::BufferSize { .. })
+    ));
+    let mut buf = vec![0u8; size];
+    c.write_snapshot(&mut buf).unwrap();
+    c.step().unwrap();
+    let h = c.state_hash();
+    let mut corrupt = buf.clone();
+    corrupt[size / 2] ^= 0x10;
+    assert_eq!(
+        c.restore_snapshot(&corrupt),
+        Err(Error::BadSnapshot("checksum mismatch (corrupted)"))
+    );
+    assert!(matches!(
+        c.restore_snapshot(&buf[..size - 8]),
+        Err(Error::BadSnapshot(_))
+    ));
+    assert!(matches!(
+        c.restore_snapshot(&[1, 2, 3]),
+        Err(Error::BadSnapshot(_))
+    ));
+    let mut wrong_magic = buf.clone();
+    wrong_magic[0] ^= 1;
+    assert!(matches!(
+        c.restore_snapshot(&wrong_magic),
+        Err(Error::BadSnapshot(_))
+    ));
+    assert_eq!(c.state_hash(), h, "failed restores change nothing");
+    // A cell too small for the snapshot.
+    let (small_cell, _) = loaded_cell(60);
+    let mut small_cell = small_cell;
+    let before = small_cell.state_hash();
+    assert!(matches!(
+        small_cell.restore_snapshot(&buf),
+        Err(Error::CapacityExceeded(_))
+    ));
+    assert_eq!(small_cell.state_hash(), before);
+}
+
+#[test]
+fn an_imposed_velocity_gradient_shears_the_sample_and_returns_its_stress() {
+    let (mut c, _) = loaded_cell(200);
+    // Simple shear with the top moving -x: L_xz = -0.5 1/s, plus slight compression in z.
+    let mut l = DMat3::ZERO;
+    l.z_axis.x = -0.5;
+    l.z_axis.z = -0.01;
+    let gap0 = c.gap();
+    c.impose_velocity_gradient(l, true).unwrap();
+    let steps = (0.05 / c.time_step()) as usize;
+    c.step_n(steps).unwrap();
+    let m = c.measure_cell().unwrap();
+    assert!(
+        m.stress_entry(0, 2) > 0.0,
+        "shear stress has the sign of the imposed shear"
+    );
+    assert!(m.mean_stress > 0.0);
+    let expected_gap = gap0 * (1.0 - 0.01 * steps as f64 * c.time_step());
+    assert!(
+        (c.gap() - expected_gap).abs() < 1e-3 * gap0,
+        "{} vs {expected_gap}",
+        c.gap()
+    );
+    let e = m.strain_rate.unwrap();
+    assert!(
+        e.z_axis.x > 0.0,
+        "compression-positive shear strain rate follows the walls"
+    );
+    // A gradient walls cannot impose is refused and nothing changes.
+    let h = c.state_hash();
+    let mut bad = DMat3::ZERO;
+    bad.x_axis.z = 0.1;
+    assert!(matches!(
+        c.impose_velocity_gradient(bad, false),
+        Err(Error::OutOfRange(_))
+    ));
+    assert!(matches!(
+        c.impose_velocity_gradient(DMat3::NAN, false),
+        Err(Error::NotFinite(_))
+    ));
+    assert_eq!(c.state_hash(), h);
+    assert_eq!(c.imposed_velocity_gradient(), Some(l));
+    // Stretching the periodic length.
+    let lx0 = c.length_x();
+    let mut stretch = DMat3::ZERO;
+    stretch.x_axis.x = 0.2;
+    c.impose_velocity_gradient(stretch, false).unwrap();
+    c.step_n(1000).unwrap();
+    let t = 1000.0 * c.time_step();
+    assert!((c.length_x() / lx0 - (0.2 * t).exp()).abs() < 1e-9);
+}
