@@ -20,6 +20,7 @@ fn frictionless(e: f64, clip: bool) -> ContactLaw {
         wall_damping: NormalDamping::Restitution(e),
         friction: 0.0,
         wall_friction: 0.0,
+        side_wall_friction: 0.0,
         rolling_friction: 0.0,
         clip_normal_force: clip,
         ..ContactLaw::PAPER

@@ -26,6 +26,8 @@ enum Command {
     Run(run::RunArgs),
     /// Run the shear5000 benchmark scene of ../shared/peers/SCENE.md and report throughput.
     PeerScene(peer::PeerArgs),
+    /// Redraw figure.svg and figure_full.svg of a run directory from its series.csv.
+    Figure(output::FigureArgs),
 }
 
 fn main() -> ExitCode {
@@ -34,13 +36,24 @@ fn main() -> ExitCode {
         Err(e) => {
             // Help and version are not errors.
             let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
+            if e.use_stderr() {
+                // One clear line: clap's first line names the problem.
+                let text = e.render().to_string();
+                let first = text
+                    .lines()
+                    .find(|l| !l.trim().is_empty())
+                    .unwrap_or("bad arguments");
+                eprintln!("shearcell: {}", first.trim_start_matches("error: "));
+            } else {
+                let _ = e.print();
+            }
             return ExitCode::from(code);
         }
     };
     let result = match cli.command {
         Command::Run(args) => run::run(&args),
         Command::PeerScene(args) => peer::run(&args),
+        Command::Figure(args) => output::figure_command(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -81,10 +81,38 @@ impl Snapshots {
     }
 }
 
+/// Options of `shearcell figure`.
+#[derive(clap::Args, Debug)]
+pub struct FigureArgs {
+    /// Run directory holding series.csv.
+    #[arg(long)]
+    pub run: PathBuf,
+    /// Start of the time axis of figure.svg, s.
+    #[arg(long, default_value_t = 2.8)]
+    pub t_min: f64,
+    /// Title (default: the directory name).
+    #[arg(long)]
+    pub title: Option<String>,
+}
+
+/// `shearcell figure`: redraw the figures of a run.
+pub fn figure_command(args: &FigureArgs) -> Result<(), String> {
+    let title = args.title.clone().unwrap_or_else(|| {
+        args.run
+            .file_name()
+            .map_or("shearcell run".into(), |n| n.to_string_lossy().into_owned())
+    });
+    draw(&args.run, &title, args.t_min)?;
+    println!(
+        "wrote {}/figure.svg and figure_full.svg",
+        args.run.display()
+    );
+    Ok(())
+}
+
 /// Write `figure.svg` (from 0.2 s before shear start, as the paper's Figs. 4–7) and
 /// `figure_full.svg` (the whole run) from `dir/series.csv`.
 pub fn write_figure(dir: &Path, def: &SampleDef) -> Result<(), String> {
-    let table = Table::from_csv(&dir.join("series.csv")).map_err(|e| format!("series.csv: {e}"))?;
     let start = def.protocol().shear_start_time - 0.2;
     let title = format!(
         "{} — {} particles, seed {}",
@@ -92,7 +120,12 @@ pub fn write_figure(dir: &Path, def: &SampleDef) -> Result<(), String> {
         def.particles,
         def.seed
     );
-    dem_figure(&title, &table, Some(start))
+    draw(dir, &title, start)
+}
+
+fn draw(dir: &Path, title: &str, start: f64) -> Result<(), String> {
+    let table = Table::from_csv(&dir.join("series.csv")).map_err(|e| format!("series.csv: {e}"))?;
+    dem_figure(title, &table, Some(start))
         .write_svg(&dir.join("figure.svg"))
         .map_err(|e| format!("figure.svg: {e}"))?;
     dem_figure(&format!("{title} (whole run)"), &table, None)

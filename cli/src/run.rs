@@ -50,6 +50,9 @@ pub struct RunArgs {
     /// Normal contact stiffness, N/m.
     #[arg(long)]
     pub stiffness: Option<f64>,
+    /// Friction coefficient of the front and back (y) walls (default: the wall friction, 0.9).
+    #[arg(long)]
+    pub side_wall_friction: Option<f64>,
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -83,6 +86,9 @@ pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
     }
     if let Some(k) = args.stiffness {
         def.law.normal_stiffness = k;
+    }
+    if let Some(mu) = args.side_wall_friction {
+        def.law.side_wall_friction = mu;
     }
     def.validate().map_err(|e| format!("invalid sample: {e}"))?;
     Ok(def)
@@ -155,6 +161,7 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
     );
     let shear_start = def.protocol().shear_start_time;
     let mut x_at_shear_start = None;
+    let mut previous: Option<(f64, Vec<glam::DVec3>)> = None;
     while cell.steps() < total_steps {
         if vtk_pending
             .first()
@@ -171,6 +178,16 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
         }
         let region = cell.central_region(0.8).map_err(|e| e.to_string())?;
         let m = cell.measure(&region).map_err(|e| e.to_string())?;
+        let interval_rate = match &previous {
+            Some((t0, before)) => cell
+                .strain_rate_from_displacements(&region, before, cell.time() - t0)
+                .map_err(|e| e.to_string())?,
+            None => None,
+        };
+        previous = Some((
+            cell.time(),
+            cell.bodies().iter().map(|b| b.position).collect(),
+        ));
         let relative_x =
             cell.wall(WallId::Bottom).displacement.x - cell.wall(WallId::Top).displacement.x;
         let shearing = protocol.stage() == Stage::Shear || cell.time() >= shear_start - 0.5 * dt;
@@ -181,6 +198,7 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
         let strain = x_at_shear_start.map_or(0.0, |x0| (relative_x - x0) / cell.gap());
         series.write(&series::row(
             &m,
+            interval_rate,
             protocol.stage() as u32,
             strain,
             protocol.k0(),

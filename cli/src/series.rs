@@ -1,6 +1,7 @@
 //! The columns of `series.csv`: one row per output interval, every measurement of the kernel.
 //! Stresses in Pa and strain rates in 1/s, compression positive; angles in degrees from `x`.
 
+use glam::DMat3;
 use shearcell_kernel::math::entry;
 use shearcell_kernel::measure::Measurement;
 
@@ -23,6 +24,7 @@ pub const COLUMNS: &[&str] = &[
     "strain_rate_xz",
     "angle_stress_deg",
     "angle_strain_rate_deg",
+    "angle_strain_rate_instant_deg",
     "ratio_xx_zz",
     "ratio_yy_zz",
     "ratio_xz_zz",
@@ -43,11 +45,26 @@ pub const COLUMNS: &[&str] = &[
 ];
 
 /// One row of values for `m`; `NaN` where a quantity is undefined (written as an empty
-/// cell).
-pub fn row(m: &Measurement, stage: u32, shear_strain: f64, k0: Option<f64>) -> Vec<f64> {
+/// cell). `interval_strain_rate` is the strain rate from displacements over the output
+/// interval; the strain-rate columns and direction use it (the instantaneous direction has
+/// its own column).
+pub fn row(
+    m: &Measurement,
+    interval_strain_rate: Option<DMat3>,
+    stage: u32,
+    shear_strain: f64,
+    k0: Option<f64>,
+) -> Vec<f64> {
     let s = |r, c| m.stress_entry(r, c);
     let sym = |r, c| 0.5 * (s(r, c) + s(c, r));
-    let e = |r, c| m.strain_rate.map_or(f64::NAN, |t| entry(&t, r, c));
+    let e = |r, c| interval_strain_rate.map_or(f64::NAN, |t| entry(&t, r, c));
+    let angle = interval_strain_rate.and_then(|t| {
+        shearcell_kernel::math::major_principal_angle_deg(
+            entry(&t, 0, 0),
+            entry(&t, 2, 2),
+            entry(&t, 0, 2),
+        )
+    });
     vec![
         m.time,
         stage as f64,
@@ -65,6 +82,7 @@ pub fn row(m: &Measurement, stage: u32, shear_strain: f64, k0: Option<f64>) -> V
         e(2, 2),
         e(0, 2),
         m.angle_stress_deg.unwrap_or(f64::NAN),
+        angle.unwrap_or(f64::NAN),
         m.angle_strain_rate_deg.unwrap_or(f64::NAN),
         m.ratio_xx_zz,
         m.ratio_yy_zz,

@@ -16,7 +16,8 @@ pub(crate) struct LoopParams {
     pub kt: f64,
     pub gamma_t: f64,
     pub friction: f64,
-    pub wall_friction: f64,
+    /// Friction of each wall, by wall index.
+    pub wall_friction: [f64; WALL_COUNT],
     pub rolling_friction: f64,
     pub force_floor: f64,
     pub lx: f64,
@@ -30,7 +31,12 @@ impl LoopParams {
             kt: law.tangential_stiffness(),
             gamma_t: law.tangential_damping,
             friction: law.friction,
-            wall_friction: law.wall_friction,
+            wall_friction: [
+                law.wall_friction,
+                law.wall_friction,
+                law.side_wall_friction,
+                law.side_wall_friction,
+            ],
             rolling_friction: law.rolling_friction,
             force_floor: if law.clip_normal_force {
                 0.0
@@ -333,7 +339,7 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
                 p.dt,
                 p.kt,
                 dashpot,
-                p.wall_friction,
+                p.wall_friction[contact.wall as usize],
                 fn_mag,
             )
         } else {
@@ -342,7 +348,7 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
                 vt,
                 p.kt,
                 dashpot,
-                p.wall_friction,
+                p.wall_friction[contact.wall as usize],
                 fn_mag,
             )
         };

@@ -198,8 +198,10 @@ pub struct ContactLaw {
     pub tangential_damping: f64,
     /// Coulomb friction coefficient between particles.
     pub friction: f64,
-    /// Coulomb friction coefficient between a particle and a wall.
+    /// Coulomb friction coefficient between a particle and the top or bottom wall.
     pub wall_friction: f64,
+    /// Coulomb friction coefficient between a particle and the front or back (y) wall.
+    pub side_wall_friction: f64,
     /// Rolling resistance coefficient `μ_r` (dimensionless, Ai et al. 2011 type C): the
     /// spring torque saturates at `μ_r R_r |F_n|`. 0 disables rolling resistance.
     pub rolling_friction: f64,
@@ -224,6 +226,7 @@ impl ContactLaw {
         tangential_damping: 0.0,
         friction: 0.6,
         wall_friction: 0.9,
+        side_wall_friction: 0.9,
         rolling_friction: 0.005,
         rolling_damping_ratio: 0.3,
         clip_normal_force: true,
@@ -238,6 +241,7 @@ impl ContactLaw {
         tangential_damping: 0.0,
         friction: 0.6,
         wall_friction: 0.9,
+        side_wall_friction: 0.9,
         rolling_friction: 0.0,
         rolling_damping_ratio: 0.0,
         clip_normal_force: false,
@@ -268,6 +272,7 @@ impl ContactLaw {
         non_negative(self.tangential_damping, "tangential_damping")?;
         non_negative(self.friction, "friction")?;
         non_negative(self.wall_friction, "wall_friction")?;
+        non_negative(self.side_wall_friction, "side_wall_friction")?;
         non_negative(self.rolling_friction, "rolling_friction")?;
         non_negative(self.rolling_damping_ratio, "rolling_damping_ratio")?;
         Ok(())
@@ -282,7 +287,8 @@ impl ContactLaw {
     /// Whether particle–wall contacts carry tangential history.
     #[inline]
     pub fn has_wall_friction(&self) -> bool {
-        self.wall_friction > 0.0 && self.tangential_stiffness_ratio > 0.0
+        (self.wall_friction > 0.0 || self.side_wall_friction > 0.0)
+            && self.tangential_stiffness_ratio > 0.0
     }
 
     /// Whether rolling resistance is active.

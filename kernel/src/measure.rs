@@ -375,6 +375,47 @@ impl<S: Storage> ShearCell<S> {
         })
     }
 
+    /// Strain rate of `region` from displacements over an interval (compression positive,
+    /// 1/s): the least-squares velocity gradient of eq. 3 fitted to the mean velocities
+    /// `(x_now − x_before) / interval` (minimum image in `x`), for particles whose centre is
+    /// in the region now. In quasi-static shear the instantaneous velocities are dominated
+    /// by non-affine fluctuations; averaging over an output interval shows the imposed
+    /// deformation. `before` holds every particle's position `interval` seconds earlier.
+    pub fn strain_rate_from_displacements(
+        &self,
+        region: &Region,
+        before: &[DVec3],
+        interval: f64,
+    ) -> Result<Option<DMat3>> {
+        positive(interval, "interval")?;
+        positive(region.radius, "region radius")?;
+        if before.len() != self.len() {
+            return Err(Error::BufferSize {
+                what: "previous positions",
+                needed: self.len(),
+                given: before.len(),
+            });
+        }
+        let lx = self.length_x();
+        let r2 = region.radius * region.radius;
+        let bodies = self.bodies();
+        let points = (0..bodies.len())
+            .filter(|&i| {
+                self.offset_from(region.center, bodies[i].position)
+                    .length_squared()
+                    <= r2
+            })
+            .map(|i| {
+                let mut d = bodies[i].position - before[i];
+                d.x -= lx * libm::round(d.x / lx);
+                (
+                    self.offset_from(region.center, bodies[i].position),
+                    d / interval,
+                )
+            });
+        Ok(fit_velocity_gradient(points).map(|l| math::symmetric_part(l) * -1.0))
+    }
+
     /// Translational plus rotational kinetic energy of all particles, J.
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;

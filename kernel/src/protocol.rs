@@ -84,6 +84,7 @@ impl ShearProtocol {
         ContactLaw {
             friction: 0.0,
             wall_friction: 0.0,
+            side_wall_friction: 0.0,
             rolling_friction: 0.0,
             ..self.law
         }

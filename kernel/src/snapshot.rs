@@ -246,6 +246,7 @@ persist_struct!(ContactLaw {
     tangential_damping,
     friction,
     wall_friction,
+    side_wall_friction,
     rolling_friction,
     rolling_damping_ratio,
     clip_normal_force,
