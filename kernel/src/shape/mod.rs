@@ -4,4 +4,5 @@
 //! are rounded convex polyhedra (sphero-polyhedra), kept in the cell's shape table and
 //! referenced by index.
 
+pub mod polyhedron;
 pub mod sphere;
