@@ -10,6 +10,7 @@
 //! - `feature` identifies the pair of core features (vertex–face, edge–edge, ...) that produced
 //!   the point, so that per-point tangential history can follow it from step to step.
 
+pub mod polyhedron;
 pub mod sphere;
 
 use glam::{DQuat, DVec3};

@@ -1,1 +1,1642 @@
-//! Contact geometry of rounded polyhedra: to be written.
+//! Contact geometry of rounded convex polyhedra (sphero-polyhedra): sphere–polyhedron,
+//! polyhedron–polyhedron and polyhedron–plane, plus the exact signed core-to-core distance.
+//!
+//! The rounded bodies touch where their cores are closer than `r_A + r_B`, so everything
+//! reduces to the distance between the convex cores:
+//! - separated cores: GJK on the vertex sets in A's body frame, warm-started from the
+//!   [`PairCache`] (last simplex), terminated on the exact finite-convergence test (the new
+//!   support pair is already in the simplex) or on a 1e-13 relative duality gap;
+//! - intersecting cores (overlap > `r_A + r_B`, a broken time step): separating-axis test
+//!   over face normals and edge×edge axes, giving the minimum-translation axis and depth.
+//!
+//! Contacts come from core features. In [`ManifoldMode::SinglePoint`] a pair gives one point
+//! at the closest core points (largest overlap, Mack et al. 2011). In
+//! [`ManifoldMode::MultiPoint`] the contact faces are clipped against each other along the
+//! contact normal and the pair overlap is **shared** among the vertices of the positive-overlap
+//! region in proportion to their pressure weight (area share × local overlap), so that the
+//! point overlaps sum to the single-point overlap: the summed force is continuous while the
+//! centre of pressure follows the contact region (see `docs/polyhedra.md`).
+//!
+//! Conventions are those of [`crate::contact`]: the normal points from B to A, the overlap is
+//! `r_A + r_B − core distance`, `position` is midway between the surface points.
+//!
+//! Input contract: poses must be finite with unit quaternions (they are renormalised on the
+//! full path). Non-finite input gives no contact; no input makes these functions panic.
+
+// `!(x < y)` is deliberate throughout: a NaN must take the rejecting branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use super::{ContactPoint, MAX_MANIFOLD_POINTS, Manifold, ManifoldMode, Plane, Pose};
+use crate::shape::polyhedron::{ConvexPolyhedron, MAX_VERTICES};
+use glam::{DMat3, DQuat, DVec2, DVec3};
+
+/// Relative duality-gap tolerance of GJK (on the squared distance).
+const GJK_REL: f64 = 1e-13;
+/// Most GJK iterations (a polytope pair converges in far fewer).
+const GJK_MAX_ITER: usize = 64;
+/// Below this distance (relative to the configuration size) the cores are treated as
+/// touching and resolved by the separating-axis test.
+const TOUCH_REL: f64 = 1e-11;
+/// Faces more oblique than this to the contact normal are not clipped (|cos| below).
+const COS_MIN: f64 = 1e-3;
+
+/// Kinds of feature pairs encoded in [`ContactPoint::feature`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+pub enum FeatureKind {
+    /// Vertex of A on face of B.
+    VertexFace = 1,
+    /// Face of A on vertex of B.
+    FaceVertex = 2,
+    /// Edge of A against edge of B.
+    EdgeEdge = 3,
+    /// Vertex of A against edge of B.
+    VertexEdge = 4,
+    /// Edge of A against vertex of B.
+    EdgeVertex = 5,
+    /// Vertex against vertex.
+    VertexVertex = 6,
+    /// Edge of A parallel to face of B (single-point mode).
+    EdgeFace = 7,
+    /// Face of A against edge of B (single-point mode).
+    FaceEdge = 8,
+    /// Parallel faces (single-point mode).
+    FaceFace = 9,
+    /// Vertex of the polyhedron against the plane.
+    VertexPlane = 10,
+    /// Sphere against a face of the polyhedron (id in the B byte).
+    SphereFace = 11,
+    /// Sphere against an edge.
+    SphereEdge = 12,
+    /// Sphere against a vertex.
+    SphereVertex = 13,
+}
+
+/// Feature key `kind << 16 | id_A << 8 | id_B` (vertex, edge or face indices of the shapes).
+#[inline]
+pub fn feature_key(kind: FeatureKind, id_a: u8, id_b: u8) -> u32 {
+    ((kind as u32) << 16) | ((id_a as u32) << 8) | id_b as u32
+}
+
+/// Splits a feature key into `(kind byte, id_A, id_B)`.
+#[inline]
+pub fn decode_feature(key: u32) -> (u8, u8, u8) {
+    ((key >> 16) as u8, (key >> 8) as u8, key as u8)
+}
+
+/// Warm-start data of one polyhedron pair, kept by the caller in its persistent pair entry and
+/// passed at every step (for the same A and B order). `PairCache::default()` (all zero) is cold.
+/// Holds the last separating/closest direction in A's body frame and the last GJK simplex
+/// (vertex index pairs). Any content is safe: invalid data is ignored.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct PairCache {
+    axis: [f64; 3],
+    simplex: [[u8; 2]; 4],
+    len: u8,
+    flags: u8,
+    _pad: [u8; 6],
+}
+
+const HAS_AXIS: u8 = 1;
+
+impl PairCache {
+    /// A cold cache.
+    pub const COLD: PairCache = PairCache {
+        axis: [0.0; 3],
+        simplex: [[0; 2]; 4],
+        len: 0,
+        flags: 0,
+        _pad: [0; 6],
+    };
+
+    /// The cached axis (A's body frame, from B towards A), if valid.
+    #[inline]
+    pub fn axis(&self) -> Option<DVec3> {
+        if self.flags & HAS_AXIS == 0 {
+            return None;
+        }
+        let a = DVec3::from_array(self.axis);
+        let l2 = a.length_squared();
+        if (l2 - 1.0).abs() <= 1e-9 {
+            Some(a)
+        } else {
+            None
+        }
+    }
+
+    fn store(&mut self, axis: DVec3, simplex: &Simplex) {
+        if axis.is_finite() {
+            self.axis = axis.to_array();
+            self.flags |= HAS_AXIS;
+        } else {
+            self.flags &= !HAS_AXIS;
+        }
+        self.len = simplex.n as u8;
+        for k in 0..simplex.n {
+            self.simplex[k] = [simplex.v[k].ia, simplex.v[k].ib];
+        }
+    }
+}
+
+/// Exact signed distance between two cores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoreDistance {
+    /// Signed distance (m): positive when the cores are apart, minus the penetration depth
+    /// (minimum translation distance) when they intersect.
+    pub distance: f64,
+    /// Closest (or deepest) point of core A, world frame.
+    pub point_a: DVec3,
+    /// Closest (or deepest) point of core B, world frame.
+    pub point_b: DVec3,
+    /// Unit normal from B towards A: `point_a − point_b = distance · normal`.
+    pub normal: DVec3,
+    /// The feature pair that realises the distance (as in [`ContactPoint::feature`]).
+    pub feature: u32,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Relative frame
+// ---------------------------------------------------------------------------------------------
+
+/// B expressed in A's body frame.
+struct Relative {
+    qa: DQuat,
+    pa: DVec3,
+    rot: DMat3,
+    t: DVec3,
+    bv: [DVec3; MAX_VERTICES],
+    nb: usize,
+    scale: f64,
+}
+
+#[inline]
+fn unit_quat(q: DQuat) -> Option<DQuat> {
+    let l2 = q.length_squared();
+    if !(l2.is_finite() && l2 > 1e-200) {
+        return None;
+    }
+    if (l2 - 1.0).abs() <= 1e-15 {
+        Some(q)
+    } else {
+        Some(q * (1.0 / libm::sqrt(l2)))
+    }
+}
+
+impl Relative {
+    fn new(
+        a: &ConvexPolyhedron,
+        pose_a: &Pose,
+        b: &ConvexPolyhedron,
+        pose_b: &Pose,
+    ) -> Option<Relative> {
+        if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
+            return None;
+        }
+        let qa = unit_quat(pose_a.rotation)?;
+        let qb = unit_quat(pose_b.rotation)?;
+        let qrel = qa.conjugate() * qb;
+        let rot = DMat3::from_quat(qrel);
+        let t = qa.conjugate() * (pose_b.position - pose_a.position);
+        if !t.is_finite() {
+            return None;
+        }
+        let mut bv = [DVec3::ZERO; MAX_VERTICES];
+        let nb = b.vertices().len();
+        for (o, v) in bv.iter_mut().zip(b.vertices()) {
+            *o = rot * *v + t;
+        }
+        let scale = a.core_radius() + b.core_radius() + t.length();
+        Some(Relative {
+            qa,
+            pa: pose_a.position,
+            rot,
+            t,
+            bv,
+            nb,
+            scale,
+        })
+    }
+    #[inline]
+    fn bverts(&self) -> &[DVec3] {
+        &self.bv[..self.nb]
+    }
+    #[inline]
+    fn to_world(&self, x: DVec3) -> DVec3 {
+        self.pa + self.qa * x
+    }
+    #[inline]
+    fn dir_to_world(&self, x: DVec3) -> DVec3 {
+        self.qa * x
+    }
+    /// Normal of B's face `g` in A's frame, and its offset.
+    #[inline]
+    fn bface(&self, b: &ConvexPolyhedron, g: usize) -> (DVec3, f64) {
+        let n = self.rot * b.face_normal(g);
+        (n, b.face_offset(g) + n.dot(self.t))
+    }
+}
+
+#[inline]
+fn argmin_dot(vs: &[DVec3], d: DVec3) -> (usize, f64) {
+    let mut best = 0;
+    let mut h = vs[0].dot(d);
+    for (i, v) in vs.iter().enumerate().skip(1) {
+        let x = v.dot(d);
+        if x < h {
+            h = x;
+            best = i;
+        }
+    }
+    (best, h)
+}
+
+#[inline]
+fn argmax_dot(vs: &[DVec3], d: DVec3) -> (usize, f64) {
+    let mut best = 0;
+    let mut h = vs[0].dot(d);
+    for (i, v) in vs.iter().enumerate().skip(1) {
+        let x = v.dot(d);
+        if x > h {
+            h = x;
+            best = i;
+        }
+    }
+    (best, h)
+}
+
+// ---------------------------------------------------------------------------------------------
+// GJK
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Default)]
+struct SV {
+    w: DVec3,
+    ia: u8,
+    ib: u8,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Simplex {
+    v: [SV; 4],
+    lambda: [f64; 4],
+    n: usize,
+}
+
+/// Parameter where a linear function with values `fa`, `fb` at 0 and 1 vanishes, in [0, 1].
+#[inline]
+fn crossing(fa: f64, fb: f64) -> f64 {
+    let den = fa - fb;
+    if den != 0.0 {
+        (fa / den).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+#[inline]
+fn ratio(num: f64, den: f64) -> f64 {
+    if den > 0.0 {
+        (num / den).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+impl Simplex {
+    fn keep(&mut self, idx: &[usize], lambda: &[f64]) {
+        let old = self.v;
+        for (k, &i) in idx.iter().enumerate() {
+            self.v[k] = old[i];
+            self.lambda[k] = lambda[k];
+        }
+        self.n = idx.len();
+    }
+
+    fn segment(&mut self, i: usize, j: usize) -> DVec3 {
+        let (a, b) = (self.v[i].w, self.v[j].w);
+        let ab = b - a;
+        let num = -a.dot(ab);
+        let den = ab.dot(ab);
+        if num <= 0.0 {
+            self.keep(&[i], &[1.0]);
+            return a;
+        }
+        if num >= den {
+            self.keep(&[j], &[1.0]);
+            return b;
+        }
+        let t = ratio(num, den);
+        self.keep(&[i, j], &[1.0 - t, t]);
+        a + ab * t
+    }
+
+    /// Closest point of triangle (i, j, k) to the origin (Ericson 2005, §5.1.5).
+    fn triangle(&mut self, i: usize, j: usize, k: usize) -> DVec3 {
+        let (a, b, c) = (self.v[i].w, self.v[j].w, self.v[k].w);
+        let ab = b - a;
+        let ac = c - a;
+        let d1 = -ab.dot(a);
+        let d2 = -ac.dot(a);
+        if d1 <= 0.0 && d2 <= 0.0 {
+            self.keep(&[i], &[1.0]);
+            return a;
+        }
+        let d3 = -ab.dot(b);
+        let d4 = -ac.dot(b);
+        if d3 >= 0.0 && d4 <= d3 {
+            self.keep(&[j], &[1.0]);
+            return b;
+        }
+        let vc = d1 * d4 - d3 * d2;
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+            let t = ratio(d1, d1 - d3);
+            self.keep(&[i, j], &[1.0 - t, t]);
+            return a + ab * t;
+        }
+        let d5 = -ab.dot(c);
+        let d6 = -ac.dot(c);
+        if d6 >= 0.0 && d5 <= d6 {
+            self.keep(&[k], &[1.0]);
+            return c;
+        }
+        let vb = d5 * d2 - d1 * d6;
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+            let t = ratio(d2, d2 - d6);
+            self.keep(&[i, k], &[1.0 - t, t]);
+            return a + ac * t;
+        }
+        let va = d3 * d6 - d5 * d4;
+        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+            let t = ratio(d4 - d3, (d4 - d3) + (d5 - d6));
+            self.keep(&[j, k], &[1.0 - t, t]);
+            return b + (c - b) * t;
+        }
+        let sum = va + vb + vc;
+        let nrm = ab.cross(ac);
+        let nn = nrm.dot(nrm);
+        if !(sum > 0.0 && nn > 0.0 && sum.is_finite()) {
+            // Degenerate (collinear) triangle: best edge.
+            let mut best = *self;
+            let mut bp = best.segment(i, j);
+            for (x, y) in [(i, k), (j, k)] {
+                let mut s = *self;
+                let p = s.segment(x, y);
+                if p.length_squared() < bp.length_squared() {
+                    best = s;
+                    bp = p;
+                }
+            }
+            *self = best;
+            return bp;
+        }
+        let v = vb / sum;
+        let w = vc / sum;
+        self.keep(&[i, j, k], &[1.0 - v - w, v, w]);
+        // Projection of the origin on the plane (more accurate than the barycentric sum).
+        nrm * (nrm.dot(a) / nn)
+    }
+
+    /// Closest point of the tetrahedron to the origin; `None` when it contains the origin.
+    fn tetrahedron(&mut self) -> Option<DVec3> {
+        const FACES: [(usize, usize, usize, usize); 4] =
+            [(0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 3, 2, 0)];
+        let w: [DVec3; 4] = [self.v[0].w, self.v[1].w, self.v[2].w, self.v[3].w];
+        let mut l = 0.0f64;
+        for x in &w[1..] {
+            l = l.max((*x - w[0]).length());
+        }
+        let vol = (w[1] - w[0]).cross(w[2] - w[0]).dot(w[3] - w[0]).abs();
+        let degenerate = !(vol > 1e-12 * l * l * l);
+        let mut best: Option<(Simplex, DVec3)> = None;
+        for &(i, j, k, o) in &FACES {
+            let nrm = (w[j] - w[i]).cross(w[k] - w[i]);
+            let so = -w[i].dot(nrm);
+            let sd = (w[o] - w[i]).dot(nrm);
+            if !degenerate && so * sd >= 0.0 {
+                continue;
+            }
+            let mut s = *self;
+            let p = s.triangle(i, j, k);
+            if best
+                .as_ref()
+                .is_none_or(|(_, bp)| p.length_squared() < bp.length_squared())
+            {
+                best = Some((s, p));
+            }
+        }
+        let (s, p) = best?;
+        *self = s;
+        Some(p)
+    }
+
+    /// Reduces the simplex to the sub-simplex supporting its closest point to the origin and
+    /// returns that point; `None` when the simplex (a tetrahedron) contains the origin.
+    fn solve(&mut self) -> Option<DVec3> {
+        match self.n {
+            1 => {
+                self.lambda[0] = 1.0;
+                Some(self.v[0].w)
+            }
+            2 => Some(self.segment(0, 1)),
+            3 => Some(self.triangle(0, 1, 2)),
+            _ => self.tetrahedron(),
+        }
+    }
+
+    fn contains(&self, ia: u8, ib: u8) -> bool {
+        self.v[..self.n].iter().any(|s| s.ia == ia && s.ib == ib)
+    }
+}
+
+enum Gjk {
+    /// Cores apart: closest direction `v` (A−B), simplex with barycentric weights.
+    Separated(DVec3, Simplex),
+    /// Proven farther apart than the rejection distance.
+    Apart(DVec3, Simplex),
+    /// Cores touch or intersect.
+    Intersecting(Simplex),
+}
+
+fn gjk(a: &ConvexPolyhedron, rel: &Relative, cache: Option<&PairCache>, reject: f64) -> Gjk {
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let mut s = Simplex::default();
+    if let Some(c) = cache {
+        let n = (c.len as usize).min(3);
+        let mut ok = n > 0;
+        for k in 0..n {
+            let [ia, ib] = c.simplex[k];
+            if ia as usize >= av.len() || ib as usize >= bv.len() {
+                ok = false;
+                break;
+            }
+            s.v[k] = SV {
+                w: av[ia as usize] - bv[ib as usize],
+                ia,
+                ib,
+            };
+        }
+        s.n = if ok { n } else { 0 };
+    }
+    if s.n == 0 {
+        let (ia, _) = argmax_dot(av, rel.t);
+        let (ib, _) = argmin_dot(bv, rel.t);
+        s.v[0] = SV {
+            w: av[ia] - bv[ib],
+            ia: ia as u8,
+            ib: ib as u8,
+        };
+        s.n = 1;
+    }
+    let mut v = match s.solve() {
+        Some(v) => v,
+        None => return Gjk::Intersecting(s),
+    };
+    let touch2 = (TOUCH_REL * rel.scale) * (TOUCH_REL * rel.scale);
+    let mut vv = v.length_squared();
+    for _ in 0..GJK_MAX_ITER {
+        if !(vv > touch2) {
+            return Gjk::Intersecting(s);
+        }
+        let (ia, _) = argmin_dot(av, v);
+        let (ib, _) = argmax_dot(bv, v);
+        let w = av[ia] - bv[ib];
+        let vw = v.dot(w);
+        if vw > 0.0 && vw * vw > reject * reject * vv {
+            return Gjk::Apart(v, s);
+        }
+        if s.contains(ia as u8, ib as u8) || vv - vw <= GJK_REL * vv {
+            return Gjk::Separated(v, s);
+        }
+        let prev = s;
+        s.v[s.n] = SV {
+            w,
+            ia: ia as u8,
+            ib: ib as u8,
+        };
+        s.n += 1;
+        match s.solve() {
+            None => return Gjk::Intersecting(s),
+            Some(nv) => {
+                let nvv = nv.length_squared();
+                if !(nvv < vv) {
+                    // No progress (rounding): the previous simplex is the answer.
+                    return Gjk::Separated(v, prev);
+                }
+                v = nv;
+                vv = nvv;
+            }
+        }
+    }
+    Gjk::Separated(v, s)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Features
+// ---------------------------------------------------------------------------------------------
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Feat {
+    V(u8),
+    E(u8),
+    F(u8),
+}
+
+/// The feature of `poly` spanned by the distinct vertex indices `ids`.
+fn feature_of(poly: &ConvexPolyhedron, ids: &[u8]) -> Feat {
+    match ids.len() {
+        0 => Feat::V(0),
+        1 => Feat::V(ids[0]),
+        2 => match poly.edge_between(ids[0] as usize, ids[1] as usize) {
+            Some(e) => Feat::E(e as u8),
+            None => face_with(poly, ids).map_or(Feat::V(ids[0]), Feat::F),
+        },
+        _ => face_with(poly, ids).map_or(Feat::V(ids[0]), Feat::F),
+    }
+}
+
+fn face_with(poly: &ConvexPolyhedron, ids: &[u8]) -> Option<u8> {
+    poly.vertex_faces(ids[0] as usize)
+        .iter()
+        .copied()
+        .find(|&f| {
+            ids.iter()
+                .all(|v| poly.face_vertices(f as usize).contains(v))
+        })
+}
+
+fn pair_key(fa: Feat, fb: Feat) -> u32 {
+    use FeatureKind as K;
+    let (kind, x, y) = match (fa, fb) {
+        (Feat::V(x), Feat::F(y)) => (K::VertexFace, x, y),
+        (Feat::F(x), Feat::V(y)) => (K::FaceVertex, x, y),
+        (Feat::E(x), Feat::E(y)) => (K::EdgeEdge, x, y),
+        (Feat::V(x), Feat::E(y)) => (K::VertexEdge, x, y),
+        (Feat::E(x), Feat::V(y)) => (K::EdgeVertex, x, y),
+        (Feat::V(x), Feat::V(y)) => (K::VertexVertex, x, y),
+        (Feat::E(x), Feat::F(y)) => (K::EdgeFace, x, y),
+        (Feat::F(x), Feat::E(y)) => (K::FaceEdge, x, y),
+        (Feat::F(x), Feat::F(y)) => (K::FaceFace, x, y),
+    };
+    feature_key(kind, x, y)
+}
+
+/// Closest (or deepest) points of the cores, A's frame.
+#[derive(Clone, Copy, Debug)]
+struct Closest {
+    d: f64,
+    n: DVec3,
+    p: DVec3,
+    q: DVec3,
+    fa: Feat,
+    fb: Feat,
+}
+
+fn from_simplex(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative,
+    v: DVec3,
+    s: &Simplex,
+) -> Option<Closest> {
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let mut p = DVec3::ZERO;
+    let mut q = DVec3::ZERO;
+    let mut ida = [0u8; 4];
+    let mut idb = [0u8; 4];
+    let (mut na, mut nb) = (0, 0);
+    for k in 0..s.n {
+        let sv = s.v[k];
+        let l = s.lambda[k];
+        p += av[sv.ia as usize] * l;
+        q += bv[sv.ib as usize] * l;
+        if l > 0.0 {
+            if !ida[..na].contains(&sv.ia) {
+                ida[na] = sv.ia;
+                na += 1;
+            }
+            if !idb[..nb].contains(&sv.ib) {
+                idb[nb] = sv.ib;
+                nb += 1;
+            }
+        }
+    }
+    let d = v.length();
+    if !(d > 0.0 && d.is_finite()) {
+        return None;
+    }
+    let n = v / d;
+    // Make the points consistent with the exact direction: q stays, p = q + d n is within
+    // rounding of the barycentric point.
+    let mid = 0.5 * (p + q);
+    let p2 = mid + n * (0.5 * d);
+    let q2 = mid - n * (0.5 * d);
+    Some(Closest {
+        d,
+        n,
+        p: p2,
+        q: q2,
+        fa: feature_of(a, &ida[..na]),
+        fb: feature_of(b, &idb[..nb]),
+    })
+}
+
+/// Closest points of two segments `p1 + s (q1 − p1)`, `p2 + t (q2 − p2)` (Ericson §5.1.9).
+fn segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3, f64, f64) {
+    let d1 = q1 - p1;
+    let d2 = q2 - p2;
+    let r = p1 - p2;
+    let a = d1.dot(d1);
+    let e = d2.dot(d2);
+    let f = d2.dot(r);
+    let (s, t);
+    if a <= 0.0 && e <= 0.0 {
+        return (p1, p2, 0.0, 0.0);
+    }
+    if a <= 0.0 {
+        s = 0.0;
+        t = ratio(f, e);
+    } else {
+        let c = d1.dot(r);
+        if e <= 0.0 {
+            t = 0.0;
+            s = ratio(-c, a);
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            let mut s0 = if denom > 1e-14 * a * e {
+                ((b * f - c * e) / denom).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let mut t0 = (b * s0 + f) / e;
+            if t0 < 0.0 {
+                t0 = 0.0;
+                s0 = ratio(-c, a);
+            } else if t0 > 1.0 {
+                t0 = 1.0;
+                s0 = ratio(b - c, a);
+            }
+            s = s0;
+            t = t0;
+        }
+    }
+    (p1 + d1 * s, p2 + d2 * t, s, t)
+}
+
+/// Separating-axis test: the minimum-translation axis of intersecting (or barely separated)
+/// cores, with the deepest features. Signed distance = −depth.
+fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Closest> {
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let mut best_depth = f64::INFINITY;
+    let mut best: Option<Closest> = None;
+    for f in 0..a.face_count() {
+        let nf = a.face_normal(f);
+        let (j, h) = argmin_dot(bv, nf);
+        let depth = a.face_offset(f) - h;
+        if depth < best_depth {
+            best_depth = depth;
+            let q = bv[j];
+            let p = q + nf * depth;
+            best = Some(Closest {
+                d: -depth,
+                n: -nf,
+                p,
+                q,
+                fa: Feat::F(f as u8),
+                fb: Feat::V(j as u8),
+            });
+        }
+    }
+    for g in 0..b.face_count() {
+        let (ng, og) = rel.bface(b, g);
+        let (i, h) = argmin_dot(av, ng);
+        let depth = og - h;
+        if depth < best_depth {
+            best_depth = depth;
+            let p = av[i];
+            let q = p + ng * depth;
+            best = Some(Closest {
+                d: -depth,
+                n: ng,
+                p,
+                q,
+                fa: Feat::V(i as u8),
+                fb: Feat::F(g as u8),
+            });
+        }
+    }
+    for (ea, eda) in a.edges().iter().enumerate() {
+        let a0 = av[eda.vertices[0] as usize];
+        let a1 = av[eda.vertices[1] as usize];
+        let da = a1 - a0;
+        for (eb, edb) in b.edges().iter().enumerate() {
+            let b0 = bv[edb.vertices[0] as usize];
+            let b1 = bv[edb.vertices[1] as usize];
+            let db = b1 - b0;
+            let c = da.cross(db);
+            let cl2 = c.length_squared();
+            if !(cl2 > 1e-12 * da.length_squared() * db.length_squared()) {
+                continue;
+            }
+            let u = c / libm::sqrt(cl2);
+            let (_, mina) = argmin_dot(av, u);
+            let (_, maxa) = argmax_dot(av, u);
+            let (_, minb) = argmin_dot(bv, u);
+            let (_, maxb) = argmax_dot(bv, u);
+            for (depth, axis) in [(maxb - mina, u), (maxa - minb, -u)] {
+                if depth < best_depth {
+                    // Only a genuine edge pair if the edges are the extremes along the axis.
+                    let ha = a0.dot(axis).min(a1.dot(axis));
+                    let hb = b0.dot(axis).max(b1.dot(axis));
+                    let tol = 1e-9 * rel.scale;
+                    let mina_ax = if axis == u { mina } else { -maxa };
+                    let maxb_ax = if axis == u { maxb } else { -minb };
+                    if ha > mina_ax + tol || hb < maxb_ax - tol {
+                        continue;
+                    }
+                    best_depth = depth;
+                    let (p, q, _, _) = segment_segment(a0, a1, b0, b1);
+                    let mid = 0.5 * (p + q);
+                    best = Some(Closest {
+                        d: -depth,
+                        n: axis,
+                        p: mid - axis * (0.5 * depth),
+                        q: mid + axis * (0.5 * depth),
+                        fa: Feat::E(ea as u8),
+                        fb: Feat::E(eb as u8),
+                    });
+                }
+            }
+        }
+    }
+    best.filter(|c| c.d.is_finite() && c.n.is_finite())
+}
+
+/// Outcome of the core distance query in A's frame.
+enum Query {
+    Contact(Closest, Simplex),
+    Apart(DVec3, Simplex),
+}
+
+fn query(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative,
+    cache: Option<&PairCache>,
+    reject: f64,
+) -> Option<Query> {
+    match gjk(a, rel, cache, reject) {
+        Gjk::Apart(v, s) => Some(Query::Apart(v, s)),
+        Gjk::Separated(v, s) => {
+            let c = from_simplex(a, b, rel, v, &s)?;
+            if c.d >= reject {
+                Some(Query::Apart(v, s))
+            } else {
+                Some(Query::Contact(c, s))
+            }
+        }
+        Gjk::Intersecting(s) => sat(a, b, rel).map(|c| Query::Contact(c, s)),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Public API
+// ---------------------------------------------------------------------------------------------
+
+/// Exact signed distance between the cores of `a` and `b` and their closest points (world
+/// frame), computed cold (no cache). `None` for non-finite poses.
+pub fn core_distance(
+    a: &ConvexPolyhedron,
+    pose_a: &Pose,
+    b: &ConvexPolyhedron,
+    pose_b: &Pose,
+) -> Option<CoreDistance> {
+    let rel = Relative::new(a, pose_a, b, pose_b)?;
+    let c = match query(a, b, &rel, None, f64::INFINITY)? {
+        Query::Contact(c, _) => c,
+        Query::Apart(..) => return None,
+    };
+    let out = CoreDistance {
+        distance: c.d,
+        point_a: rel.to_world(c.p),
+        point_b: rel.to_world(c.q),
+        normal: rel.dir_to_world(c.n),
+        feature: pair_key(c.fa, c.fb),
+    };
+    if out.distance.is_finite()
+        && out.point_a.is_finite()
+        && out.point_b.is_finite()
+        && out.normal.is_finite()
+    {
+        Some(out)
+    } else {
+        None
+    }
+}
+
+/// Contact of sphere A (`center`, `radius`, world frame) with rounded polyhedron B at `pose`.
+/// `None` when apart, for a negative or non-finite radius and for non-finite input.
+pub fn sphere_polyhedron(
+    center: DVec3,
+    radius: f64,
+    poly: &ConvexPolyhedron,
+    pose: &Pose,
+) -> Option<ContactPoint> {
+    if !(radius >= 0.0 && radius.is_finite()) {
+        return None;
+    }
+    let reach = radius + poly.rounding();
+    let d = center - pose.position;
+    let br = reach + poly.core_radius();
+    if !(d.length_squared() < br * br) {
+        return None;
+    }
+    let q = unit_quat(pose.rotation)?;
+    let c = q.conjugate() * d;
+    let verts = poly.vertices();
+    // Largest face-plane distance: a separating axis and, inside, the penetration face.
+    let mut smax = f64::NEG_INFINITY;
+    let mut fmax = 0usize;
+    for f in 0..poly.face_count() {
+        let s = poly.face_normal(f).dot(c) - poly.face_offset(f);
+        if s > smax {
+            smax = s;
+            fmax = f;
+        }
+    }
+    if !(smax < reach) {
+        return None;
+    }
+    let (closest, feature, dist, normal);
+    if smax <= 0.0 {
+        // Centre inside the core: out through the nearest face.
+        let n = poly.face_normal(fmax);
+        closest = c - n * smax;
+        feature = feature_key(FeatureKind::SphereFace, 0, fmax as u8);
+        dist = smax;
+        normal = n;
+    } else {
+        let mut found: Option<(DVec3, u32)> = None;
+        for f in 0..poly.face_count() {
+            let n = poly.face_normal(f);
+            let s = n.dot(c) - poly.face_offset(f);
+            if s <= 0.0 {
+                continue;
+            }
+            let fv = poly.face_vertices(f);
+            let inside = (0..fv.len()).all(|k| {
+                let p0 = verts[fv[k] as usize];
+                let p1 = verts[fv[(k + 1) % fv.len()] as usize];
+                (p1 - p0).cross(c - p0).dot(n) >= 0.0
+            });
+            if inside {
+                found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
+                break;
+            }
+        }
+        let (pt, key) = found.unwrap_or_else(|| {
+            let mut best = (verts[0], feature_key(FeatureKind::SphereVertex, 0, 0));
+            let mut bd = f64::INFINITY;
+            for (e, ed) in poly.edges().iter().enumerate() {
+                let p0 = verts[ed.vertices[0] as usize];
+                let p1 = verts[ed.vertices[1] as usize];
+                let ab = p1 - p0;
+                let t = ratio((c - p0).dot(ab), ab.dot(ab));
+                let x = p0 + ab * t;
+                let dd = (c - x).length_squared();
+                if dd < bd {
+                    bd = dd;
+                    let key = if t <= 0.0 {
+                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[0])
+                    } else if t >= 1.0 {
+                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[1])
+                    } else {
+                        feature_key(FeatureKind::SphereEdge, 0, e as u8)
+                    };
+                    best = (x, key);
+                }
+            }
+            best
+        });
+        let delta = c - pt;
+        let l = delta.length();
+        closest = pt;
+        feature = key;
+        dist = l;
+        normal = if l > TOUCH_REL * (poly.core_radius() + radius + c.length()) {
+            delta / l
+        } else {
+            poly.face_normal(fmax)
+        };
+    }
+    if !(dist < reach) {
+        return None;
+    }
+    let overlap = reach - dist;
+    // Midway between the sphere's surface point and the polyhedron's.
+    let local = closest + normal * (poly.rounding() - 0.5 * overlap);
+    let out = ContactPoint {
+        position: pose.position + q * local,
+        normal: q * normal,
+        overlap,
+        feature,
+    };
+    if out.position.is_finite() && out.normal.is_finite() && out.overlap.is_finite() {
+        Some(out)
+    } else {
+        None
+    }
+}
+
+/// Contact manifold of rounded polyhedra A and B (normal from B to A). `cache` is the pair's
+/// warm-start data (see [`PairCache`]); `out` is cleared and filled with at most
+/// [`MAX_MANIFOLD_POINTS`] points. In [`ManifoldMode::MultiPoint`] the point overlaps sum to the
+/// pair overlap `r_A + r_B − core distance` (the single-point value).
+pub fn polyhedron_polyhedron(
+    a: &ConvexPolyhedron,
+    pose_a: &Pose,
+    b: &ConvexPolyhedron,
+    pose_b: &Pose,
+    mode: ManifoldMode,
+    cache: &mut PairCache,
+    out: &mut Manifold,
+) {
+    out.clear();
+    let reach = a.rounding() + b.rounding();
+    let delta = pose_b.position - pose_a.position;
+    let br = a.bounding_radius() + b.bounding_radius();
+    if !(delta.length_squared() < br * br) {
+        return;
+    }
+    // Warm rejection along the cached axis: min_A − max_B ≥ r_A + r_B proves no contact.
+    if let Some(ax) = cache.axis() {
+        let aw = pose_a.rotation * ax;
+        let ab = pose_b.rotation.conjugate() * aw;
+        let (_, min_a) = argmin_dot(a.vertices(), ax);
+        let (_, max_b) = argmax_dot(b.vertices(), ab);
+        if min_a - max_b - aw.dot(delta) >= reach {
+            return;
+        }
+    }
+    let Some(rel) = Relative::new(a, pose_a, b, pose_b) else {
+        return;
+    };
+    let c = match query(a, b, &rel, Some(cache), reach) {
+        None => {
+            *cache = PairCache::COLD;
+            return;
+        }
+        Some(Query::Apart(v, s)) => {
+            cache.store(v.normalize_or_zero(), &s);
+            return;
+        }
+        Some(Query::Contact(c, s)) => {
+            cache.store(c.n, &s);
+            c
+        }
+    };
+    build_manifold(a, b, &rel, &c, reach, mode, out);
+}
+
+/// Contact manifold of rounded polyhedron A with the plane (body B; the normal of every point
+/// is the plane normal). `out` is cleared and filled with at most [`MAX_MANIFOLD_POINTS`]
+/// points; in [`ManifoldMode::MultiPoint`] their overlaps sum to `rounding − core distance`.
+pub fn polyhedron_plane(
+    poly: &ConvexPolyhedron,
+    pose: &Pose,
+    plane: &Plane,
+    mode: ManifoldMode,
+    out: &mut Manifold,
+) {
+    out.clear();
+    let r = poly.rounding();
+    let s0 = plane.signed_distance(pose.position);
+    if !(s0 < poly.bounding_radius()) {
+        return;
+    }
+    let Some(q) = unit_quat(pose.rotation) else {
+        return;
+    };
+    if !(plane.normal.is_finite() && pose.position.is_finite()) {
+        return;
+    }
+    let nb = q.conjugate() * plane.normal;
+    let verts = poly.vertices();
+    let mut s = [0.0f64; MAX_VERTICES];
+    let mut imin = 0;
+    for (i, v) in verts.iter().enumerate() {
+        s[i] = nb.dot(*v) + s0;
+        if s[i] < s[imin] {
+            imin = i;
+        }
+    }
+    let total = r - s[imin];
+    if !(total > 0.0 && total.is_finite()) {
+        return;
+    }
+    let point = |i: usize, overlap: f64| ContactPoint {
+        position: pose.position + q * (verts[i] - nb * (0.5 * (r + s[i]))),
+        normal: plane.normal,
+        overlap,
+        feature: feature_key(FeatureKind::VertexPlane, i as u8, 0),
+    };
+    let positive = s[..verts.len()].iter().filter(|&&x| x < r).count();
+    if mode == ManifoldMode::SinglePoint || positive == 1 {
+        let _ = out.push(point(imin, total));
+        return;
+    }
+    // Pressure weights: each lower face clipped to its positive-overlap part, vertex weights from
+    // a fan about the part's centroid, times the local overlap.
+    let t1 = nb.any_orthonormal_vector();
+    let t2 = nb.cross(t1);
+    let mut pi = [0.0f64; MAX_VERTICES];
+    for f in 0..poly.face_count() {
+        if poly.face_normal(f).dot(nb) >= 0.0 {
+            continue;
+        }
+        let fv = poly.face_vertices(f);
+        if !fv.iter().any(|&v| s[v as usize] < r) {
+            continue;
+        }
+        let mut poly2 = Poly2::new();
+        for &v in fv {
+            let x = verts[v as usize];
+            poly2.push(DVec2::new(x.dot(t1), x.dot(t2)), r - s[v as usize], v);
+        }
+        poly2.positive_part().accumulate_weights(&mut pi);
+    }
+    let mut cand = Candidates::new();
+    for i in 0..verts.len() {
+        if pi[i] > 0.0 && s[i] < r {
+            let x = verts[i];
+            cand.push(
+                DVec2::new(x.dot(t1), x.dot(t2)),
+                pi[i] * (r - s[i]),
+                i as u32,
+            );
+        }
+    }
+    if !cand.normalise(total) {
+        let _ = out.push(point(imin, total));
+        return;
+    }
+    cand.reduce();
+    for k in 0..cand.n {
+        let i = cand.tag[k] as usize;
+        let _ = out.push(point(i, cand.w[k]));
+    }
+    sort_by_feature(out);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Manifold construction
+// ---------------------------------------------------------------------------------------------
+
+fn sort_by_feature(out: &mut Manifold) {
+    let s = out.as_mut_slice();
+    for i in 1..s.len() {
+        let mut j = i;
+        while j > 0 && s[j - 1].feature > s[j].feature {
+            s.swap(j - 1, j);
+            j -= 1;
+        }
+    }
+}
+
+const POLY_CAP: usize = 2 * MAX_VERTICES + 4;
+
+/// A convex polygon in 2D with per-vertex overlap and tag, for the plane contact weights.
+#[derive(Clone, Copy)]
+struct Poly2 {
+    p: [DVec2; POLY_CAP],
+    delta: [f64; POLY_CAP],
+    tag: [u8; POLY_CAP],
+    n: usize,
+}
+
+const NO_TAG: u8 = u8::MAX;
+
+impl Poly2 {
+    fn new() -> Self {
+        Poly2 {
+            p: [DVec2::ZERO; POLY_CAP],
+            delta: [0.0; POLY_CAP],
+            tag: [NO_TAG; POLY_CAP],
+            n: 0,
+        }
+    }
+    fn push(&mut self, p: DVec2, delta: f64, tag: u8) {
+        if self.n < POLY_CAP {
+            self.p[self.n] = p;
+            self.delta[self.n] = delta;
+            self.tag[self.n] = tag;
+            self.n += 1;
+        }
+    }
+    /// The part where the (linear) overlap is positive; new vertices carry overlap 0 and no tag.
+    fn positive_part(&self) -> Poly2 {
+        let mut o = Poly2::new();
+        for k in 0..self.n {
+            let j = (k + 1) % self.n;
+            let (dk, dj) = (self.delta[k], self.delta[j]);
+            if dk > 0.0 {
+                o.push(self.p[k], dk, self.tag[k]);
+            }
+            if (dk > 0.0) != (dj > 0.0) {
+                let t = crossing(dk, dj);
+                o.push(self.p[k] + (self.p[j] - self.p[k]) * t, 0.0, NO_TAG);
+            }
+        }
+        o
+    }
+    /// Adds `fan area share` of each tagged vertex to `w[tag]`.
+    fn accumulate_weights(&self, w: &mut [f64]) {
+        let mut shares = [0.0f64; POLY_CAP];
+        if !fan_shares(&self.p[..self.n], &mut shares) {
+            return;
+        }
+        for k in 0..self.n {
+            if self.tag[k] != NO_TAG {
+                w[self.tag[k] as usize] += shares[k];
+            }
+        }
+    }
+}
+
+/// Vertex shares of a convex polygon's area: the fan about its area centroid, each triangle's
+/// area split between its two polygon vertices. False for a polygon of (near) zero area.
+fn fan_shares(p: &[DVec2], shares: &mut [f64]) -> bool {
+    let n = p.len();
+    if n < 3 {
+        return false;
+    }
+    let o = p[0];
+    let mut area2 = 0.0;
+    let mut c = DVec2::ZERO;
+    let mut ext = 0.0f64;
+    for k in 1..n - 1 {
+        let a2 = (p[k] - o).perp_dot(p[k + 1] - o);
+        area2 += a2;
+        c += (p[k] + p[k + 1] - o * 2.0) * a2;
+    }
+    for x in p {
+        ext = ext.max((*x - o).length_squared());
+    }
+    if !(area2.abs() > 1e-14 * ext) {
+        return false;
+    }
+    let c = o + c / (3.0 * area2);
+    for k in 0..n {
+        let j = (k + 1) % n;
+        let a = 0.5 * libm::fabs((p[k] - c).perp_dot(p[j] - c));
+        shares[k] += 0.5 * a;
+        shares[j] += 0.5 * a;
+    }
+    true
+}
+
+/// Candidate manifold points (2D position in the contact plane, weight, tag), reduced to four.
+struct Candidates {
+    y: [DVec2; POLY_CAP],
+    w: [f64; POLY_CAP],
+    tag: [u32; POLY_CAP],
+    n: usize,
+}
+
+impl Candidates {
+    fn new() -> Self {
+        Candidates {
+            y: [DVec2::ZERO; POLY_CAP],
+            w: [0.0; POLY_CAP],
+            tag: [0; POLY_CAP],
+            n: 0,
+        }
+    }
+    fn push(&mut self, y: DVec2, w: f64, tag: u32) {
+        if self.n < POLY_CAP && w > 0.0 {
+            self.y[self.n] = y;
+            self.w[self.n] = w;
+            self.tag[self.n] = tag;
+            self.n += 1;
+        }
+    }
+    /// Merges points closer than `tol` into the first of them (coincident clipping vertices,
+    /// e.g. a vertex exactly over an edge), adding their weights.
+    fn merge_coincident(&mut self, tol: f64) {
+        let mut k = 0;
+        for i in 0..self.n {
+            let (y, w, tag) = (self.y[i], self.w[i], self.tag[i]);
+            match (0..k).find(|&j| (self.y[j] - y).length_squared() <= tol * tol) {
+                Some(j) => self.w[j] += w,
+                None => {
+                    self.y[k] = y;
+                    self.w[k] = w;
+                    self.tag[k] = tag;
+                    k += 1;
+                }
+            }
+        }
+        self.n = k;
+    }
+    /// Scales the weights to sum to `total`. False when there is nothing to scale.
+    fn normalise(&mut self, total: f64) -> bool {
+        let sum: f64 = self.w[..self.n].iter().sum();
+        if !(sum > 0.0 && sum.is_finite()) {
+            return false;
+        }
+        let k = total / sum;
+        for w in &mut self.w[..self.n] {
+            *w *= k;
+        }
+        true
+    }
+    /// Keeps at most four points spanning the set (largest weight, farthest from it, largest
+    /// triangle, largest added area) and hands each dropped point's weight to the kept points
+    /// by its barycentric coordinates in the kept polygon, which preserves the total and (for
+    /// points inside it) the first moment, i.e. the summed force and torque.
+    fn reduce(&mut self) {
+        let n = self.n;
+        if n <= MAX_MANIFOLD_POINTS {
+            return;
+        }
+        let first_max = |f: &dyn Fn(usize) -> f64, skip: &[usize]| -> Option<usize> {
+            let mut best: Option<(usize, f64)> = None;
+            for i in 0..n {
+                if skip.contains(&i) {
+                    continue;
+                }
+                let v = f(i);
+                if best.is_none_or(|(_, bv)| v > bv) {
+                    best = Some((i, v));
+                }
+            }
+            best.map(|(i, _)| i)
+        };
+        let y = self.y;
+        let w = self.w;
+        let tag = self.tag;
+        // Ties go to the first candidate (the clipping order is deterministic).
+        let k1 = first_max(&|i| w[i], &[]).unwrap_or(0);
+        let k2 = first_max(&|i| (y[i] - y[k1]).length_squared(), &[k1]).unwrap_or(0);
+        let e = y[k2] - y[k1];
+        let k3 = first_max(&|i| libm::fabs(e.perp_dot(y[i] - y[k1])), &[k1, k2]).unwrap_or(0);
+        // Orient (k1, k2, k3) counter-clockwise.
+        let (k2, k3) = if e.perp_dot(y[k3] - y[k1]) >= 0.0 {
+            (k2, k3)
+        } else {
+            (k3, k2)
+        };
+        let tri = [k1, k2, k3];
+        let k4 = first_max(
+            &|i| {
+                let mut m = 0.0f64;
+                for s in 0..3 {
+                    let (a, b) = (y[tri[s]], y[tri[(s + 1) % 3]]);
+                    m = m.max(-(b - a).perp_dot(y[i] - a));
+                }
+                m
+            },
+            &tri,
+        )
+        .unwrap_or(0);
+        // Kept polygon in counter-clockwise order: insert k4 after the edge it lies beyond.
+        let mut ring = [k1, k2, k3, k4];
+        let mut beyond = 0;
+        let mut m = f64::NEG_INFINITY;
+        for s in 0..3 {
+            let (a, b) = (y[tri[s]], y[tri[(s + 1) % 3]]);
+            let d = -(b - a).perp_dot(y[k4] - a);
+            if d > m {
+                m = d;
+                beyond = s;
+            }
+        }
+        let mut r = 0;
+        for (s, &t) in tri.iter().enumerate() {
+            ring[r] = t;
+            r += 1;
+            if s == beyond {
+                ring[r] = k4;
+                r += 1;
+            }
+        }
+        let mut nw = [0.0f64; 4];
+        for (s, &k) in ring.iter().enumerate() {
+            nw[s] = w[k];
+        }
+        for i in 0..n {
+            if ring.contains(&i) {
+                continue;
+            }
+            // Barycentric coordinates in the fan triangles (ring[0], ring[s], ring[s+1]).
+            let mut best: Option<(f64, usize, [f64; 3])> = None;
+            for s in 1..3 {
+                let (a, b, c) = (y[ring[0]], y[ring[s]], y[ring[s + 1]]);
+                let den = (b - a).perp_dot(c - a);
+                if !(libm::fabs(den) > 0.0) {
+                    continue;
+                }
+                let lb = (y[i] - a).perp_dot(c - a) / den;
+                let lc = (b - a).perp_dot(y[i] - a) / den;
+                let la = 1.0 - lb - lc;
+                let worst = la.min(lb).min(lc);
+                if best.is_none_or(|(bw, _, _)| worst > bw) {
+                    best = Some((worst, s, [la, lb, lc]));
+                }
+            }
+            match best {
+                Some((_, s, l)) => {
+                    let l = [l[0].max(0.0), l[1].max(0.0), l[2].max(0.0)];
+                    let sum = l[0] + l[1] + l[2];
+                    let l = if sum > 0.0 {
+                        [l[0] / sum, l[1] / sum, l[2] / sum]
+                    } else {
+                        [1.0, 0.0, 0.0]
+                    };
+                    nw[0] += w[i] * l[0];
+                    nw[s] += w[i] * l[1];
+                    nw[s + 1] += w[i] * l[2];
+                }
+                None => {
+                    // Degenerate kept set (collinear): nearest kept point takes it.
+                    let mut bs = 0;
+                    for s in 1..4 {
+                        if (y[ring[s]] - y[i]).length_squared()
+                            < (y[ring[bs]] - y[i]).length_squared()
+                        {
+                            bs = s;
+                        }
+                    }
+                    nw[bs] += w[i];
+                }
+            }
+        }
+        for (s, &k) in ring.iter().enumerate() {
+            self.y[s] = y[k];
+            self.w[s] = nw[s];
+            self.tag[s] = tag[k];
+        }
+        self.n = 4;
+    }
+}
+
+/// A vertex of the clipped contact polygon.
+#[derive(Clone, Copy)]
+struct CVert {
+    s: DVec2,
+    /// Feature key of the point (0: a zero-overlap crossing, not a contact point).
+    key: u32,
+    /// What the polygon edge from this vertex to the next lies on: A edge (`< 256`) or
+    /// B edge (`256 +`).
+    on: u16,
+}
+
+struct CPoly {
+    v: [CVert; POLY_CAP],
+    n: usize,
+}
+
+impl CPoly {
+    fn new() -> Self {
+        CPoly {
+            v: [CVert {
+                s: DVec2::ZERO,
+                key: 0,
+                on: 0,
+            }; POLY_CAP],
+            n: 0,
+        }
+    }
+    fn push(&mut self, v: CVert) {
+        if self.n < POLY_CAP {
+            self.v[self.n] = v;
+            self.n += 1;
+        }
+    }
+}
+
+/// The shared vertex of two edges of `poly`.
+fn common_vertex(poly: &ConvexPolyhedron, e1: usize, e2: usize) -> u8 {
+    let a = poly.edges()[e1].vertices;
+    let b = poly.edges()[e2].vertices;
+    if a[0] == b[0] || a[0] == b[1] {
+        a[0]
+    } else {
+        a[1]
+    }
+}
+
+fn faces_of(poly: &ConvexPolyhedron, f: Feat) -> (&[u8], [u8; 2], usize) {
+    match f {
+        Feat::V(v) => (poly.vertex_faces(v as usize), [0; 2], 0),
+        Feat::E(e) => (&[], poly.edges()[e as usize].faces, 2),
+        Feat::F(x) => (&[], [x, 0], 1),
+    }
+}
+
+fn build_manifold(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative,
+    c: &Closest,
+    reach: f64,
+    mode: ManifoldMode,
+    out: &mut Manifold,
+) {
+    let (ra, rb) = (a.rounding(), b.rounding());
+    let total = reach - c.d;
+    let n = c.n;
+    let nw = rel.dir_to_world(n);
+    let single = |out: &mut Manifold| {
+        let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
+        let cp = ContactPoint {
+            position: rel.to_world(pos),
+            normal: nw,
+            overlap: total,
+            feature: pair_key(c.fa, c.fb),
+        };
+        if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+            let _ = out.push(cp);
+        }
+    };
+    if !(total > 0.0) {
+        return;
+    }
+    if mode == ManifoldMode::SinglePoint {
+        single(out);
+        return;
+    }
+    // Near sets: vertices that could carry positive overlap.
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let (_, ha) = argmin_dot(av, n);
+    let (_, hb) = argmax_dot(bv, n);
+    let near_a = av.iter().filter(|v| v.dot(n) - ha < total).count();
+    let near_b = bv.iter().filter(|v| hb - v.dot(n) < total).count();
+    if near_a <= 1 || near_b <= 1 {
+        single(out);
+        return;
+    }
+    // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
+    let pick = |poly: &ConvexPolyhedron, f: Feat, score: &dyn Fn(usize) -> f64| -> usize {
+        let (list, pair, k) = faces_of(poly, f);
+        let mut best = usize::MAX;
+        let mut bs = f64::NEG_INFINITY;
+        let iter = list.iter().copied().chain(pair[..k].iter().copied());
+        for g in iter {
+            let s = score(g as usize);
+            if s > bs {
+                bs = s;
+                best = g as usize;
+            }
+        }
+        best
+    };
+    let fa = pick(a, c.fa, &|f| -a.face_normal(f).dot(n));
+    let fb = pick(b, c.fb, &|g| rel.bface(b, g).0.dot(n));
+    if fa == usize::MAX || fb == usize::MAX {
+        single(out);
+        return;
+    }
+    let (na, oa) = (a.face_normal(fa), a.face_offset(fa));
+    let (nb, ob) = rel.bface(b, fb);
+    let (ca, cb) = (na.dot(n), nb.dot(n));
+    if !(ca < -COS_MIN && cb > COS_MIN) {
+        single(out);
+        return;
+    }
+    let origin = 0.5 * (c.p + c.q);
+    let t1 = n.any_orthonormal_vector();
+    let t2 = n.cross(t1);
+    let to2 = |x: DVec3| {
+        let d = x - origin;
+        DVec2::new(d.dot(t1), d.dot(t2))
+    };
+    // Subject: A's face, reversed so that it runs counter-clockwise about n.
+    let mut poly = CPoly::new();
+    {
+        let fv = a.face_vertices(fa);
+        let fe = a.face_edges(fa);
+        let m = fv.len();
+        for k in 0..m {
+            let i = m - 1 - k;
+            // Reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
+            let e = fe[(i + m - 1) % m];
+            poly.push(CVert {
+                s: to2(av[fv[i] as usize]),
+                key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
+                on: e as u16,
+            });
+        }
+    }
+    // Clip by each edge of B's face (counter-clockwise about n).
+    {
+        let fv = b.face_vertices(fb);
+        let fe = b.face_edges(fb);
+        let m = fv.len();
+        for k in 0..m {
+            if poly.n == 0 {
+                break;
+            }
+            let c0 = to2(bv[fv[k] as usize]);
+            let c1 = to2(bv[fv[(k + 1) % m] as usize]);
+            let eb = fe[k];
+            let dir = c1 - c0;
+            let side = |s: DVec2| dir.perp_dot(s - c0);
+            let mut next = CPoly::new();
+            for i in 0..poly.n {
+                let cur = poly.v[i];
+                let nxt = poly.v[(i + 1) % poly.n];
+                let (sc, sn) = (side(cur.s), side(nxt.s));
+                if sc >= 0.0 {
+                    next.push(cur);
+                }
+                if (sc >= 0.0) != (sn >= 0.0) {
+                    let t = crossing(sc, sn);
+                    let key = if cur.on < 256 {
+                        feature_key(FeatureKind::EdgeEdge, cur.on as u8, eb)
+                    } else {
+                        let vb = common_vertex(b, (cur.on - 256) as usize, eb as usize);
+                        feature_key(FeatureKind::FaceVertex, fa as u8, vb)
+                    };
+                    let on = if sc >= 0.0 { 256 + eb as u16 } else { cur.on };
+                    next.push(CVert {
+                        s: cur.s + (nxt.s - cur.s) * t,
+                        key,
+                        on,
+                    });
+                }
+            }
+            poly = next;
+        }
+    }
+    if poly.n == 0 {
+        single(out);
+        return;
+    }
+    // Local overlap at each vertex: gap between the two face planes along n.
+    let height = |s: DVec2, nf: DVec3, o: f64, cf: f64| {
+        let x = origin + t1 * s.x + t2 * s.y;
+        (o - nf.dot(x)) / cf
+    };
+    let mut p2 = Poly2::new();
+    let mut keys = [0u32; POLY_CAP];
+    let mut mids = [0.0f64; POLY_CAP];
+    for k in 0..poly.n {
+        let s = poly.v[k].s;
+        let ta = height(s, na, oa, ca);
+        let tb = height(s, nb, ob, cb);
+        keys[k] = poly.v[k].key;
+        mids[k] = 0.5 * (ta + tb);
+        p2.push(s, reach - (ta - tb), k as u8);
+    }
+    let part = p2.positive_part();
+    let mut shares = [0.0f64; POLY_CAP];
+    let area_ok = fan_shares(&part.p[..part.n], &mut shares);
+    let mut cand = Candidates::new();
+    for (k, &share) in shares.iter().enumerate().take(part.n) {
+        if part.tag[k] == NO_TAG {
+            continue;
+        }
+        let wgt = if area_ok { share } else { 1.0 };
+        cand.push(part.p[k], wgt * part.delta[k], part.tag[k] as u32);
+    }
+    // A region that collapses to one point is the single closest-pair contact (its key names
+    // the true feature pair, e.g. vertex–edge, whatever the clipping labels).
+    let tol = 1e-9 * rel.scale;
+    cand.merge_coincident(tol);
+    // The point at the closest pair (the 2D origin) is named after the closest features: there
+    // the clipping labels are decided by rounding (e.g. a vertex exactly over an edge).
+    for k in 0..cand.n {
+        if cand.y[k].length_squared() <= tol * tol {
+            keys[cand.tag[k] as usize] = pair_key(c.fa, c.fb);
+        }
+    }
+    if cand.n <= 1 || !cand.normalise(total) {
+        single(out);
+        return;
+    }
+    cand.reduce();
+    for k in 0..cand.n {
+        let idx = cand.tag[k] as usize;
+        let s = cand.y[k];
+        let x = origin + t1 * s.x + t2 * s.y + n * (mids[idx] + 0.5 * (rb - ra));
+        let cp = ContactPoint {
+            position: rel.to_world(x),
+            normal: nw,
+            overlap: cand.w[k],
+            feature: keys[idx],
+        };
+        if cp.position.is_finite() && cp.overlap.is_finite() && cp.normal.is_finite() {
+            let _ = out.push(cp);
+        }
+    }
+    if out.is_empty() {
+        single(out);
+    }
+    sort_by_feature(out);
+}
