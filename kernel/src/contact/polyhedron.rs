@@ -1375,6 +1375,30 @@ impl Candidates {
                 }
             }
         }
+        // Exact moment preservation: the least change of these weights that restores the
+        // total and the first moment of all points (kept if it stays non-negative).
+        let (mut tot, mut mom) = (0.0, DVec2::ZERO);
+        for i in 0..n {
+            tot += w[i];
+            mom += y[i] * w[i];
+        }
+        let ky = [y[ring[0]], y[ring[1]], y[ring[2]], y[ring[3]]];
+        let rows = |s: usize| DVec3::new(1.0, ky[s].x, ky[s].y);
+        let mut aat = DMat3::ZERO;
+        let mut res = DVec3::new(tot, mom.x, mom.y);
+        for (s, &x) in nw.iter().enumerate() {
+            let r = rows(s);
+            aat += DMat3::from_cols(r * r.x, r * r.y, r * r.z);
+            res -= r * x;
+        }
+        let spread = aat.y_axis.y + aat.z_axis.z;
+        if aat.determinant().abs() > 1e-12 * 4.0 * spread * spread {
+            let lam = aat.inverse() * res;
+            let corrected = [0, 1, 2, 3].map(|s| nw[s] + rows(s).dot(lam));
+            if corrected.iter().all(|&x| x >= 0.0 && x.is_finite()) {
+                nw = corrected;
+            }
+        }
         for (s, &k) in ring.iter().enumerate() {
             self.y[s] = y[k];
             self.w[s] = nw[s];
@@ -1607,7 +1631,7 @@ fn build_manifold(
     }
     // A region that collapses to one point is the single closest-pair contact (its key names
     // the true feature pair, e.g. vertex–edge, whatever the clipping labels).
-    let tol = 1e-9 * rel.scale;
+    let tol = 1e-8 * (rel.scale + reach);
     cand.merge_coincident(tol);
     // The point at the closest pair (the 2D origin) is named after the closest features: there
     // the clipping labels are decided by rounding (e.g. a vertex exactly over an edge).
