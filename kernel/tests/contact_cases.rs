@@ -143,11 +143,11 @@ fn face_on_face() {
             (p.position.z - 1.08).abs() < 1e-12,
             "midway between the surfaces"
         );
-        assert_eq!(
-            kind(p.feature) == FeatureKind::VertexFace as u8
-                || kind(p.feature) == FeatureKind::FaceVertex as u8
-                || kind(p.feature) == FeatureKind::EdgeEdge as u8,
-            true
+        let k = kind(p.feature);
+        assert!(
+            k == FeatureKind::VertexFace as u8
+                || k == FeatureKind::FaceVertex as u8
+                || k == FeatureKind::EdgeEdge as u8
         );
     }
     // Spun by 30°: an octagon, reduced to four points that keep the total and the centre.
@@ -557,7 +557,7 @@ fn sliding_and_spinning_a_resting_face_changes_the_force_smoothly() {
             )
         })
         .collect();
-    let (jf, jt, fmax) = max_jumps(&t, &slab, &Pose::at(DVec3::ZERO), &spin);
+    let (jf, jt, _) = max_jumps(&t, &slab, &Pose::at(DVec3::ZERO), &spin);
     assert!(
         jf <= 1e-12,
         "force constant while the face rests: jump {jf}"
