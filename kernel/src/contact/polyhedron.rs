@@ -165,8 +165,7 @@ struct Relative {
     pa: DVec3,
     rot: DMat3,
     t: DVec3,
-    bv: [DVec3; MAX_VERTICES],
-    nb: usize,
+    bv: heapless::Vec<DVec3, MAX_VERTICES>,
     scale: f64,
 }
 
@@ -184,42 +183,50 @@ fn unit_quat(q: DQuat) -> Option<DQuat> {
 }
 
 impl Relative {
-    fn new(
+    fn empty() -> Relative {
+        Relative {
+            qa: DQuat::IDENTITY,
+            pa: DVec3::ZERO,
+            rot: DMat3::IDENTITY,
+            t: DVec3::ZERO,
+            bv: heapless::Vec::new(),
+            scale: 0.0,
+        }
+    }
+    /// Fills `self` with B in A's frame; false for non-finite poses. (In place: the vertex
+    /// buffer is too large to move around on the hot path.)
+    fn init(
+        &mut self,
         a: &ConvexPolyhedron,
         pose_a: &Pose,
         b: &ConvexPolyhedron,
         pose_b: &Pose,
-    ) -> Option<Relative> {
+    ) -> bool {
         if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
-            return None;
+            return false;
         }
-        let qa = unit_quat(pose_a.rotation)?;
-        let qb = unit_quat(pose_b.rotation)?;
-        let qrel = qa.conjugate() * qb;
-        let rot = DMat3::from_quat(qrel);
+        let (Some(qa), Some(qb)) = (unit_quat(pose_a.rotation), unit_quat(pose_b.rotation)) else {
+            return false;
+        };
+        let rot = DMat3::from_quat(qa.conjugate() * qb);
         let t = qa.conjugate() * (pose_b.position - pose_a.position);
         if !t.is_finite() {
-            return None;
+            return false;
         }
-        let mut bv = [DVec3::ZERO; MAX_VERTICES];
-        let nb = b.vertices().len();
-        for (o, v) in bv.iter_mut().zip(b.vertices()) {
-            *o = rot * *v + t;
+        self.bv.clear();
+        for v in b.vertices() {
+            let _ = self.bv.push(rot * *v + t);
         }
-        let scale = a.core_radius() + b.core_radius() + t.length();
-        Some(Relative {
-            qa,
-            pa: pose_a.position,
-            rot,
-            t,
-            bv,
-            nb,
-            scale,
-        })
+        self.qa = qa;
+        self.pa = pose_a.position;
+        self.rot = rot;
+        self.t = t;
+        self.scale = a.core_radius() + b.core_radius() + t.length();
+        true
     }
     #[inline]
     fn bverts(&self) -> &[DVec3] {
-        &self.bv[..self.nb]
+        &self.bv
     }
     #[inline]
     fn to_world(&self, x: DVec3) -> DVec3 {
@@ -235,6 +242,18 @@ impl Relative {
         let n = self.rot * b.face_normal(g);
         (n, b.face_offset(g) + n.dot(self.t))
     }
+}
+
+/// Smallest `v · d` over `vs` (no index: the branch-free rejection path).
+#[inline]
+fn min_dot(vs: &[DVec3], d: DVec3) -> f64 {
+    vs.iter().fold(f64::INFINITY, |m, v| m.min(v.dot(d)))
+}
+
+/// Largest `v · d` over `vs`.
+#[inline]
+fn max_dot(vs: &[DVec3], d: DVec3) -> f64 {
+    vs.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.dot(d)))
 }
 
 #[inline]
@@ -450,18 +469,24 @@ impl Simplex {
 }
 
 enum Gjk {
-    /// Cores apart: closest direction `v` (A−B), simplex with barycentric weights.
-    Separated(DVec3, Simplex),
+    /// Cores apart: closest direction `v` (A−B); the simplex holds the barycentric weights.
+    Separated(DVec3),
     /// Proven farther apart than the rejection distance.
-    Apart(DVec3, Simplex),
+    Apart(DVec3),
     /// Cores touch or intersect.
-    Intersecting(Simplex),
+    Intersecting,
 }
 
-fn gjk(a: &ConvexPolyhedron, rel: &Relative, cache: Option<&PairCache>, reject: f64) -> Gjk {
+fn gjk(
+    a: &ConvexPolyhedron,
+    rel: &Relative,
+    cache: Option<&PairCache>,
+    reject: f64,
+    s: &mut Simplex,
+) -> Gjk {
     let av = a.vertices();
     let bv = rel.bverts();
-    let mut s = Simplex::default();
+    s.n = 0;
     if let Some(c) = cache {
         let n = (c.len as usize).min(3);
         let mut ok = n > 0;
@@ -491,25 +516,25 @@ fn gjk(a: &ConvexPolyhedron, rel: &Relative, cache: Option<&PairCache>, reject: 
     }
     let mut v = match s.solve() {
         Some(v) => v,
-        None => return Gjk::Intersecting(s),
+        None => return Gjk::Intersecting,
     };
     let touch2 = (TOUCH_REL * rel.scale) * (TOUCH_REL * rel.scale);
     let mut vv = v.length_squared();
     for _ in 0..GJK_MAX_ITER {
         if !(vv > touch2) {
-            return Gjk::Intersecting(s);
+            return Gjk::Intersecting;
         }
         let (ia, _) = argmin_dot(av, v);
         let (ib, _) = argmax_dot(bv, v);
         let w = av[ia] - bv[ib];
         let vw = v.dot(w);
         if vw > 0.0 && vw * vw > reject * reject * vv {
-            return Gjk::Apart(v, s);
+            return Gjk::Apart(v);
         }
         if s.contains(ia as u8, ib as u8) || vv - vw <= GJK_REL * vv {
-            return Gjk::Separated(v, s);
+            return Gjk::Separated(v);
         }
-        let prev = s;
+        let prev = *s;
         s.v[s.n] = SV {
             w,
             ia: ia as u8,
@@ -517,19 +542,20 @@ fn gjk(a: &ConvexPolyhedron, rel: &Relative, cache: Option<&PairCache>, reject: 
         };
         s.n += 1;
         match s.solve() {
-            None => return Gjk::Intersecting(s),
+            None => return Gjk::Intersecting,
             Some(nv) => {
                 let nvv = nv.length_squared();
                 if !(nvv < vv) {
                     // No progress (rounding): the previous simplex is the answer.
-                    return Gjk::Separated(v, prev);
+                    *s = prev;
+                    return Gjk::Separated(v);
                 }
                 v = nv;
                 vv = nvv;
             }
         }
     }
-    Gjk::Separated(v, s)
+    Gjk::Separated(v)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -778,8 +804,8 @@ fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Clo
 
 /// Outcome of the core distance query in A's frame.
 enum Query {
-    Contact(Closest, Simplex),
-    Apart(DVec3, Simplex),
+    Contact(Closest),
+    Apart(DVec3),
 }
 
 fn query(
@@ -788,18 +814,19 @@ fn query(
     rel: &Relative,
     cache: Option<&PairCache>,
     reject: f64,
+    s: &mut Simplex,
 ) -> Option<Query> {
-    match gjk(a, rel, cache, reject) {
-        Gjk::Apart(v, s) => Some(Query::Apart(v, s)),
-        Gjk::Separated(v, s) => {
-            let c = from_simplex(a, b, rel, v, &s)?;
+    match gjk(a, rel, cache, reject, s) {
+        Gjk::Apart(v) => Some(Query::Apart(v)),
+        Gjk::Separated(v) => {
+            let c = from_simplex(a, b, rel, v, s)?;
             if c.d >= reject {
-                Some(Query::Apart(v, s))
+                Some(Query::Apart(v))
             } else {
-                Some(Query::Contact(c, s))
+                Some(Query::Contact(c))
             }
         }
-        Gjk::Intersecting(s) => sat(a, b, rel).map(|c| Query::Contact(c, s)),
+        Gjk::Intersecting => sat(a, b, rel).map(Query::Contact),
     }
 }
 
@@ -815,9 +842,13 @@ pub fn core_distance(
     b: &ConvexPolyhedron,
     pose_b: &Pose,
 ) -> Option<CoreDistance> {
-    let rel = Relative::new(a, pose_a, b, pose_b)?;
-    let c = match query(a, b, &rel, None, f64::INFINITY)? {
-        Query::Contact(c, _) => c,
+    let mut rel = Relative::empty();
+    if !rel.init(a, pose_a, b, pose_b) {
+        return None;
+    }
+    let mut s = Simplex::default();
+    let c = match query(a, b, &rel, None, f64::INFINITY, &mut s)? {
+        Query::Contact(c) => c,
         Query::Apart(..) => return None,
     };
     let out = CoreDistance {
@@ -976,25 +1007,27 @@ pub fn polyhedron_polyhedron(
     if let Some(ax) = cache.axis() {
         let aw = pose_a.rotation * ax;
         let ab = pose_b.rotation.conjugate() * aw;
-        let (_, min_a) = argmin_dot(a.vertices(), ax);
-        let (_, max_b) = argmax_dot(b.vertices(), ab);
+        let min_a = min_dot(a.vertices(), ax);
+        let max_b = max_dot(b.vertices(), ab);
         if min_a - max_b - aw.dot(delta) >= reach {
             return;
         }
     }
-    let Some(rel) = Relative::new(a, pose_a, b, pose_b) else {
+    let mut rel = Relative::empty();
+    if !rel.init(a, pose_a, b, pose_b) {
         return;
-    };
-    let c = match query(a, b, &rel, Some(cache), reach) {
+    }
+    let mut s = Simplex::default();
+    let c = match query(a, b, &rel, Some(cache), reach, &mut s) {
         None => {
             *cache = PairCache::COLD;
             return;
         }
-        Some(Query::Apart(v, s)) => {
+        Some(Query::Apart(v)) => {
             cache.store(v.normalize_or_zero(), &s);
             return;
         }
-        Some(Query::Contact(c, s)) => {
+        Some(Query::Contact(c)) => {
             cache.store(c.n, &s);
             c
         }
@@ -1028,11 +1061,13 @@ pub fn polyhedron_plane(
     let verts = poly.vertices();
     let mut s = [0.0f64; MAX_VERTICES];
     let mut imin = 0;
+    let mut positive = 0;
     for (i, v) in verts.iter().enumerate() {
         s[i] = nb.dot(*v) + s0;
         if s[i] < s[imin] {
             imin = i;
         }
+        positive += (s[i] < r) as usize;
     }
     let total = r - s[imin];
     if !(total > 0.0 && total.is_finite()) {
@@ -1044,7 +1079,6 @@ pub fn polyhedron_plane(
         overlap,
         feature: feature_key(FeatureKind::VertexPlane, i as u8, 0),
     };
-    let positive = s[..verts.len()].iter().filter(|&&x| x < r).count();
     if mode == ManifoldMode::SinglePoint || positive == 1 {
         let _ = out.push(point(imin, total));
         return;
@@ -1054,6 +1088,9 @@ pub fn polyhedron_plane(
     let t1 = nb.any_orthonormal_vector();
     let t2 = nb.cross(t1);
     let mut pi = [0.0f64; MAX_VERTICES];
+    let mut face: PolyBuf = heapless::Vec::new();
+    let mut part: PolyBuf = heapless::Vec::new();
+    let mut shares: ShareBuf = heapless::Vec::new();
     for f in 0..poly.face_count() {
         if poly.face_normal(f).dot(nb) >= 0.0 {
             continue;
@@ -1062,17 +1099,27 @@ pub fn polyhedron_plane(
         if !fv.iter().any(|&v| s[v as usize] < r) {
             continue;
         }
-        let mut poly2 = Poly2::new();
+        face.clear();
         for &v in fv {
             let x = verts[v as usize];
-            poly2.push(DVec2::new(x.dot(t1), x.dot(t2)), r - s[v as usize], v);
+            let _ = face.push(PV {
+                p: DVec2::new(x.dot(t1), x.dot(t2)),
+                delta: r - s[v as usize],
+                tag: v,
+            });
         }
-        poly2.positive_part().accumulate_weights(&mut pi);
+        positive_part(&face, &mut part);
+        if fan_shares(&part, &mut shares) {
+            for (k, pv) in part.iter().enumerate() {
+                if pv.tag != NO_TAG {
+                    pi[pv.tag as usize] += shares[k];
+                }
+            }
+        }
     }
     let mut cand = Candidates::new();
-    for i in 0..verts.len() {
+    for (i, x) in verts.iter().enumerate() {
         if pi[i] > 0.0 && s[i] < r {
-            let x = verts[i];
             cand.push(
                 DVec2::new(x.dot(t1), x.dot(t2)),
                 pi[i] * (r - s[i]),
@@ -1085,9 +1132,8 @@ pub fn polyhedron_plane(
         return;
     }
     cand.reduce();
-    for k in 0..cand.n {
-        let i = cand.tag[k] as usize;
-        let _ = out.push(point(i, cand.w[k]));
+    for c in &cand.c {
+        let _ = out.push(point(c.tag as usize, c.w));
     }
     sort_by_feature(out);
 }
@@ -1107,163 +1153,144 @@ fn sort_by_feature(out: &mut Manifold) {
     }
 }
 
+/// Most vertices of a clipped contact polygon (two faces of at most 32 vertices each).
 const POLY_CAP: usize = 2 * MAX_VERTICES + 4;
-
-/// A convex polygon in 2D with per-vertex overlap and tag, for the plane contact weights.
-#[derive(Clone, Copy)]
-struct Poly2 {
-    p: [DVec2; POLY_CAP],
-    delta: [f64; POLY_CAP],
-    tag: [u8; POLY_CAP],
-    n: usize,
-}
-
 const NO_TAG: u8 = u8::MAX;
 
-impl Poly2 {
-    fn new() -> Self {
-        Poly2 {
-            p: [DVec2::ZERO; POLY_CAP],
-            delta: [0.0; POLY_CAP],
-            tag: [NO_TAG; POLY_CAP],
-            n: 0,
+/// A polygon vertex in the contact plane with its local overlap and a tag.
+#[derive(Clone, Copy)]
+struct PV {
+    p: DVec2,
+    delta: f64,
+    tag: u8,
+}
+
+type PolyBuf = heapless::Vec<PV, POLY_CAP>;
+type ShareBuf = heapless::Vec<f64, POLY_CAP>;
+
+/// The part of convex polygon `poly` where the (linear) overlap is positive; the new vertices
+/// carry overlap 0 and no tag.
+fn positive_part(poly: &[PV], out: &mut PolyBuf) {
+    out.clear();
+    let n = poly.len();
+    for k in 0..n {
+        let a = poly[k];
+        let b = poly[if k + 1 == n { 0 } else { k + 1 }];
+        if a.delta > 0.0 {
+            let _ = out.push(a);
         }
-    }
-    fn push(&mut self, p: DVec2, delta: f64, tag: u8) {
-        if self.n < POLY_CAP {
-            self.p[self.n] = p;
-            self.delta[self.n] = delta;
-            self.tag[self.n] = tag;
-            self.n += 1;
-        }
-    }
-    /// The part where the (linear) overlap is positive; new vertices carry overlap 0 and no tag.
-    fn positive_part(&self) -> Poly2 {
-        let mut o = Poly2::new();
-        for k in 0..self.n {
-            let j = (k + 1) % self.n;
-            let (dk, dj) = (self.delta[k], self.delta[j]);
-            if dk > 0.0 {
-                o.push(self.p[k], dk, self.tag[k]);
-            }
-            if (dk > 0.0) != (dj > 0.0) {
-                let t = crossing(dk, dj);
-                o.push(self.p[k] + (self.p[j] - self.p[k]) * t, 0.0, NO_TAG);
-            }
-        }
-        o
-    }
-    /// Adds `fan area share` of each tagged vertex to `w[tag]`.
-    fn accumulate_weights(&self, w: &mut [f64]) {
-        let mut shares = [0.0f64; POLY_CAP];
-        if !fan_shares(&self.p[..self.n], &mut shares) {
-            return;
-        }
-        for k in 0..self.n {
-            if self.tag[k] != NO_TAG {
-                w[self.tag[k] as usize] += shares[k];
-            }
+        if (a.delta > 0.0) != (b.delta > 0.0) {
+            let t = crossing(a.delta, b.delta);
+            let _ = out.push(PV {
+                p: a.p + (b.p - a.p) * t,
+                delta: 0.0,
+                tag: NO_TAG,
+            });
         }
     }
 }
 
 /// Vertex shares of a convex polygon's area: the fan about its area centroid, each triangle's
 /// area split between its two polygon vertices. False for a polygon of (near) zero area.
-fn fan_shares(p: &[DVec2], shares: &mut [f64]) -> bool {
+fn fan_shares(p: &[PV], shares: &mut ShareBuf) -> bool {
+    shares.clear();
     let n = p.len();
     if n < 3 {
         return false;
     }
-    let o = p[0];
+    let o = p[0].p;
     let mut area2 = 0.0;
     let mut c = DVec2::ZERO;
     let mut ext = 0.0f64;
     for k in 1..n - 1 {
-        let a2 = (p[k] - o).perp_dot(p[k + 1] - o);
+        let a2 = (p[k].p - o).perp_dot(p[k + 1].p - o);
         area2 += a2;
-        c += (p[k] + p[k + 1] - o * 2.0) * a2;
+        c += (p[k].p + p[k + 1].p - o * 2.0) * a2;
     }
     for x in p {
-        ext = ext.max((*x - o).length_squared());
+        ext = ext.max((x.p - o).length_squared());
     }
-    if !(area2.abs() > 1e-14 * ext) {
+    if !(libm::fabs(area2) > 1e-14 * ext) {
         return false;
     }
     let c = o + c / (3.0 * area2);
+    for _ in 0..n {
+        let _ = shares.push(0.0);
+    }
     for k in 0..n {
-        let j = (k + 1) % n;
-        let a = 0.5 * libm::fabs((p[k] - c).perp_dot(p[j] - c));
-        shares[k] += 0.5 * a;
-        shares[j] += 0.5 * a;
+        let j = if k + 1 == n { 0 } else { k + 1 };
+        let a = 0.25 * libm::fabs((p[k].p - c).perp_dot(p[j].p - c));
+        shares[k] += a;
+        shares[j] += a;
     }
     true
 }
 
-/// Candidate manifold points (2D position in the contact plane, weight, tag), reduced to four.
+/// A candidate manifold point: 2D position in the contact plane, weight, tag.
+#[derive(Clone, Copy)]
+struct Cand {
+    y: DVec2,
+    w: f64,
+    tag: u32,
+}
+
+/// Candidate manifold points, reduced to four.
 struct Candidates {
-    y: [DVec2; POLY_CAP],
-    w: [f64; POLY_CAP],
-    tag: [u32; POLY_CAP],
-    n: usize,
+    c: heapless::Vec<Cand, POLY_CAP>,
 }
 
 impl Candidates {
     fn new() -> Self {
         Candidates {
-            y: [DVec2::ZERO; POLY_CAP],
-            w: [0.0; POLY_CAP],
-            tag: [0; POLY_CAP],
-            n: 0,
+            c: heapless::Vec::new(),
         }
     }
     fn push(&mut self, y: DVec2, w: f64, tag: u32) {
-        if self.n < POLY_CAP && w > 0.0 {
-            self.y[self.n] = y;
-            self.w[self.n] = w;
-            self.tag[self.n] = tag;
-            self.n += 1;
+        if w > 0.0 {
+            let _ = self.c.push(Cand { y, w, tag });
         }
     }
     /// Merges points closer than `tol` into the first of them (coincident clipping vertices,
     /// e.g. a vertex exactly over an edge), adding their weights.
     fn merge_coincident(&mut self, tol: f64) {
         let mut k = 0;
-        for i in 0..self.n {
-            let (y, w, tag) = (self.y[i], self.w[i], self.tag[i]);
-            match (0..k).find(|&j| (self.y[j] - y).length_squared() <= tol * tol) {
-                Some(j) => self.w[j] += w,
+        for i in 0..self.c.len() {
+            let ci = self.c[i];
+            match (0..k).find(|&j| (self.c[j].y - ci.y).length_squared() <= tol * tol) {
+                Some(j) => self.c[j].w += ci.w,
                 None => {
-                    self.y[k] = y;
-                    self.w[k] = w;
-                    self.tag[k] = tag;
+                    self.c[k] = ci;
                     k += 1;
                 }
             }
         }
-        self.n = k;
+        self.c.truncate(k);
     }
     /// Scales the weights to sum to `total`. False when there is nothing to scale.
     fn normalise(&mut self, total: f64) -> bool {
-        let sum: f64 = self.w[..self.n].iter().sum();
+        let sum: f64 = self.c.iter().map(|c| c.w).sum();
         if !(sum > 0.0 && sum.is_finite()) {
             return false;
         }
         let k = total / sum;
-        for w in &mut self.w[..self.n] {
-            *w *= k;
+        for c in &mut self.c {
+            c.w *= k;
         }
         true
     }
     /// Keeps at most four points spanning the set (largest weight, farthest from it, largest
     /// triangle, largest added area) and hands each dropped point's weight to the kept points
-    /// by its barycentric coordinates in the kept polygon, which preserves the total and (for
-    /// points inside it) the first moment, i.e. the summed force and torque.
+    /// by its barycentric coordinates in the kept polygon, then corrects the kept weights by
+    /// the least change that restores the total and first moment of all points (when that
+    /// stays non-negative): the summed force and torque are preserved.
     fn reduce(&mut self) {
-        let n = self.n;
+        let n = self.c.len();
         if n <= MAX_MANIFOLD_POINTS {
             return;
         }
-        let first_max = |f: &dyn Fn(usize) -> f64, skip: &[usize]| -> Option<usize> {
+        let c = &self.c;
+        let y = |i: usize| c[i].y;
+        let first_max = |f: &dyn Fn(usize) -> f64, skip: &[usize]| -> usize {
             let mut best: Option<(usize, f64)> = None;
             for i in 0..n {
                 if skip.contains(&i) {
@@ -1274,47 +1301,36 @@ impl Candidates {
                     best = Some((i, v));
                 }
             }
-            best.map(|(i, _)| i)
+            best.map_or(0, |(i, _)| i)
         };
-        let y = self.y;
-        let w = self.w;
-        let tag = self.tag;
         // Ties go to the first candidate (the clipping order is deterministic).
-        let k1 = first_max(&|i| w[i], &[]).unwrap_or(0);
-        let k2 = first_max(&|i| (y[i] - y[k1]).length_squared(), &[k1]).unwrap_or(0);
-        let e = y[k2] - y[k1];
-        let k3 = first_max(&|i| libm::fabs(e.perp_dot(y[i] - y[k1])), &[k1, k2]).unwrap_or(0);
+        let k1 = first_max(&|i| c[i].w, &[]);
+        let k2 = first_max(&|i| (y(i) - y(k1)).length_squared(), &[k1]);
+        let e = y(k2) - y(k1);
+        let k3 = first_max(&|i| libm::fabs(e.perp_dot(y(i) - y(k1))), &[k1, k2]);
         // Orient (k1, k2, k3) counter-clockwise.
-        let (k2, k3) = if e.perp_dot(y[k3] - y[k1]) >= 0.0 {
+        let (k2, k3) = if e.perp_dot(y(k3) - y(k1)) >= 0.0 {
             (k2, k3)
         } else {
             (k3, k2)
         };
         let tri = [k1, k2, k3];
+        let outside = |i: usize, s: usize| {
+            let (a, b) = (y(tri[s]), y(tri[(s + 1) % 3]));
+            -(b - a).perp_dot(y(i) - a)
+        };
         let k4 = first_max(
-            &|i| {
-                let mut m = 0.0f64;
-                for s in 0..3 {
-                    let (a, b) = (y[tri[s]], y[tri[(s + 1) % 3]]);
-                    m = m.max(-(b - a).perp_dot(y[i] - a));
-                }
-                m
-            },
+            &|i| outside(i, 0).max(outside(i, 1)).max(outside(i, 2)).max(0.0),
             &tri,
-        )
-        .unwrap_or(0);
+        );
         // Kept polygon in counter-clockwise order: insert k4 after the edge it lies beyond.
-        let mut ring = [k1, k2, k3, k4];
         let mut beyond = 0;
-        let mut m = f64::NEG_INFINITY;
-        for s in 0..3 {
-            let (a, b) = (y[tri[s]], y[tri[(s + 1) % 3]]);
-            let d = -(b - a).perp_dot(y[k4] - a);
-            if d > m {
-                m = d;
+        for s in 1..3 {
+            if outside(k4, s) > outside(k4, beyond) {
                 beyond = s;
             }
         }
+        let mut ring = [k1, k2, k3, k4];
         let mut r = 0;
         for (s, &t) in tri.iter().enumerate() {
             ring[r] = t;
@@ -1324,24 +1340,23 @@ impl Candidates {
                 r += 1;
             }
         }
-        let mut nw = [0.0f64; 4];
-        for (s, &k) in ring.iter().enumerate() {
-            nw[s] = w[k];
-        }
+        let ky = ring.map(y);
+        let mut nw = ring.map(|k| c[k].w);
         for i in 0..n {
             if ring.contains(&i) {
                 continue;
             }
+            let wi = c[i].w;
             // Barycentric coordinates in the fan triangles (ring[0], ring[s], ring[s+1]).
             let mut best: Option<(f64, usize, [f64; 3])> = None;
             for s in 1..3 {
-                let (a, b, c) = (y[ring[0]], y[ring[s]], y[ring[s + 1]]);
-                let den = (b - a).perp_dot(c - a);
+                let (a, b, d) = (ky[0], ky[s], ky[s + 1]);
+                let den = (b - a).perp_dot(d - a);
                 if !(libm::fabs(den) > 0.0) {
                     continue;
                 }
-                let lb = (y[i] - a).perp_dot(c - a) / den;
-                let lc = (b - a).perp_dot(y[i] - a) / den;
+                let lb = (y(i) - a).perp_dot(d - a) / den;
+                let lc = (b - a).perp_dot(y(i) - a) / den;
                 let la = 1.0 - lb - lc;
                 let worst = la.min(lb).min(lc);
                 if best.is_none_or(|(bw, _, _)| worst > bw) {
@@ -1357,32 +1372,29 @@ impl Candidates {
                     } else {
                         [1.0, 0.0, 0.0]
                     };
-                    nw[0] += w[i] * l[0];
-                    nw[s] += w[i] * l[1];
-                    nw[s + 1] += w[i] * l[2];
+                    nw[0] += wi * l[0];
+                    nw[s] += wi * l[1];
+                    nw[s + 1] += wi * l[2];
                 }
                 None => {
-                    // Degenerate kept set (collinear): nearest kept point takes it.
+                    // Degenerate kept set (collinear): the nearest kept point takes it.
                     let mut bs = 0;
                     for s in 1..4 {
-                        if (y[ring[s]] - y[i]).length_squared()
-                            < (y[ring[bs]] - y[i]).length_squared()
-                        {
+                        if (ky[s] - y(i)).length_squared() < (ky[bs] - y(i)).length_squared() {
                             bs = s;
                         }
                     }
-                    nw[bs] += w[i];
+                    nw[bs] += wi;
                 }
             }
         }
         // Exact moment preservation: the least change of these weights that restores the
         // total and the first moment of all points (kept if it stays non-negative).
         let (mut tot, mut mom) = (0.0, DVec2::ZERO);
-        for i in 0..n {
-            tot += w[i];
-            mom += y[i] * w[i];
+        for ci in c.iter() {
+            tot += ci.w;
+            mom += ci.y * ci.w;
         }
-        let ky = [y[ring[0]], y[ring[1]], y[ring[2]], y[ring[3]]];
         let rows = |s: usize| DVec3::new(1.0, ky[s].x, ky[s].y);
         let mut aat = DMat3::ZERO;
         let mut res = DVec3::new(tot, mom.x, mom.y);
@@ -1399,12 +1411,12 @@ impl Candidates {
                 nw = corrected;
             }
         }
-        for (s, &k) in ring.iter().enumerate() {
-            self.y[s] = y[k];
-            self.w[s] = nw[s];
-            self.tag[s] = tag[k];
+        let kept = ring.map(|k| c[k]);
+        self.c.clear();
+        for (s, mut k) in kept.into_iter().enumerate() {
+            k.w = nw[s];
+            let _ = self.c.push(k);
         }
-        self.n = 4;
     }
 }
 
@@ -1412,36 +1424,14 @@ impl Candidates {
 #[derive(Clone, Copy)]
 struct CVert {
     s: DVec2,
-    /// Feature key of the point (0: a zero-overlap crossing, not a contact point).
+    /// Feature key of the point.
     key: u32,
     /// What the polygon edge from this vertex to the next lies on: A edge (`< 256`) or
     /// B edge (`256 +`).
     on: u16,
 }
 
-struct CPoly {
-    v: [CVert; POLY_CAP],
-    n: usize,
-}
-
-impl CPoly {
-    fn new() -> Self {
-        CPoly {
-            v: [CVert {
-                s: DVec2::ZERO,
-                key: 0,
-                on: 0,
-            }; POLY_CAP],
-            n: 0,
-        }
-    }
-    fn push(&mut self, v: CVert) {
-        if self.n < POLY_CAP {
-            self.v[self.n] = v;
-            self.n += 1;
-        }
-    }
-}
+type ClipBuf = heapless::Vec<CVert, POLY_CAP>;
 
 /// The shared vertex of two edges of `poly`.
 fn common_vertex(poly: &ConvexPolyhedron, e1: usize, e2: usize) -> u8 {
@@ -1460,6 +1450,21 @@ fn faces_of(poly: &ConvexPolyhedron, f: Feat) -> (&[u8], [u8; 2], usize) {
         Feat::E(e) => (&[], poly.edges()[e as usize].faces, 2),
         Feat::F(x) => (&[], [x, 0], 1),
     }
+}
+
+/// Of the faces at feature `f`, the one maximising `score`.
+fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: &dyn Fn(usize) -> f64) -> Option<usize> {
+    let (list, pair, k) = faces_of(poly, f);
+    let mut best = None;
+    let mut bs = f64::NEG_INFINITY;
+    for g in list.iter().copied().chain(pair[..k].iter().copied()) {
+        let s = score(g as usize);
+        if s > bs {
+            bs = s;
+            best = Some(g as usize);
+        }
+    }
+    best
 }
 
 fn build_manifold(
@@ -1494,7 +1499,7 @@ fn build_manifold(
         single(out);
         return;
     }
-    // Near sets: vertices that could carry positive overlap.
+    // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
     let av = a.vertices();
     let bv = rel.bverts();
     let (_, ha) = argmin_dot(av, n);
@@ -1506,26 +1511,12 @@ fn build_manifold(
         return;
     }
     // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
-    let pick = |poly: &ConvexPolyhedron, f: Feat, score: &dyn Fn(usize) -> f64| -> usize {
-        let (list, pair, k) = faces_of(poly, f);
-        let mut best = usize::MAX;
-        let mut bs = f64::NEG_INFINITY;
-        let iter = list.iter().copied().chain(pair[..k].iter().copied());
-        for g in iter {
-            let s = score(g as usize);
-            if s > bs {
-                bs = s;
-                best = g as usize;
-            }
-        }
-        best
-    };
-    let fa = pick(a, c.fa, &|f| -a.face_normal(f).dot(n));
-    let fb = pick(b, c.fb, &|g| rel.bface(b, g).0.dot(n));
-    if fa == usize::MAX || fb == usize::MAX {
+    let fa = pick_face(a, c.fa, &|f| -a.face_normal(f).dot(n));
+    let fb = pick_face(b, c.fb, &|g| rel.bface(b, g).0.dot(n));
+    let (Some(fa), Some(fb)) = (fa, fb) else {
         single(out);
         return;
-    }
+    };
     let (na, oa) = (a.face_normal(fa), a.face_offset(fa));
     let (nb, ob) = rel.bface(b, fb);
     let (ca, cb) = (na.dot(n), nb.dot(n));
@@ -1541,64 +1532,74 @@ fn build_manifold(
         DVec2::new(d.dot(t1), d.dot(t2))
     };
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
-    let mut poly = CPoly::new();
+    let mut bufs: [ClipBuf; 2] = [heapless::Vec::new(), heapless::Vec::new()];
     {
         let fv = a.face_vertices(fa);
         let fe = a.face_edges(fa);
         let m = fv.len();
         for k in 0..m {
             let i = m - 1 - k;
-            // Reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
+            // The reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
             let e = fe[(i + m - 1) % m];
-            poly.push(CVert {
+            let _ = bufs[0].push(CVert {
                 s: to2(av[fv[i] as usize]),
                 key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
                 on: e as u16,
             });
         }
     }
-    // Clip by each edge of B's face (counter-clockwise about n).
+    // Clip by each edge of B's face (counter-clockwise about n), Sutherland–Hodgman.
+    let mut cur = 0;
     {
         let fv = b.face_vertices(fb);
         let fe = b.face_edges(fb);
         let m = fv.len();
         for k in 0..m {
-            if poly.n == 0 {
+            let (src, dst) = if cur == 0 {
+                let (x, y) = bufs.split_at_mut(1);
+                (&x[0], &mut y[0])
+            } else {
+                let (x, y) = bufs.split_at_mut(1);
+                (&y[0], &mut x[0])
+            };
+            if src.is_empty() {
                 break;
             }
+            dst.clear();
             let c0 = to2(bv[fv[k] as usize]);
-            let c1 = to2(bv[fv[(k + 1) % m] as usize]);
+            let c1 = to2(bv[fv[if k + 1 == m { 0 } else { k + 1 }] as usize]);
             let eb = fe[k];
             let dir = c1 - c0;
             let side = |s: DVec2| dir.perp_dot(s - c0);
-            let mut next = CPoly::new();
-            for i in 0..poly.n {
-                let cur = poly.v[i];
-                let nxt = poly.v[(i + 1) % poly.n];
-                let (sc, sn) = (side(cur.s), side(nxt.s));
+            let np = src.len();
+            for i in 0..np {
+                let cv = src[i];
+                let nx = src[if i + 1 == np { 0 } else { i + 1 }];
+                let (sc, sn) = (side(cv.s), side(nx.s));
                 if sc >= 0.0 {
-                    next.push(cur);
+                    let _ = dst.push(cv);
                 }
                 if (sc >= 0.0) != (sn >= 0.0) {
                     let t = crossing(sc, sn);
-                    let key = if cur.on < 256 {
-                        feature_key(FeatureKind::EdgeEdge, cur.on as u8, eb)
+                    let key = if cv.on < 256 {
+                        feature_key(FeatureKind::EdgeEdge, cv.on as u8, eb)
                     } else {
-                        let vb = common_vertex(b, (cur.on - 256) as usize, eb as usize);
+                        let vb = common_vertex(b, (cv.on - 256) as usize, eb as usize);
                         feature_key(FeatureKind::FaceVertex, fa as u8, vb)
                     };
-                    let on = if sc >= 0.0 { 256 + eb as u16 } else { cur.on };
-                    next.push(CVert {
-                        s: cur.s + (nxt.s - cur.s) * t,
+                    let on = if sc >= 0.0 { 256 + eb as u16 } else { cv.on };
+                    let _ = dst.push(CVert {
+                        s: cv.s + (nx.s - cv.s) * t,
                         key,
                         on,
                     });
                 }
             }
-            poly = next;
+            cur = 1 - cur;
         }
     }
-    if poly.n == 0 {
+    let poly = &bufs[cur];
+    if poly.is_empty() {
         single(out);
         return;
     }
@@ -1607,53 +1608,56 @@ fn build_manifold(
         let x = origin + t1 * s.x + t2 * s.y;
         (o - nf.dot(x)) / cf
     };
-    let mut p2 = Poly2::new();
-    let mut keys = [0u32; POLY_CAP];
-    let mut mids = [0.0f64; POLY_CAP];
-    for k in 0..poly.n {
-        let s = poly.v[k].s;
-        let ta = height(s, na, oa, ca);
-        let tb = height(s, nb, ob, cb);
-        keys[k] = poly.v[k].key;
-        mids[k] = 0.5 * (ta + tb);
-        p2.push(s, reach - (ta - tb), k as u8);
+    let mut p2: PolyBuf = heapless::Vec::new();
+    let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
+    for (k, v) in poly.iter().enumerate() {
+        let ta = height(v.s, na, oa, ca);
+        let tb = height(v.s, nb, ob, cb);
+        let _ = mids.push(0.5 * (ta + tb));
+        let _ = p2.push(PV {
+            p: v.s,
+            delta: reach - (ta - tb),
+            tag: k as u8,
+        });
     }
-    let part = p2.positive_part();
-    let mut shares = [0.0f64; POLY_CAP];
-    let area_ok = fan_shares(&part.p[..part.n], &mut shares);
+    let mut part: PolyBuf = heapless::Vec::new();
+    positive_part(&p2, &mut part);
+    let mut shares: ShareBuf = heapless::Vec::new();
+    let area_ok = fan_shares(&part, &mut shares);
     let mut cand = Candidates::new();
-    for (k, &share) in shares.iter().enumerate().take(part.n) {
-        if part.tag[k] == NO_TAG {
+    for (k, pv) in part.iter().enumerate() {
+        if pv.tag == NO_TAG {
             continue;
         }
-        let wgt = if area_ok { share } else { 1.0 };
-        cand.push(part.p[k], wgt * part.delta[k], part.tag[k] as u32);
+        let wgt = if area_ok { shares[k] } else { 1.0 };
+        cand.push(pv.p, wgt * pv.delta, pv.tag as u32);
     }
     // A region that collapses to one point is the single closest-pair contact (its key names
     // the true feature pair, e.g. vertex–edge, whatever the clipping labels).
     let tol = 1e-8 * (rel.scale + reach);
     cand.merge_coincident(tol);
-    // The point at the closest pair (the 2D origin) is named after the closest features: there
-    // the clipping labels are decided by rounding (e.g. a vertex exactly over an edge).
-    for k in 0..cand.n {
-        if cand.y[k].length_squared() <= tol * tol {
-            keys[cand.tag[k] as usize] = pair_key(c.fa, c.fb);
-        }
-    }
-    if cand.n <= 1 || !cand.normalise(total) {
+    if cand.c.len() <= 1 || !cand.normalise(total) {
         single(out);
         return;
     }
     cand.reduce();
-    for k in 0..cand.n {
-        let idx = cand.tag[k] as usize;
-        let s = cand.y[k];
+    let key_at_closest = pair_key(c.fa, c.fb);
+    for k in &cand.c {
+        let idx = k.tag as usize;
+        let s = k.y;
+        // The point at the closest pair (the 2D origin) is named after the closest features:
+        // there the clipping labels are decided by rounding (e.g. a vertex exactly over an edge).
+        let feature = if s.length_squared() <= tol * tol {
+            key_at_closest
+        } else {
+            poly[idx].key
+        };
         let x = origin + t1 * s.x + t2 * s.y + n * (mids[idx] + 0.5 * (rb - ra));
         let cp = ContactPoint {
             position: rel.to_world(x),
             normal: nw,
-            overlap: cand.w[k],
-            feature: keys[idx],
+            overlap: k.w,
+            feature,
         };
         if cp.position.is_finite() && cp.overlap.is_finite() && cp.normal.is_finite() {
             let _ = out.push(cp);
