@@ -1,2 +1,63 @@
-//! Replays the committed fuzz seeds and a seeded pseudo-random stream through the contact
-//! invariant checks (to be written with the polyhedra).
+//! Replays the committed fuzz seeds (`fuzz/seeds/<target>/*`) and a seeded pseudo-random
+//! stream of inputs through the contact invariant checks, under plain stable `cargo test`.
+
+use shearcell_kernel::math::Rng;
+use shearcell_tests::contact_checks::{
+    check_polyhedron_plane, check_polyhedron_polyhedron, check_sphere_polyhedron,
+};
+use std::path::PathBuf;
+
+type Check = fn(&[u8]) -> bool;
+const TARGETS: [(&str, Check); 3] = [
+    ("sphere_polyhedron", check_sphere_polyhedron),
+    ("polyhedron_polyhedron", check_polyhedron_polyhedron),
+    ("polyhedron_plane", check_polyhedron_plane),
+];
+
+fn seeds_dir(target: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fuzz/seeds")
+        .join(target)
+}
+
+#[test]
+fn committed_seeds_pass() {
+    let mut total = 0;
+    for (target, check) in TARGETS {
+        let dir = seeds_dir(target);
+        let mut files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        assert!(!files.is_empty(), "no seeds for {target}");
+        for f in files {
+            let data = std::fs::read(&f).unwrap();
+            let r = std::panic::catch_unwind(|| check(&data));
+            assert!(r.is_ok(), "seed {} fails", f.display());
+            total += 1;
+        }
+    }
+    assert!(total >= 3);
+}
+
+#[test]
+fn seeded_random_inputs_pass() {
+    let n = if cfg!(miri) { 20 } else { 10_000 };
+    for (t, (target, check)) in TARGETS.iter().enumerate() {
+        let mut rng = Rng::new(0x5eed_0000 + t as u64);
+        let mut checked = 0;
+        for i in 0..n {
+            let len = rng.below(160) + 8;
+            let data: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
+            let r = std::panic::catch_unwind(|| check(&data));
+            assert!(r.is_ok(), "{target}: input {i} fails: {data:?}");
+            checked += r.unwrap() as usize;
+        }
+        // Most inputs must reach the full invariant checks, not stop at decoding.
+        assert!(
+            checked * 2 > n,
+            "{target}: only {checked} of {n} inputs fully checked"
+        );
+    }
+}

@@ -125,6 +125,38 @@ impl PairCache {
         }
     }
 
+    /// The cache as bytes (for snapshots of pair state), native endianness.
+    pub fn to_bytes(&self) -> [u8; 40] {
+        let mut b = [0u8; 40];
+        for k in 0..3 {
+            b[8 * k..8 * k + 8].copy_from_slice(&self.axis[k].to_ne_bytes());
+        }
+        for k in 0..4 {
+            b[24 + 2 * k] = self.simplex[k][0];
+            b[25 + 2 * k] = self.simplex[k][1];
+        }
+        b[32] = self.len;
+        b[33] = self.flags;
+        b
+    }
+
+    /// A cache from [`Self::to_bytes`] output; any bytes are accepted (invalid content is
+    /// ignored when used).
+    pub fn from_bytes(b: &[u8; 40]) -> PairCache {
+        let mut c = PairCache::COLD;
+        for k in 0..3 {
+            let mut x = [0u8; 8];
+            x.copy_from_slice(&b[8 * k..8 * k + 8]);
+            c.axis[k] = f64::from_ne_bytes(x);
+        }
+        for k in 0..4 {
+            c.simplex[k] = [b[24 + 2 * k], b[25 + 2 * k]];
+        }
+        c.len = b[32];
+        c.flags = b[33];
+        c
+    }
+
     fn store(&mut self, axis: DVec3, simplex: &Simplex) {
         if axis.is_finite() {
             self.axis = axis.to_array();
@@ -368,7 +400,7 @@ impl Simplex {
             return b;
         }
         let vc = d1 * d4 - d3 * d2;
-        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 && d1 - d3 > 0.0 {
             let t = ratio(d1, d1 - d3);
             self.keep(&[i, j], &[1.0 - t, t]);
             return a + ab * t;
@@ -380,13 +412,13 @@ impl Simplex {
             return c;
         }
         let vb = d5 * d2 - d1 * d6;
-        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 && d2 - d6 > 0.0 {
             let t = ratio(d2, d2 - d6);
             self.keep(&[i, k], &[1.0 - t, t]);
             return a + ac * t;
         }
         let va = d3 * d6 - d5 * d4;
-        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 && (d4 - d3) + (d5 - d6) > 0.0 {
             let t = ratio(d4 - d3, (d4 - d3) + (d5 - d6));
             self.keep(&[j, k], &[1.0 - t, t]);
             return b + (c - b) * t;
@@ -492,7 +524,11 @@ fn gjk(
         let mut ok = n > 0;
         for k in 0..n {
             let [ia, ib] = c.simplex[k];
-            if ia as usize >= av.len() || ib as usize >= bv.len() {
+            // Indices must exist and be distinct (any bytes may be in a cache).
+            if ia as usize >= av.len()
+                || ib as usize >= bv.len()
+                || c.simplex[..k].contains(&[ia, ib])
+            {
                 ok = false;
                 break;
             }
@@ -531,8 +567,25 @@ fn gjk(
         if vw > 0.0 && vw * vw > reject * reject * vv {
             return Gjk::Apart(v);
         }
-        if s.contains(ia as u8, ib as u8) || vv - vw <= GJK_REL * vv {
+        if vv - vw <= GJK_REL * vv {
             return Gjk::Separated(v);
+        }
+        if s.contains(ia as u8, ib as u8) {
+            // Finite convergence: the support is already in the simplex. Only trustworthy with a
+            // small duality gap; otherwise the simplex was degenerate: restart from w.
+            if vv - vw <= 1e-9 * vv {
+                return Gjk::Separated(v);
+            }
+            s.v[0] = SV {
+                w,
+                ia: ia as u8,
+                ib: ib as u8,
+            };
+            s.n = 1;
+            s.lambda[0] = 1.0;
+            v = w;
+            vv = w.length_squared();
+            continue;
         }
         let prev = *s;
         s.v[s.n] = SV {
