@@ -1,7 +1,7 @@
 //! Figures and VTK snapshots of a run.
 
 use shearcell_cli::figure::{Table, dem_figure};
-use shearcell_cli::vtk::{self, CellBounds, ParticleView, PvdWriter};
+use shearcell_cli::vtk::{self, CellBounds, ParticleView, PolyShape, PvdWriter};
 use shearcell_kernel::{Heap, SampleDef, ShearCell};
 use std::path::{Path, PathBuf};
 
@@ -59,6 +59,27 @@ impl Snapshots {
         let spheres = self.dir.join(format!("spheres_{k:04}.vtp"));
         vtk::write_spheres_vtp(&spheres, &view, |i| shape[i] == 0).map_err(err)?;
         pvd.add_part(t, 0, &spheres);
+        if cell.polyhedra() > 0 {
+            let shapes: Vec<PolyShape> = cell
+                .shapes()
+                .iter()
+                .map(|slot| match slot {
+                    Some(poly) => PolyShape {
+                        vertices: poly.vertices().iter().map(|v| v.to_array()).collect(),
+                        faces: (0..poly.face_count())
+                            .map(|f| poly.face_vertices(f).iter().map(|&v| v as u32).collect())
+                            .collect(),
+                    },
+                    None => PolyShape {
+                        vertices: Vec::new(),
+                        faces: Vec::new(),
+                    },
+                })
+                .collect();
+            let polyhedra = self.dir.join(format!("polyhedra_{k:04}.vtp"));
+            vtk::write_polyhedra_vtp(&polyhedra, &view, &shapes).map_err(err)?;
+            pvd.add_part(t, 2, &polyhedra);
+        }
         let walls = self.dir.join(format!("walls_{k:04}.vtp"));
         let bounds = CellBounds {
             min: [0.0, 0.0, cell.bottom_z()],

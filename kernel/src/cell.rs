@@ -4,14 +4,19 @@
 //! when needed), contact forces, half kick. Measurements ([`crate::measure`]) read the state
 //! and never change it; they cost nothing unless asked for.
 
+use crate::contact::ManifoldMode;
 use crate::contact::Plane;
 use crate::error::{Error, Result, finite, finite_vec, non_negative, positive};
-use crate::forces::{self, LoopParams, LoopStats};
+use crate::forces::{self, LoopParams, LoopStats, ShapeScene};
 use crate::integrate;
 use crate::law::ContactLaw;
-use crate::neighbour::{self, BuildInput, RollingState, SpherePair, WallContact};
-use crate::particle::{Body, BodyProps, SPHERE, SphereDef, Wrench};
+use crate::neighbour::{
+    self, BuildInput, Lists, OldLists, RollingState, ShapePair, ShapeWallContact, SpherePair,
+    WallContact,
+};
+use crate::particle::{Body, BodyProps, PolyhedronDef, SPHERE, SphereDef, Wrench};
 use crate::shape;
+use crate::shape::polyhedron::ConvexPolyhedron;
 use crate::storage::{Borrowed, Capacity, Storage};
 use crate::wall::{WALL_COUNT, Wall, WallControl, WallId};
 use glam::{DMat3, DQuat, DVec3};
@@ -49,6 +54,8 @@ pub struct CellDef {
     pub gravity: DVec3,
     /// Whether the front and back walls exist.
     pub side_walls: bool,
+    /// How polyhedral contacts are represented.
+    pub manifold: ManifoldMode,
 }
 
 impl Default for CellDef {
@@ -63,6 +70,7 @@ impl Default for CellDef {
             time_step: 0.0,
             gravity: DVec3::ZERO,
             side_walls: true,
+            manifold: ManifoldMode::MultiPoint,
         }
     }
 }
@@ -114,6 +122,16 @@ pub struct Buffers<S: Storage> {
     pub wall_contacts: S::Slab<WallContact>,
     /// Their spare half.
     pub wall_contacts_spare: S::Slab<WallContact>,
+    /// Neighbour-list entries involving a polyhedron.
+    pub shape_pairs: S::Slab<ShapePair>,
+    /// Their spare half.
+    pub shape_pairs_spare: S::Slab<ShapePair>,
+    /// Polyhedron–wall candidates.
+    pub shape_walls: S::Slab<ShapeWallContact>,
+    /// Their spare half.
+    pub shape_walls_spare: S::Slab<ShapeWallContact>,
+    /// The shape table (`None` = free slot).
+    pub shapes: S::Slab<Option<ConvexPolyhedron>>,
 }
 
 impl<S: Storage> Buffers<S> {
@@ -155,6 +173,21 @@ impl<S: Storage> Buffers<S> {
                 given: self.wall_contacts_spare.len(),
             });
         }
+        let q = self.shape_pairs.len();
+        if self.shape_pairs_spare.len() != q {
+            return Err(Error::BufferSize {
+                what: "shape_pairs_spare (must equal shape_pairs.len())",
+                needed: q,
+                given: self.shape_pairs_spare.len(),
+            });
+        }
+        if self.shape_walls_spare.len() != self.shape_walls.len() {
+            return Err(Error::BufferSize {
+                what: "shape_walls_spare (must equal shape_walls.len())",
+                needed: self.shape_walls.len(),
+                given: self.shape_walls_spare.len(),
+            });
+        }
         if self.bin_head.len() < 3 {
             return Err(Error::BufferSize {
                 what: "bin_head",
@@ -165,10 +198,10 @@ impl<S: Storage> Buffers<S> {
         Ok(Capacity {
             particles: n,
             sphere_pairs: p,
-            shape_pairs: 0,
-            wall_contacts: w,
+            shape_pairs: q,
+            wall_contacts: w + self.shape_walls.len(),
             bins: self.bin_head.len(),
-            shapes: 0,
+            shapes: self.shapes.len(),
         })
     }
 }
@@ -180,7 +213,16 @@ impl Buffers<crate::storage::Heap> {
         use alloc::vec;
         let n = capacity.particles;
         let p = capacity.sphere_pairs;
-        let w = capacity.wall_contacts;
+        let q = capacity.shape_pairs;
+        // Wall candidates are split between spheres and polyhedra in proportion to need.
+        let (w, qw) = if capacity.shapes > 0 && q > 0 {
+            (
+                capacity.wall_contacts / 2,
+                capacity.wall_contacts - capacity.wall_contacts / 2,
+            )
+        } else {
+            (capacity.wall_contacts, 0)
+        };
         Buffers {
             bodies: vec![Body::default(); n].into_boxed_slice(),
             props: vec![BodyProps::default(); n].into_boxed_slice(),
@@ -195,14 +237,29 @@ impl Buffers<crate::storage::Heap> {
             rolling_spare: vec![RollingState::default(); p].into_boxed_slice(),
             wall_contacts: vec![WallContact::default(); w].into_boxed_slice(),
             wall_contacts_spare: vec![WallContact::default(); w].into_boxed_slice(),
+            shape_pairs: vec![ShapePair::default(); q].into_boxed_slice(),
+            shape_pairs_spare: vec![ShapePair::default(); q].into_boxed_slice(),
+            shape_walls: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
+            shape_walls_spare: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
+            shapes: vec![None; capacity.shapes].into_boxed_slice(),
         }
     }
 }
 
 /// Statically sized storage for a cell of up to `N` particles, `P` sphere pairs, `W`
-/// wall contacts and `B` bins, for targets without a heap. Place it in a `static` (or on a
-/// large enough stack) and hand [`FixedBuffers::buffers`] to [`ShearCell::new`].
-pub struct FixedBuffers<const N: usize, const P: usize, const W: usize, const B: usize> {
+/// wall contacts, `B` bins, `Q` polyhedron pairs, `QW` polyhedron–wall contacts and `K`
+/// shapes, for targets without a heap (`Q = QW = K = 0` for spheres only). Place it in a
+/// `static` (or on a large enough stack) and hand [`FixedBuffers::buffers`] to
+/// [`ShearCell::new`].
+pub struct FixedBuffers<
+    const N: usize,
+    const P: usize,
+    const W: usize,
+    const B: usize,
+    const Q: usize = 0,
+    const QW: usize = 0,
+    const K: usize = 0,
+> {
     bodies: [Body; N],
     props: [BodyProps; N],
     orientations: [DQuat; N],
@@ -216,10 +273,22 @@ pub struct FixedBuffers<const N: usize, const P: usize, const W: usize, const B:
     rolling_spare: [RollingState; P],
     wall_contacts: [WallContact; W],
     wall_contacts_spare: [WallContact; W],
+    shape_pairs: [ShapePair; Q],
+    shape_pairs_spare: [ShapePair; Q],
+    shape_walls: [ShapeWallContact; QW],
+    shape_walls_spare: [ShapeWallContact; QW],
+    shapes: [Option<ConvexPolyhedron>; K],
 }
 
-impl<const N: usize, const P: usize, const W: usize, const B: usize> Default
-    for FixedBuffers<N, P, W, B>
+impl<
+    const N: usize,
+    const P: usize,
+    const W: usize,
+    const B: usize,
+    const Q: usize,
+    const QW: usize,
+    const K: usize,
+> Default for FixedBuffers<N, P, W, B, Q, QW, K>
 {
     fn default() -> Self {
         FixedBuffers {
@@ -236,11 +305,25 @@ impl<const N: usize, const P: usize, const W: usize, const B: usize> Default
             rolling_spare: [RollingState::default(); P],
             wall_contacts: [WallContact::default(); W],
             wall_contacts_spare: [WallContact::default(); W],
+            shape_pairs: [ShapePair::default(); Q],
+            shape_pairs_spare: [ShapePair::default(); Q],
+            shape_walls: [ShapeWallContact::default(); QW],
+            shape_walls_spare: [ShapeWallContact::default(); QW],
+            shapes: core::array::from_fn(|_| None),
         }
     }
 }
 
-impl<const N: usize, const P: usize, const W: usize, const B: usize> FixedBuffers<N, P, W, B> {
+impl<
+    const N: usize,
+    const P: usize,
+    const W: usize,
+    const B: usize,
+    const Q: usize,
+    const QW: usize,
+    const K: usize,
+> FixedBuffers<N, P, W, B, Q, QW, K>
+{
     /// Borrow the arrays as cell buffers.
     pub fn buffers(&mut self) -> Buffers<Borrowed<'_>> {
         Buffers {
@@ -257,6 +340,11 @@ impl<const N: usize, const P: usize, const W: usize, const B: usize> FixedBuffer
             rolling_spare: &mut self.rolling_spare,
             wall_contacts: &mut self.wall_contacts,
             wall_contacts_spare: &mut self.wall_contacts_spare,
+            shape_pairs: &mut self.shape_pairs,
+            shape_pairs_spare: &mut self.shape_pairs_spare,
+            shape_walls: &mut self.shape_walls,
+            shape_walls_spare: &mut self.shape_walls_spare,
+            shapes: &mut self.shapes,
         }
     }
 }
@@ -281,6 +369,11 @@ pub struct ShearCell<S: Storage> {
     pub(crate) n: usize,
     pub(crate) n_sphere_pairs: usize,
     pub(crate) n_wall_contacts: usize,
+    pub(crate) n_shape_pairs: usize,
+    pub(crate) n_shape_walls: usize,
+    /// Polyhedra among the particles.
+    pub(crate) n_polyhedra: usize,
+    pub(crate) manifold: ManifoldMode,
     pub(crate) lx: f64,
     pub(crate) walls: [Wall; WALL_COUNT],
     pub(crate) wall_offsets_at_build: [f64; WALL_COUNT],
@@ -336,6 +429,10 @@ impl<S: Storage> ShearCell<S> {
             n: 0,
             n_sphere_pairs: 0,
             n_wall_contacts: 0,
+            n_shape_pairs: 0,
+            n_shape_walls: 0,
+            n_polyhedra: 0,
+            manifold: def.manifold,
             lx: def.length_x,
             walls,
             wall_offsets_at_build: [0.0; WALL_COUNT],
@@ -464,7 +561,147 @@ impl<S: Storage> ShearCell<S> {
         self.lists_valid = false;
         self.n_sphere_pairs = 0;
         self.n_wall_contacts = 0;
+        self.n_shape_pairs = 0;
+        self.n_shape_walls = 0;
         Ok(())
+    }
+
+    /// Add a rounded polyhedron to the shape table; returns its shape id (≥ 1; 0 is the
+    /// sphere). Fails when the table is full.
+    pub fn add_shape(&mut self, shape: ConvexPolyhedron) -> Result<u32> {
+        let slot = self
+            .buf
+            .shapes
+            .iter()
+            .position(Option::is_none)
+            .ok_or(Error::CapacityExceeded("shapes"))?;
+        self.buf.shapes[slot] = Some(shape);
+        Ok(slot as u32 + 1)
+    }
+
+    /// Remove shape `id` from the table if no particle uses it; returns whether it was
+    /// removed.
+    pub fn remove_shape(&mut self, id: u32) -> bool {
+        if id == SPHERE || self.buf.props[..self.n].iter().any(|p| p.shape == id) {
+            return false;
+        }
+        match self.buf.shapes.get_mut(id as usize - 1) {
+            Some(slot) if slot.is_some() => {
+                *slot = None;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The polyhedron of shape id `id` (≥ 1).
+    pub fn shape(&self, id: u32) -> Option<&ConvexPolyhedron> {
+        if id == SPHERE {
+            return None;
+        }
+        self.buf
+            .shapes
+            .get(id as usize - 1)
+            .and_then(Option::as_ref)
+    }
+
+    /// The shape table (`None` for free slots; shape id = index + 1).
+    pub fn shapes(&self) -> &[Option<ConvexPolyhedron>] {
+        &self.buf.shapes
+    }
+
+    /// Add a rounded polyhedron of a registered shape; returns its particle index. Fails with
+    /// the cell unchanged when it is full or the definition is invalid.
+    pub fn add_polyhedron(&mut self, def: &PolyhedronDef) -> Result<usize> {
+        finite_vec(def.position, "polyhedron position")?;
+        positive(def.density, "polyhedron density")?;
+        finite_vec(def.velocity, "polyhedron velocity")?;
+        finite_vec(def.angular_velocity, "polyhedron angular velocity")?;
+        if !def.orientation.is_finite() || def.orientation.length_squared() == 0.0 {
+            return Err(Error::NotFinite("polyhedron orientation"));
+        }
+        let shape = self
+            .shape(def.shape)
+            .ok_or(Error::NoSuchObject("shape id"))?;
+        if self.shape_pairs_capacity() == 0 {
+            return Err(Error::CapacityExceeded(
+                "polyhedron pairs (this cell has none)",
+            ));
+        }
+        self.check_inside(def.position)?;
+        if self.n == self.buf.bodies.len() {
+            return Err(Error::CapacityExceeded("particles"));
+        }
+        let volume = shape.volume();
+        let mass = shape.mass(def.density);
+        let mut inertia = shape.principal_inertia(def.density);
+        let radius = shape.bounding_radius();
+        let mean = inertia.element_sum() / 3.0;
+        if (inertia - DVec3::splat(mean)).abs().max_element() <= 1e-9 * mean {
+            // Regular shapes are isotropic: make it exact so rotation takes the fixed-axis path.
+            inertia = DVec3::splat(mean);
+        }
+        if !(mass.is_finite() && mass > 0.0 && inertia.min_element() > 0.0) {
+            return Err(Error::OutOfRange(
+                "polyhedron mass (density and shape give no finite mass)",
+            ));
+        }
+        let i = self.n;
+        let mut position = def.position;
+        position.x = neighbour::wrap_x(position.x, self.lx);
+        self.buf.bodies[i] = Body::new(position, radius, def.velocity, def.angular_velocity);
+        self.buf.props[i] = BodyProps {
+            mass,
+            inv_mass: 1.0 / mass,
+            volume,
+            inertia,
+            inv_inertia: DVec3::ONE / inertia,
+            shape: def.shape,
+        };
+        self.buf.orientations[i] = def.orientation.normalize();
+        self.buf.wrenches[i] = Wrench::default();
+        self.buf.reference_positions[i] = position;
+        self.n += 1;
+        self.n_polyhedra += 1;
+        self.max_radius = self.max_radius.max(radius);
+        // Contacts at a vertex act with a lever arm: the lightest "mass" a contact sees is
+        // 1 / (1/m + R²/I_min).
+        let rotational = 1.0 / (1.0 / mass + radius * radius / inertia.min_element());
+        self.min_mass = self.min_mass.min(rotational);
+        self.lists_valid = false;
+        if self.auto_dt {
+            self.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+        }
+        Ok(i)
+    }
+
+    fn shape_pairs_capacity(&self) -> usize {
+        self.buf.shape_pairs.len()
+    }
+
+    /// Number of polyhedra among the particles.
+    pub fn polyhedra(&self) -> usize {
+        self.n_polyhedra
+    }
+
+    /// How polyhedral contacts are represented.
+    pub fn manifold_mode(&self) -> ManifoldMode {
+        self.manifold
+    }
+
+    /// Choose how polyhedral contacts are represented (tangential histories are erased).
+    pub fn set_manifold_mode(&mut self, mode: ManifoldMode) {
+        if mode != self.manifold {
+            for p in &mut self.buf.shape_pairs[..self.n_shape_pairs] {
+                p.points = 0;
+                p.history = Default::default();
+            }
+            for c in &mut self.buf.shape_walls[..self.n_shape_walls] {
+                c.points = 0;
+                c.history = Default::default();
+            }
+        }
+        self.manifold = mode;
     }
 
     /// Remove every particle (time, walls and law are kept).
@@ -472,6 +709,9 @@ impl<S: Storage> ShearCell<S> {
         self.n = 0;
         self.n_sphere_pairs = 0;
         self.n_wall_contacts = 0;
+        self.n_shape_pairs = 0;
+        self.n_shape_walls = 0;
+        self.n_polyhedra = 0;
         self.max_radius = 0.0;
         self.min_mass = f64::INFINITY;
         self.lists_valid = false;
@@ -735,10 +975,20 @@ impl<S: Storage> ShearCell<S> {
             for p in &mut self.buf.sphere_pairs[..self.n_sphere_pairs] {
                 p.tangential = DVec3::ZERO;
             }
+            for p in &mut self.buf.shape_pairs[..self.n_shape_pairs] {
+                for h in &mut p.history {
+                    h.tangential = DVec3::ZERO;
+                }
+            }
         }
         if reset_wt {
             for c in &mut self.buf.wall_contacts[..self.n_wall_contacts] {
                 c.tangential = DVec3::ZERO;
+            }
+            for c in &mut self.buf.shape_walls[..self.n_shape_walls] {
+                for h in &mut c.history {
+                    h.tangential = DVec3::ZERO;
+                }
             }
         }
         if reset_r {
@@ -746,6 +996,12 @@ impl<S: Storage> ShearCell<S> {
                 r.torque = DVec3::ZERO;
             }
             for c in &mut self.buf.wall_contacts[..self.n_wall_contacts] {
+                c.rolling.torque = DVec3::ZERO;
+            }
+            for p in &mut self.buf.shape_pairs[..self.n_shape_pairs] {
+                p.rolling.torque = DVec3::ZERO;
+            }
+            for c in &mut self.buf.shape_walls[..self.n_shape_walls] {
                 c.rolling.torque = DVec3::ZERO;
             }
         }
@@ -888,14 +1144,26 @@ impl<S: Storage> ShearCell<S> {
         self.walls_half_kick_and_drift(dt);
         let max_disp2 = {
             let b = &mut self.buf;
-            integrate::kick_drift_spheres(
-                &mut b.bodies[..n],
-                &b.props[..n],
-                &b.wrenches[..n],
-                &b.reference_positions[..n],
-                dt,
-                self.gravity,
-            )
+            if self.n_polyhedra == 0 {
+                integrate::kick_drift_spheres(
+                    &mut b.bodies[..n],
+                    &b.props[..n],
+                    &b.wrenches[..n],
+                    &b.reference_positions[..n],
+                    dt,
+                    self.gravity,
+                )
+            } else {
+                integrate::kick_drift_mixed(
+                    &mut b.bodies[..n],
+                    &b.props[..n],
+                    &mut b.orientations[..n],
+                    &b.wrenches[..n],
+                    &b.reference_positions[..n],
+                    dt,
+                    self.gravity,
+                )
+            }
         };
         let max_disp = libm::sqrt(max_disp2);
         let mut wall_drift = 0.0f64;
@@ -915,13 +1183,24 @@ impl<S: Storage> ShearCell<S> {
         }
         let finite_state = {
             let b = &mut self.buf;
-            integrate::kick_spheres(
-                &mut b.bodies[..n],
-                &b.props[..n],
-                &b.wrenches[..n],
-                dt,
-                self.gravity,
-            )
+            if self.n_polyhedra == 0 {
+                integrate::kick_spheres(
+                    &mut b.bodies[..n],
+                    &b.props[..n],
+                    &b.wrenches[..n],
+                    dt,
+                    self.gravity,
+                )
+            } else {
+                integrate::kick_mixed(
+                    &mut b.bodies[..n],
+                    &b.props[..n],
+                    &b.orientations[..n],
+                    &b.wrenches[..n],
+                    dt,
+                    self.gravity,
+                )
+            }
         };
         self.walls_half_kick(dt);
         self.time += dt;
@@ -978,7 +1257,7 @@ impl<S: Storage> ShearCell<S> {
         let contacts = &mut b.wall_contacts[..self.n_wall_contacts];
         let wall_friction = self.law.has_wall_friction();
         let walls = &self.walls;
-        let (on_walls, wall_stats) = match (wall_friction, rolling_on) {
+        let (mut on_walls, mut wall_stats) = match (wall_friction, rolling_on) {
             (false, false) => {
                 forces::sphere_walls::<false, false>(contacts, bodies, walls, wrenches, &p)
             }
@@ -992,6 +1271,45 @@ impl<S: Storage> ShearCell<S> {
                 forces::sphere_walls::<true, true>(contacts, bodies, walls, wrenches, &p)
             }
         };
+        let mut pair_stats = pair_stats;
+        if self.n_polyhedra > 0 {
+            let scene = ShapeScene {
+                bodies,
+                props: &b.props[..n],
+                orientations: &b.orientations[..n],
+                shapes: &b.shapes,
+                mode: self.manifold,
+            };
+            let pairs = &mut b.shape_pairs[..self.n_shape_pairs];
+            let s = match (friction, rolling_on) {
+                (false, false) => forces::shape_pairs::<false, false>(pairs, &scene, wrenches, &p),
+                (true, false) => forces::shape_pairs::<true, false>(pairs, &scene, wrenches, &p),
+                (false, true) => forces::shape_pairs::<false, true>(pairs, &scene, wrenches, &p),
+                (true, true) => forces::shape_pairs::<true, true>(pairs, &scene, wrenches, &p),
+            };
+            pair_stats.contacts += s.contacts;
+            pair_stats.max_overlap_ratio = pair_stats.max_overlap_ratio.max(s.max_overlap_ratio);
+            let contacts = &mut b.shape_walls[..self.n_shape_walls];
+            let (forces_on, s) = match (wall_friction, rolling_on) {
+                (false, false) => {
+                    forces::shape_walls::<false, false>(contacts, &scene, walls, wrenches, &p)
+                }
+                (true, false) => {
+                    forces::shape_walls::<true, false>(contacts, &scene, walls, wrenches, &p)
+                }
+                (false, true) => {
+                    forces::shape_walls::<false, true>(contacts, &scene, walls, wrenches, &p)
+                }
+                (true, true) => {
+                    forces::shape_walls::<true, true>(contacts, &scene, walls, wrenches, &p)
+                }
+            };
+            for (w, f) in on_walls.iter_mut().zip(forces_on) {
+                *w += f;
+            }
+            wall_stats.contacts += s.contacts;
+            wall_stats.max_overlap_ratio = wall_stats.max_overlap_ratio.max(s.max_overlap_ratio);
+        }
         (pair_stats, wall_stats, on_walls)
     }
 
@@ -1034,24 +1352,38 @@ impl<S: Storage> ShearCell<S> {
             walls: &self.walls,
         };
         let b = &mut self.buf;
+        let old = OldLists {
+            sphere_pairs: &b.sphere_pairs[..self.n_sphere_pairs],
+            rolling: &b.rolling[..self.n_sphere_pairs],
+            shape_pairs: &b.shape_pairs[..self.n_shape_pairs],
+            walls: &b.wall_contacts[..self.n_wall_contacts],
+            shape_walls: &b.shape_walls[..self.n_shape_walls],
+        };
+        let mut new = Lists {
+            sphere_pairs: &mut b.sphere_pairs_spare,
+            rolling: &mut b.rolling_spare,
+            shape_pairs: &mut b.shape_pairs_spare,
+            walls: &mut b.wall_contacts_spare,
+            shape_walls: &mut b.shape_walls_spare,
+        };
         let out = neighbour::build(
             &input,
             &b.bodies[..n],
             &b.props[..n],
             &mut b.bin_head,
             &mut b.bin_next,
-            &b.sphere_pairs[..self.n_sphere_pairs],
-            &b.rolling[..self.n_sphere_pairs],
-            &mut b.sphere_pairs_spare,
-            &mut b.rolling_spare,
-            &b.wall_contacts[..self.n_wall_contacts],
-            &mut b.wall_contacts_spare,
+            &old,
+            &mut new,
         )?;
         core::mem::swap(&mut b.sphere_pairs, &mut b.sphere_pairs_spare);
         core::mem::swap(&mut b.rolling, &mut b.rolling_spare);
+        core::mem::swap(&mut b.shape_pairs, &mut b.shape_pairs_spare);
         core::mem::swap(&mut b.wall_contacts, &mut b.wall_contacts_spare);
+        core::mem::swap(&mut b.shape_walls, &mut b.shape_walls_spare);
         self.n_sphere_pairs = out.sphere_pairs;
+        self.n_shape_pairs = out.shape_pairs;
         self.n_wall_contacts = out.wall_contacts;
+        self.n_shape_walls = out.shape_wall_contacts;
         for (body, r) in b.bodies[..n]
             .iter_mut()
             .zip(b.reference_positions[..n].iter_mut())
@@ -1079,6 +1411,14 @@ impl<S: Storage> ShearCell<S> {
 
     pub(crate) fn wall_contact_list(&self) -> &[WallContact] {
         &self.buf.wall_contacts[..self.n_wall_contacts]
+    }
+
+    pub(crate) fn shape_pair_list(&self) -> &[ShapePair] {
+        &self.buf.shape_pairs[..self.n_shape_pairs]
+    }
+
+    pub(crate) fn shape_wall_list(&self) -> &[ShapeWallContact] {
+        &self.buf.shape_walls[..self.n_shape_walls]
     }
 
     pub(crate) fn walls(&self) -> &[Wall; WALL_COUNT] {

@@ -5,8 +5,9 @@
 //! Principal directions are angles in the `x–z` plane, in degrees from `+x` towards `+z`.
 
 use crate::cell::ShearCell;
+use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode};
 use crate::error::{Error, Result, positive};
-use crate::forces::{self, LoopParams};
+use crate::forces::{self, LoopParams, Side};
 use crate::math::{self, entry, outer};
 use crate::neighbour::{self, RollingState};
 use crate::storage::Storage;
@@ -90,6 +91,14 @@ impl Measurement {
     pub fn stress_entry(&self, row: usize, col: usize) -> f64 {
         entry(&self.stress, row, col)
     }
+}
+
+/// Accumulated polyhedral contributions of a measurement.
+struct ShapeAccumulator {
+    moment: DMat3,
+    contacts: usize,
+    overlap_sum: f64,
+    overlap_max: f64,
 }
 
 /// Reciprocal condition number below which the least-squares strain rate is refused.
@@ -286,6 +295,44 @@ impl<S: Storage> ShearCell<S> {
                 moment += outer(f.point - bodies[i].position, f.force);
             }
         }
+        if self.polyhedra() > 0 {
+            let mut acc = ShapeAccumulator {
+                moment,
+                contacts: 0,
+                overlap_sum: 0.0,
+                overlap_max: 0.0,
+            };
+            match (friction, wall_friction, rolling) {
+                (false, false, false) => {
+                    self.shape_contacts::<false, false, false>(&inside, &p, &mut acc)
+                }
+                (true, false, false) => {
+                    self.shape_contacts::<true, false, false>(&inside, &p, &mut acc)
+                }
+                (false, true, false) => {
+                    self.shape_contacts::<false, true, false>(&inside, &p, &mut acc)
+                }
+                (true, true, false) => {
+                    self.shape_contacts::<true, true, false>(&inside, &p, &mut acc)
+                }
+                (false, false, true) => {
+                    self.shape_contacts::<false, false, true>(&inside, &p, &mut acc)
+                }
+                (true, false, true) => {
+                    self.shape_contacts::<true, false, true>(&inside, &p, &mut acc)
+                }
+                (false, true, true) => {
+                    self.shape_contacts::<false, true, true>(&inside, &p, &mut acc)
+                }
+                (true, true, true) => {
+                    self.shape_contacts::<true, true, true>(&inside, &p, &mut acc)
+                }
+            }
+            moment = acc.moment;
+            pair_contacts += acc.contacts;
+            overlap_sum += acc.overlap_sum;
+            overlap_max = overlap_max.max(acc.overlap_max);
+        }
         let stress = moment * (-1.0 / volume);
 
         // Strain rate (eq. 3) and solid fraction over the region.
@@ -416,6 +463,119 @@ impl<S: Storage> ShearCell<S> {
         Ok(fit_velocity_gradient(points).map(|l| math::symmetric_part(l) * -1.0))
     }
 
+    /// Love-sum contributions of the polyhedral contacts (pairs and walls), re-evaluated
+    /// without changing the state.
+    fn shape_contacts<const F: bool, const WF: bool, const R: bool>(
+        &self,
+        inside: &impl Fn(usize) -> bool,
+        p: &LoopParams,
+        acc: &mut ShapeAccumulator,
+    ) {
+        let bodies = self.bodies();
+        let props = self.props();
+        let q = self.orientations();
+        let mode = self.manifold_mode();
+        let single = mode == ManifoldMode::SinglePoint;
+        let mut manifold = Manifold::new();
+        let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
+        for pair in self.shape_pair_list() {
+            let mut copy = *pair;
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            forces::shape_pair_manifold(
+                &mut copy,
+                &bodies[i],
+                &bodies[j],
+                props[i].shape,
+                props[j].shape,
+                q[i],
+                q[j],
+                self.shapes(),
+                mode,
+                p.lx,
+                &mut manifold,
+            );
+            let bj = &bodies[j];
+            let xj = DVec3::new(
+                bj.position.x + pair.image * p.lx,
+                bj.position.y,
+                bj.position.z,
+            );
+            let (a, b) = (
+                Side::body(&bodies[i], bodies[i].position),
+                Side::body(bj, xj),
+            );
+            let Some(_) = forces::manifold_contact::<F, R, false>(
+                &manifold,
+                &mut copy.history,
+                &mut copy.points,
+                single,
+                &mut copy.rolling,
+                &a,
+                &b,
+                pair.damping,
+                pair.effective_mass,
+                p.friction,
+                p,
+                &mut point_forces,
+            ) else {
+                continue;
+            };
+            acc.contacts += 1;
+            let total: f64 = manifold.iter().map(|c| c.overlap).sum();
+            let ratio = total / (bodies[i].radius + bj.radius);
+            acc.overlap_sum += ratio;
+            acc.overlap_max = acc.overlap_max.max(ratio);
+            let (in_i, in_j) = (inside(i), inside(j));
+            for (cp, f) in manifold.iter().zip(&point_forces) {
+                if in_i {
+                    acc.moment += outer(cp.position - a.center, *f);
+                }
+                if in_j {
+                    acc.moment += outer(cp.position - b.center, -*f);
+                }
+            }
+        }
+        let walls = self.walls();
+        for c in self.shape_wall_list() {
+            let i = c.particle as usize;
+            if !inside(i) {
+                continue;
+            }
+            let mut copy = *c;
+            let wall = &walls[c.wall as usize];
+            forces::shape_wall_manifold(
+                &bodies[i],
+                props[i].shape,
+                q[i],
+                self.shapes(),
+                wall,
+                mode,
+                &mut manifold,
+            );
+            let (a, b) = (Side::body(&bodies[i], bodies[i].position), Side::wall(wall));
+            if forces::manifold_contact::<WF, R, false>(
+                &manifold,
+                &mut copy.history,
+                &mut copy.points,
+                single,
+                &mut copy.rolling,
+                &a,
+                &b,
+                c.damping,
+                c.effective_mass,
+                p.wall_friction[c.wall as usize],
+                p,
+                &mut point_forces,
+            )
+            .is_some()
+            {
+                for (cp, f) in manifold.iter().zip(&point_forces) {
+                    acc.moment += outer(cp.position - a.center, *f);
+                }
+            }
+        }
+    }
+
     /// Translational plus rotational kinetic energy of all particles, J.
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;
@@ -432,8 +592,18 @@ impl<S: Storage> ShearCell<S> {
         e
     }
 
-    /// Particle–particle contacts in the current state (pairs overlapping now).
+    /// Particle–particle contacts in the current state (pairs overlapping now; a polyhedral
+    /// pair counts once whatever the number of its contact points).
     pub fn contact_count(&self) -> usize {
+        self.sphere_contact_count()
+            + self
+                .shape_pair_list()
+                .iter()
+                .filter(|p| p.points > 0)
+                .count()
+    }
+
+    fn sphere_contact_count(&self) -> usize {
         let (pairs, _) = self.sphere_pairs();
         let bodies = self.bodies();
         pairs

@@ -3,10 +3,11 @@
 //! last build (or a wall has moved enough to matter); tangential and rolling history live in
 //! the list entries and are carried across rebuilds by merging the old and new sorted lists.
 
-use crate::contact::Plane;
+use crate::contact::polyhedron::PairCache;
+use crate::contact::{MAX_MANIFOLD_POINTS, Plane};
 use crate::error::{Error, Result};
 use crate::law::{ContactLaw, PairConstants};
-use crate::particle::{Body, BodyProps};
+use crate::particle::{Body, BodyProps, SPHERE};
 use crate::wall::{WALL_COUNT, Wall};
 use glam::DVec3;
 
@@ -78,6 +79,68 @@ pub struct WallContact {
     pub tangential: DVec3,
     /// 1 while the particle touches the wall (after its first step in contact), else 0.
     pub touching: u32,
+    /// Rolling resistance state.
+    pub rolling: RollingState,
+}
+
+/// Tangential history of one point of a polyhedral contact, keyed by its feature pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct PointHistory {
+    /// Feature key of the point ([`crate::contact::ContactPoint::feature`]).
+    pub feature: u32,
+    /// Padding (kept zero).
+    pub reserved: u32,
+    /// Tangential spring history ξ, m.
+    pub tangential: DVec3,
+}
+
+/// A neighbour-list entry between particles `i < j` of which at least one is a polyhedron:
+/// the geometry warm-start cache, the per-point histories of the last contact manifold and
+/// the pair's rolling state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct ShapePair {
+    /// First particle (the smaller index).
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// Periodic image of `j` (see [`SpherePair::image`]).
+    pub image: f64,
+    /// Normal dashpot coefficient of the pair, N·s/m (shared by its points).
+    pub damping: f64,
+    /// Effective (translational) mass, kg.
+    pub effective_mass: f64,
+    /// Warm-start data of the polyhedron–polyhedron geometry.
+    pub cache: PairCache,
+    /// Points of the last manifold (0 when apart).
+    pub points: u32,
+    /// Padding (kept zero).
+    pub reserved: u32,
+    /// Histories of those points.
+    pub history: [PointHistory; MAX_MANIFOLD_POINTS],
+    /// Rolling resistance of the pair.
+    pub rolling: RollingState,
+}
+
+/// A polyhedron–wall candidate entry with the per-point histories of its last manifold.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct ShapeWallContact {
+    /// Particle index.
+    pub particle: u32,
+    /// Wall index.
+    pub wall: u32,
+    /// Normal dashpot coefficient, N·s/m.
+    pub damping: f64,
+    /// Effective mass (the particle's), kg.
+    pub effective_mass: f64,
+    /// Points of the last manifold.
+    pub points: u32,
+    /// Padding (kept zero).
+    pub reserved: u32,
+    /// Histories of those points.
+    pub history: [PointHistory; MAX_MANIFOLD_POINTS],
     /// Rolling resistance state.
     pub rolling: RollingState,
 }
@@ -188,28 +251,75 @@ pub(crate) struct BuildInput<'a> {
     pub walls: &'a [Wall; WALL_COUNT],
 }
 
+/// The lists of a cell (the current ones are read, the spare ones written).
+pub(crate) struct Lists<'a> {
+    pub sphere_pairs: &'a mut [SpherePair],
+    pub rolling: &'a mut [RollingState],
+    pub shape_pairs: &'a mut [ShapePair],
+    pub walls: &'a mut [WallContact],
+    pub shape_walls: &'a mut [ShapeWallContact],
+}
+
+/// The current lists, read only (their valid prefixes).
+pub(crate) struct OldLists<'a> {
+    pub sphere_pairs: &'a [SpherePair],
+    pub rolling: &'a [RollingState],
+    pub shape_pairs: &'a [ShapePair],
+    pub walls: &'a [WallContact],
+    pub shape_walls: &'a [ShapeWallContact],
+}
+
 /// Result of a successful build, to be committed by the caller (swap lists, wrap positions).
 pub(crate) struct BuildOutput {
     pub sphere_pairs: usize,
+    pub shape_pairs: usize,
     pub wall_contacts: usize,
+    pub shape_wall_contacts: usize,
 }
 
-/// Build the sphere-pair and wall lists into `new_*`, carrying history over from `old_*`.
-/// Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error nothing the
-/// caller keeps has been touched (bins are scratch).
-#[allow(clippy::too_many_arguments)]
+/// Rolling radius and moment of inertia about the contact point of a particle: the sphere
+/// radius, or the volume-equivalent radius of a polyhedron with its mean principal moment.
+#[inline]
+fn rolling_props(b: &Body, p: &BodyProps) -> (f64, f64) {
+    let r = if p.shape == SPHERE {
+        b.radius
+    } else {
+        crate::shape::sphere::radius_of_volume(p.volume)
+    };
+    let i = if p.shape == SPHERE {
+        p.inertia.x
+    } else {
+        p.inertia.element_sum() / 3.0
+    };
+    (r, i + p.mass * r * r)
+}
+
+/// Advance `cursor` through the sorted `old` list to the entry with key `key`, if any.
+#[inline]
+fn find_sorted<T>(
+    old: &[T],
+    cursor: &mut usize,
+    key: (u32, u32),
+    key_of: impl Fn(&T) -> (u32, u32),
+) -> Option<usize> {
+    while *cursor < old.len() && key_of(&old[*cursor]) < key {
+        *cursor += 1;
+    }
+    (*cursor < old.len() && key_of(&old[*cursor]) == key).then_some(*cursor)
+}
+
+/// Build every neighbour list into `new`, carrying history over from `old`. Pairs of two
+/// spheres go to the sphere list, the others to the shape list; particle–wall candidates
+/// likewise. Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error
+/// nothing the caller keeps has been touched (bins are scratch).
 pub(crate) fn build(
     input: &BuildInput<'_>,
     bodies: &[Body],
     props: &[BodyProps],
     bin_head: &mut [u32],
     bin_next: &mut [u32],
-    old_pairs: &[SpherePair],
-    old_rolling: &[RollingState],
-    new_pairs: &mut [SpherePair],
-    new_rolling: &mut [RollingState],
-    old_walls: &[WallContact],
-    new_walls: &mut [WallContact],
+    old: &OldLists<'_>,
+    new: &mut Lists<'_>,
 ) -> Result<BuildOutput> {
     let n = bodies.len();
     let lx = input.lx;
@@ -244,8 +354,8 @@ pub(crate) fn build(
     let law = input.law;
     let pair_damping = law.damping.resolve(law.clip_normal_force);
     let wall_damping = law.wall_damping.resolve(law.clip_normal_force);
-    let mut count = 0usize;
-    let mut old_cursor = 0usize;
+    let (mut n_sphere, mut n_shape) = (0usize, 0usize);
+    let (mut sphere_cursor, mut shape_cursor) = (0usize, 0usize);
     let mut candidates = [(0u32, 0.0f64); MAX_NEIGHBOURS_PER_PARTICLE];
     for i in 0..n {
         let bi = &bodies[i];
@@ -306,60 +416,77 @@ pub(crate) fn build(
             }
         }
         for &(j, image) in list.iter() {
-            if count == new_pairs.len() {
-                return Err(Error::CapacityExceeded(
-                    "sphere pairs of the neighbour list",
-                ));
-            }
-            let (pa, pb) = (&props[i], &props[j as usize]);
-            let (ra, rb) = (bi.radius, bodies[j as usize].radius);
-            let c = PairConstants::new(
-                law,
-                &pair_damping,
-                pa.mass,
-                pb.mass,
-                ra,
-                rb,
-                pa.inertia.x + pa.mass * ra * ra,
-                pb.inertia.x + pb.mass * rb * rb,
-            );
-            let mut entry = SpherePair {
-                i: i as u32,
-                j,
-                image,
-                damping: c.damping,
-                effective_mass: c.effective_mass,
-                tangential: DVec3::ZERO,
-                touching: 0,
-            };
-            let mut rolling = RollingState {
+            let ju = j as usize;
+            let (pa, pb) = (&props[i], &props[ju]);
+            let (ra, ja) = rolling_props(bi, pa);
+            let (rb, jb) = rolling_props(&bodies[ju], pb);
+            let c = PairConstants::new(law, &pair_damping, pa.mass, pb.mass, ra, rb, ja, jb);
+            let rolling = RollingState {
                 torque: DVec3::ZERO,
                 stiffness: c.rolling_stiffness,
                 dashpot: c.rolling_damping,
                 radius: c.rolling_radius,
             };
-            while old_cursor < old_pairs.len()
-                && (old_pairs[old_cursor].i, old_pairs[old_cursor].j) < (i as u32, j)
-            {
-                old_cursor += 1;
+            let key = (i as u32, j);
+            if pa.shape == SPHERE && pb.shape == SPHERE {
+                if n_sphere == new.sphere_pairs.len() {
+                    return Err(Error::CapacityExceeded(
+                        "sphere pairs of the neighbour list",
+                    ));
+                }
+                let mut entry = SpherePair {
+                    i: i as u32,
+                    j,
+                    image,
+                    damping: c.damping,
+                    effective_mass: c.effective_mass,
+                    tangential: DVec3::ZERO,
+                    touching: 0,
+                };
+                let mut rolling = rolling;
+                if let Some(k) =
+                    find_sorted(old.sphere_pairs, &mut sphere_cursor, key, |p| (p.i, p.j))
+                {
+                    entry.tangential = old.sphere_pairs[k].tangential;
+                    entry.touching = old.sphere_pairs[k].touching;
+                    rolling.torque = old.rolling[k].torque;
+                }
+                new.sphere_pairs[n_sphere] = entry;
+                new.rolling[n_sphere] = rolling;
+                n_sphere += 1;
+            } else {
+                if n_shape == new.shape_pairs.len() {
+                    return Err(Error::CapacityExceeded(
+                        "polyhedron pairs of the neighbour list",
+                    ));
+                }
+                let mut entry = ShapePair {
+                    i: i as u32,
+                    j,
+                    image,
+                    damping: c.damping,
+                    effective_mass: c.effective_mass,
+                    rolling,
+                    ..ShapePair::default()
+                };
+                if let Some(k) =
+                    find_sorted(old.shape_pairs, &mut shape_cursor, key, |p| (p.i, p.j))
+                {
+                    let o = &old.shape_pairs[k];
+                    entry.cache = o.cache;
+                    entry.points = o.points;
+                    entry.history = o.history;
+                    entry.rolling.torque = o.rolling.torque;
+                }
+                new.shape_pairs[n_shape] = entry;
+                n_shape += 1;
             }
-            if old_cursor < old_pairs.len()
-                && old_pairs[old_cursor].i == i as u32
-                && old_pairs[old_cursor].j == j
-            {
-                entry.tangential = old_pairs[old_cursor].tangential;
-                entry.touching = old_pairs[old_cursor].touching;
-                rolling.torque = old_rolling[old_cursor].torque;
-            }
-            new_pairs[count] = entry;
-            new_rolling[count] = rolling;
-            count += 1;
         }
     }
 
     // Wall candidates, sorted by (particle, wall).
-    let mut walls = 0usize;
-    let mut old_cursor = 0usize;
+    let (mut n_walls, mut n_shape_walls) = (0usize, 0usize);
+    let (mut wall_cursor, mut shape_wall_cursor) = (0usize, 0usize);
     for (i, b) in bodies.iter().enumerate() {
         for (w, wall) in input.walls.iter().enumerate() {
             if !wall.enabled {
@@ -369,56 +496,81 @@ pub(crate) fn build(
             if plane.signed_distance(b.position) >= b.radius + input.skin {
                 continue;
             }
-            if walls == new_walls.len() {
-                return Err(Error::CapacityExceeded(
-                    "wall contacts of the neighbour list",
-                ));
-            }
             let p = &props[i];
+            let (r, j) = rolling_props(b, p);
             let c = PairConstants::new(
                 law,
                 &wall_damping,
                 p.mass,
                 f64::INFINITY,
-                b.radius,
+                r,
                 f64::INFINITY,
-                p.inertia.x + p.mass * b.radius * b.radius,
+                j,
                 f64::INFINITY,
             );
-            let mut entry = WallContact {
-                particle: i as u32,
-                wall: w as u32,
-                damping: c.damping,
-                effective_mass: c.effective_mass,
-                tangential: DVec3::ZERO,
-                touching: 0,
-                rolling: RollingState {
-                    torque: DVec3::ZERO,
-                    stiffness: c.rolling_stiffness,
-                    dashpot: c.rolling_damping,
-                    radius: c.rolling_radius,
-                },
+            let rolling = RollingState {
+                torque: DVec3::ZERO,
+                stiffness: c.rolling_stiffness,
+                dashpot: c.rolling_damping,
+                radius: c.rolling_radius,
             };
-            while old_cursor < old_walls.len()
-                && (old_walls[old_cursor].particle, old_walls[old_cursor].wall)
-                    < (i as u32, w as u32)
-            {
-                old_cursor += 1;
+            let key = (i as u32, w as u32);
+            if p.shape == SPHERE {
+                if n_walls == new.walls.len() {
+                    return Err(Error::CapacityExceeded(
+                        "wall contacts of the neighbour list",
+                    ));
+                }
+                let mut entry = WallContact {
+                    particle: i as u32,
+                    wall: w as u32,
+                    damping: c.damping,
+                    effective_mass: c.effective_mass,
+                    tangential: DVec3::ZERO,
+                    touching: 0,
+                    rolling,
+                };
+                if let Some(k) =
+                    find_sorted(old.walls, &mut wall_cursor, key, |c| (c.particle, c.wall))
+                {
+                    let o = &old.walls[k];
+                    entry.tangential = o.tangential;
+                    entry.touching = o.touching;
+                    entry.rolling.torque = o.rolling.torque;
+                }
+                new.walls[n_walls] = entry;
+                n_walls += 1;
+            } else {
+                if n_shape_walls == new.shape_walls.len() {
+                    return Err(Error::CapacityExceeded(
+                        "polyhedron wall contacts of the neighbour list",
+                    ));
+                }
+                let mut entry = ShapeWallContact {
+                    particle: i as u32,
+                    wall: w as u32,
+                    damping: c.damping,
+                    effective_mass: c.effective_mass,
+                    rolling,
+                    ..ShapeWallContact::default()
+                };
+                if let Some(k) = find_sorted(old.shape_walls, &mut shape_wall_cursor, key, |c| {
+                    (c.particle, c.wall)
+                }) {
+                    let o = &old.shape_walls[k];
+                    entry.points = o.points;
+                    entry.history = o.history;
+                    entry.rolling.torque = o.rolling.torque;
+                }
+                new.shape_walls[n_shape_walls] = entry;
+                n_shape_walls += 1;
             }
-            if old_cursor < old_walls.len()
-                && old_walls[old_cursor].particle == i as u32
-                && old_walls[old_cursor].wall == w as u32
-            {
-                entry.tangential = old_walls[old_cursor].tangential;
-                entry.touching = old_walls[old_cursor].touching;
-                entry.rolling.torque = old_walls[old_cursor].rolling.torque;
-            }
-            new_walls[walls] = entry;
-            walls += 1;
         }
     }
     Ok(BuildOutput {
-        sphere_pairs: count,
-        wall_contacts: walls,
+        sphere_pairs: n_sphere,
+        shape_pairs: n_shape,
+        wall_contacts: n_walls,
+        shape_wall_contacts: n_shape_walls,
     })
 }

@@ -102,3 +102,36 @@ impl Default for SphereDef {
         }
     }
 }
+
+/// Definition of a rounded polyhedron to add to a cell. Start from
+/// [`PolyhedronDef::default`] and set at least `shape` (an id returned by
+/// [`crate::ShearCell::add_shape`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
+pub struct PolyhedronDef {
+    /// Shape id (≥ 1).
+    pub shape: u32,
+    /// Centre of mass, m.
+    pub position: DVec3,
+    /// Orientation, body to world (normalised on use).
+    pub orientation: glam::DQuat,
+    /// Solid density, kg/m³ (> 0).
+    pub density: f64,
+    /// Initial velocity, m/s.
+    pub velocity: DVec3,
+    /// Initial angular velocity, rad/s.
+    pub angular_velocity: DVec3,
+}
+
+impl Default for PolyhedronDef {
+    fn default() -> Self {
+        PolyhedronDef {
+            shape: 1,
+            position: DVec3::ZERO,
+            orientation: glam::DQuat::IDENTITY,
+            density: 2600.0,
+            velocity: DVec3::ZERO,
+            angular_velocity: DVec3::ZERO,
+        }
+    }
+}

@@ -2,14 +2,17 @@
 //! non-contacting at random (seeded) positions in a column above the bottom wall.
 
 use crate::cell::{CellDef, ShearCell};
+use crate::contact::polyhedron::{self, PairCache};
+use crate::contact::{Manifold, ManifoldMode, Pose};
 use crate::error::{Error, Result, non_negative, positive};
 use crate::law::ContactLaw;
 use crate::math::Rng;
-use crate::particle::SphereDef;
+use crate::particle::{PolyhedronDef, SPHERE, SphereDef};
 use crate::protocol::ShearProtocol;
 use crate::shape;
+use crate::shape::polyhedron::ConvexPolyhedron;
 use crate::storage::Storage;
-use glam::DVec3;
+use glam::{DQuat, DVec3};
 
 /// Volume of the paper's particles, m³: a sharp regular tetrahedron of circumradius 0.5 cm
 /// rounded by 0.05 cm inside its faces (core circumradius 0.35 cm), by the Steiner formula
@@ -113,12 +116,51 @@ impl SampleDef {
             cell_length: if scenario.is_mix() { 0.085 } else { 0.08 },
             seed: 1,
             size_spread: 0.05,
-            initial_solid_fraction: 0.3,
+            initial_solid_fraction: if scenario.is_mix() { 0.25 } else { 0.3 },
             density: 2600.0,
             skin_fraction: 0.125,
-            time_step_fraction: crate::cell::DEFAULT_FRACTION_OF_CONTACT_TIME,
+            // The contact time of polyhedra counts the lever arm of a vertex contact (about
+            // 3x shorter than the translational one): 0.1 of it is about 0.035 of the latter.
+            time_step_fraction: if scenario.is_mix() {
+                0.1
+            } else {
+                crate::cell::DEFAULT_FRACTION_OF_CONTACT_TIME
+            },
             law: ContactLaw::PAPER,
         }
+    }
+
+    /// The mixture: equal numbers of tetrahedra, octahedra and spheres (particle `k` is a
+    /// tetrahedron, an octahedron or a sphere as `k mod 3` is 0, 1 or 2), all of the paper's
+    /// volume, at random positions and orientations.
+    fn populate_mix<S: Storage>(&self, cell: &mut ShearCell<S>, rng: &mut Rng) -> Result<()> {
+        let tetra = ConvexPolyhedron::paper_tetrahedron();
+        let octa = ConvexPolyhedron::paper_octahedron();
+        let r_max = tetra.bounding_radius().max(octa.bounding_radius());
+        let sphere_r = 0.5 * paper_sphere_diameter();
+        let before = cell.shapes().iter().filter(|s| s.is_some()).count();
+        let t_id = cell.add_shape(tetra)?;
+        let o_id = match cell.add_shape(octa) {
+            Ok(id) => id,
+            Err(e) => {
+                cell.remove_shape(t_id);
+                return Err(e);
+            }
+        };
+        let result = place(cell, self, rng, r_max, |k| match k % 3 {
+            0 => Kind::Polyhedron(t_id),
+            1 => Kind::Polyhedron(o_id),
+            _ => Kind::Sphere(sphere_r),
+        });
+        if let Err(e) = result {
+            cell.remove_shape(o_id);
+            cell.remove_shape(t_id);
+            debug_assert_eq!(cell.shapes().iter().filter(|s| s.is_some()).count(), before);
+            return Err(e);
+        }
+        cell.reorder_for_locality()?;
+        let dt = self.time_step_fraction * cell.contact_time();
+        cell.set_time_step(dt)
     }
 
     /// Check every field.
@@ -191,12 +233,10 @@ impl SampleDef {
         if cell.capacity().particles < self.particles {
             return Err(Error::CapacityExceeded("particles (for this sample)"));
         }
-        if self.scenario.is_mix() {
-            return Err(Error::InvalidState(
-                "the polyhedra mixture is not available yet",
-            ));
-        }
         let mut rng = Rng::new(self.seed);
+        if self.scenario.is_mix() {
+            return self.populate_mix(cell, &mut rng);
+        }
         let d0 = paper_sphere_diameter();
         let target_volume = self.particles as f64 * paper_particle_volume();
         // Radii: uniform diameters within the spread (each from its own seeded stream, so a
@@ -211,21 +251,31 @@ impl SampleDef {
         }
         let scale = libm::cbrt(target_volume / volume);
         let r_max = 0.5 * d0 * (1.0 + self.size_spread) * scale;
-        place_spheres(cell, self, &mut rng, |k| radius_of(k as u64) * scale, r_max)?;
+        place(cell, self, &mut rng, r_max, |k| {
+            Kind::Sphere(radius_of(k as u64) * scale)
+        })?;
         cell.reorder_for_locality()?;
         let dt = self.time_step_fraction * cell.contact_time();
         cell.set_time_step(dt)
     }
 }
 
-/// Random sequential addition of `def.particles` spheres without contact, using the cell's
-/// bins as scratch. On failure the cell is emptied again.
-fn place_spheres<S: Storage>(
+/// What the placement creates for particle `k`.
+#[derive(Clone, Copy, Debug)]
+enum Kind {
+    Sphere(f64),
+    Polyhedron(u32),
+}
+
+/// Random sequential addition of `def.particles` particles without contact (true shapes:
+/// bounding spheres first, then the exact contact geometry), at random orientations, using
+/// the cell's bins as scratch. On failure the particles are removed again.
+fn place<S: Storage>(
     cell: &mut ShearCell<S>,
     def: &SampleDef,
     rng: &mut Rng,
-    radius: impl Fn(usize) -> f64,
     r_max: f64,
+    kind: impl Fn(usize) -> Kind,
 ) -> Result<()> {
     let l = def.cell_length;
     let z0 = cell.bottom_z();
@@ -237,25 +287,38 @@ fn place_spheres<S: Storage>(
     if bins > cell.buf.bin_head.len() {
         return Err(Error::CapacityExceeded("bins (for sample creation)"));
     }
-    let head = &mut cell.buf.bin_head[..bins];
-    head.fill(u32::MAX);
-    let index = |p: DVec3| -> (usize, usize, usize) {
+    cell.buf.bin_head[..bins].fill(u32::MAX);
+    let index = |p: DVec3| -> usize {
         let ix = ((p.x / l * nx as f64) as usize).min(nx - 1);
         let iy = ((p.y / l * nx as f64) as usize).min(nx - 1);
         let iz = (((p.z - z0) / (z1 - z0) * nz as f64) as usize).min(nz - 1);
-        (ix, iy, iz)
+        (iz * nx + iy) * nx + ix
     };
-    const ATTEMPTS: usize = 20_000;
+    const ATTEMPTS: usize = 50_000;
+    let mut manifold = Manifold::new();
     for k in 0..def.particles {
-        let r = radius(k);
+        let kind = kind(k);
+        let (radius, shape) = match kind {
+            Kind::Sphere(r) => (r, SPHERE),
+            Kind::Polyhedron(id) => match cell.shape(id) {
+                Some(s) => (s.bounding_radius(), id),
+                None => return Err(Error::NoSuchObject("shape id")),
+            },
+        };
         let mut placed = None;
         'attempt: for _ in 0..ATTEMPTS {
             let p = DVec3::new(
                 rng.range(0.0, l),
-                rng.range(r, l - r),
-                rng.range(z0 + r, z1 - r),
+                rng.range(radius, l - radius),
+                rng.range(z0 + radius, z1 - radius),
             );
-            let (ix, iy, iz) = index(p);
+            let q = if shape == SPHERE {
+                DQuat::IDENTITY
+            } else {
+                rng.rotation()
+            };
+            let ib = index(p);
+            let (ix, iy, iz) = (ib % nx, (ib / nx) % nx, ib / (nx * nx));
             for dz in -1isize..=1 {
                 let z = iz as isize + dz;
                 if z < 0 || z >= nz as isize {
@@ -270,43 +333,100 @@ fn place_spheres<S: Storage>(
                         let x = (ix as isize + dx).rem_euclid(nx as isize) as usize;
                         let mut j = cell.buf.bin_head[(z as usize * nx + y as usize) * nx + x];
                         while j != u32::MAX {
-                            let b = &cell.buf.bodies[j as usize];
-                            let mut d = p - b.position;
-                            d.x -= l * libm::round(d.x / l);
-                            let reach = r + b.radius;
-                            if d.length_squared() < reach * reach {
+                            let ju = j as usize;
+                            let b = cell.buf.bodies[ju];
+                            let mut other = b.position;
+                            let dxp = p.x - other.x;
+                            other.x += l * libm::round(dxp / l);
+                            let reach = radius + b.radius;
+                            if (p - other).length_squared() < reach * reach
+                                && overlaps(cell, shape, p, q, radius, ju, other, &mut manifold)
+                            {
                                 continue 'attempt;
                             }
-                            j = cell.buf.bin_next[j as usize];
+                            j = cell.buf.bin_next[ju];
                         }
                     }
                 }
             }
-            placed = Some(p);
+            placed = Some((p, q));
             break;
         }
-        let Some(p) = placed else {
+        let Some((p, q)) = placed else {
             cell.clear();
             return Err(Error::InvalidState(
                 "could not place a particle without contact: lower the initial solid fraction",
             ));
         };
-        let i = match cell.add_sphere(&SphereDef {
-            position: p,
-            radius: r,
-            density: def.density,
-            ..SphereDef::default()
-        }) {
+        let added = match kind {
+            Kind::Sphere(r) => cell.add_sphere(&SphereDef {
+                position: p,
+                radius: r,
+                density: def.density,
+                ..SphereDef::default()
+            }),
+            Kind::Polyhedron(id) => cell.add_polyhedron(&PolyhedronDef {
+                shape: id,
+                position: p,
+                orientation: q,
+                density: def.density,
+                ..PolyhedronDef::default()
+            }),
+        };
+        let i = match added {
             Ok(i) => i,
             Err(e) => {
                 cell.clear();
                 return Err(e);
             }
         };
-        let (ix, iy, iz) = index(p);
-        let b = (iz * nx + iy) * nx + ix;
+        let b = index(p);
         cell.buf.bin_next[i] = cell.buf.bin_head[b];
         cell.buf.bin_head[b] = i as u32;
     }
     Ok(())
+}
+
+/// Whether a candidate (shape `shape` at `p`, `q`) overlaps particle `j` (centre moved to
+/// its periodic image `other`).
+#[allow(clippy::too_many_arguments)]
+fn overlaps<S: Storage>(
+    cell: &ShearCell<S>,
+    shape: u32,
+    p: DVec3,
+    q: DQuat,
+    radius: f64,
+    j: usize,
+    other: DVec3,
+    manifold: &mut Manifold,
+) -> bool {
+    let shape_j = cell.buf.props[j].shape;
+    let pose = |position, rotation| Pose { position, rotation };
+    match (shape, shape_j) {
+        (SPHERE, SPHERE) => true,
+        (SPHERE, s) => cell.shape(s).is_none_or(|poly| {
+            polyhedron::sphere_polyhedron(p, radius, poly, &pose(other, cell.buf.orientations[j]))
+                .is_some()
+        }),
+        (s, SPHERE) => cell.shape(s).is_none_or(|poly| {
+            polyhedron::sphere_polyhedron(other, cell.buf.bodies[j].radius, poly, &pose(p, q))
+                .is_some()
+        }),
+        (a, b) => match (cell.shape(a), cell.shape(b)) {
+            (Some(pa), Some(pb)) => {
+                let mut cache = PairCache::default();
+                polyhedron::polyhedron_polyhedron(
+                    pa,
+                    &pose(p, q),
+                    pb,
+                    &pose(other, cell.buf.orientations[j]),
+                    ManifoldMode::SinglePoint,
+                    &mut cache,
+                    manifold,
+                );
+                !manifold.is_empty()
+            }
+            _ => true,
+        },
+    }
 }

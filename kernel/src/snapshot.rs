@@ -10,10 +10,14 @@
 //! the target cell and the checksum before it changes anything.
 
 use crate::cell::{ShearCell, StepDiagnostics};
+use crate::contact::ManifoldMode;
 use crate::contact::Plane;
+use crate::contact::polyhedron::PairCache;
 use crate::error::{Error, Result};
 use crate::law::{ContactLaw, NormalDamping};
-use crate::neighbour::{RollingState, SpherePair, WallContact};
+use crate::neighbour::{
+    PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
+};
 use crate::particle::{Body, BodyProps, Wrench};
 use crate::storage::Storage;
 use crate::wall::{WALL_COUNT, Wall, WallControl};
@@ -21,9 +25,10 @@ use glam::{DMat3, DQuat, DVec3};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"SHEARCL\0");
 /// Version of the snapshot format.
-pub const FORMAT_VERSION: u32 = 1;
-/// Bytes of the header.
-pub const HEADER_BYTES: usize = 8 + 4 + 4 + 8 * 4 + 8 + 8;
+pub const FORMAT_VERSION: u32 = 2;
+/// Bytes of the header: magic, version, five counts, payload length, checksum, shape-table
+/// fingerprint.
+pub const HEADER_BYTES: usize = 8 * 10;
 
 /// Where serialised words go.
 pub(crate) trait Sink {
@@ -223,6 +228,75 @@ persist_struct!(WallContact {
     rolling
 });
 persist_struct!(Plane { normal, offset });
+persist_struct!(PointHistory {
+    feature,
+    reserved,
+    tangential
+});
+persist_struct!(ShapePair {
+    i,
+    j,
+    image,
+    damping,
+    effective_mass,
+    cache,
+    points,
+    reserved,
+    history,
+    rolling,
+});
+persist_struct!(ShapeWallContact {
+    particle,
+    wall,
+    damping,
+    effective_mass,
+    points,
+    reserved,
+    history,
+    rolling,
+});
+
+impl Persist for PairCache {
+    fn save(&self, s: &mut impl Sink) {
+        let b = self.to_bytes();
+        for chunk in b.chunks_exact(8) {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(chunk);
+            s.word(u64::from_le_bytes(w));
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        let mut b = [0u8; 40];
+        for chunk in b.chunks_exact_mut(8) {
+            chunk.copy_from_slice(&r.word().to_le_bytes());
+        }
+        PairCache::from_bytes(&b)
+    }
+}
+
+impl<const K: usize> Persist for [PointHistory; K] {
+    fn save(&self, s: &mut impl Sink) {
+        for h in self {
+            h.save(s);
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        core::array::from_fn(|_| PointHistory::load(r))
+    }
+}
+
+impl Persist for ManifoldMode {
+    fn save(&self, s: &mut impl Sink) {
+        (*self as u8 as u64).save(s);
+    }
+    fn load(r: &mut Reader<'_>) -> Self {
+        if r.word() == 0 {
+            ManifoldMode::SinglePoint
+        } else {
+            ManifoldMode::MultiPoint
+        }
+    }
+}
 persist_struct!(Wall {
     plane,
     velocity,
@@ -308,6 +382,10 @@ impl<S: Storage> ShearCell<S> {
         self.n.save(s);
         self.n_sphere_pairs.save(s);
         self.n_wall_contacts.save(s);
+        self.n_shape_pairs.save(s);
+        self.n_shape_walls.save(s);
+        self.n_polyhedra.save(s);
+        self.manifold.save(s);
         self.lx.save(s);
         for w in &self.walls {
             w.save(s);
@@ -334,11 +412,19 @@ impl<S: Storage> ShearCell<S> {
         }
     }
 
-    fn load_scalars(&mut self, r: &mut Reader<'_>, n: usize, np: usize, nw: usize) {
-        let _: (usize, usize, usize) = (Persist::load(r), Persist::load(r), Persist::load(r));
-        self.n = n;
-        self.n_sphere_pairs = np;
-        self.n_wall_contacts = nw;
+    fn load_scalars(&mut self, r: &mut Reader<'_>, counts: [usize; 5]) {
+        for _ in 0..5 {
+            let _: usize = Persist::load(r);
+        }
+        [
+            self.n,
+            self.n_sphere_pairs,
+            self.n_wall_contacts,
+            self.n_shape_pairs,
+            self.n_shape_walls,
+        ] = counts;
+        self.n_polyhedra = Persist::load(r);
+        self.manifold = Persist::load(r);
         self.lx = Persist::load(r);
         for k in 0..WALL_COUNT {
             self.walls[k] = Persist::load(r);
@@ -385,6 +471,31 @@ impl<S: Storage> ShearCell<S> {
         for k in 0..nw {
             self.buf.wall_contacts[k].save(s);
         }
+        for k in 0..self.n_shape_pairs {
+            self.buf.shape_pairs[k].save(s);
+        }
+        for k in 0..self.n_shape_walls {
+            self.buf.shape_walls[k].save(s);
+        }
+    }
+
+    /// Fingerprint of the shape table (snapshots restore only into a cell with the same
+    /// shapes: the table is configuration, not state).
+    fn shapes_fingerprint(&self) -> u64 {
+        let mut h = Hasher::new();
+        for (k, slot) in self.buf.shapes.iter().enumerate() {
+            if let Some(shape) = slot {
+                h.word(k as u64);
+                h.word(shape.rounding().to_bits());
+                for v in shape.vertices() {
+                    for c in v.to_array() {
+                        h.word(c.to_bits());
+                    }
+                }
+                h.word(shape.face_count() as u64);
+            }
+        }
+        h.finish()
     }
 
     /// Bytes a snapshot of this cell takes now (it grows with particles and contacts).
@@ -413,11 +524,18 @@ impl<S: Storage> ShearCell<S> {
         };
         w.word(MAGIC);
         w.word(FORMAT_VERSION as u64);
-        for v in [self.n, self.n_sphere_pairs, self.n_wall_contacts, 0] {
+        for v in [
+            self.n,
+            self.n_sphere_pairs,
+            self.n_wall_contacts,
+            self.n_shape_pairs,
+            self.n_shape_walls,
+        ] {
             w.word(v as u64);
         }
         w.word((size - HEADER_BYTES) as u64);
         w.word(hasher.finish());
+        w.word(self.shapes_fingerprint());
         self.save_payload(&mut w);
         debug_assert_eq!(w.pos, size);
         Ok(size)
@@ -440,9 +558,16 @@ impl<S: Storage> ShearCell<S> {
         let n = r.word() as usize;
         let np = r.word() as usize;
         let nw = r.word() as usize;
-        let _reserved = r.word();
+        let nsp = r.word() as usize;
+        let nsw = r.word() as usize;
         let payload = r.word() as usize;
         let checksum = r.word();
+        let fingerprint = r.word();
+        if fingerprint != self.shapes_fingerprint() {
+            return Err(Error::BadSnapshot(
+                "the cell's shape table differs from the snapshot's",
+            ));
+        }
         if data.len() != HEADER_BYTES.saturating_add(payload) {
             return Err(Error::BadSnapshot("length does not match its header"));
         }
@@ -465,7 +590,11 @@ impl<S: Storage> ShearCell<S> {
         let expected = {
             let mut c = Counter(0);
             self.save_scalars(&mut c);
-            c.0 + n * Self::particle_bytes() + np * Self::pair_bytes() + nw * Self::wall_bytes()
+            c.0 + n * Self::particle_bytes()
+                + np * Self::pair_bytes()
+                + nw * Self::wall_bytes()
+                + nsp * Self::shape_pair_bytes()
+                + nsw * Self::shape_wall_bytes()
         };
         if payload != expected {
             return Err(Error::BadSnapshot("payload size does not match its counts"));
@@ -480,7 +609,7 @@ impl<S: Storage> ShearCell<S> {
             return Err(Error::BadSnapshot("checksum mismatch (corrupted)"));
         }
         // Everything checked: now overwrite the state.
-        self.load_scalars(&mut r, n, np, nw);
+        self.load_scalars(&mut r, [n, np, nw, nsp, nsw]);
         for i in 0..n {
             self.buf.bodies[i] = Persist::load(&mut r);
             self.buf.props[i] = Persist::load(&mut r);
@@ -494,6 +623,12 @@ impl<S: Storage> ShearCell<S> {
         }
         for k in 0..nw {
             self.buf.wall_contacts[k] = Persist::load(&mut r);
+        }
+        for k in 0..nsp {
+            self.buf.shape_pairs[k] = Persist::load(&mut r);
+        }
+        for k in 0..nsw {
+            self.buf.shape_walls[k] = Persist::load(&mut r);
         }
         debug_assert_eq!(r.pos, data.len());
         Ok(())
@@ -522,6 +657,18 @@ impl<S: Storage> ShearCell<S> {
         let mut c = Counter(0);
         SpherePair::default().save(&mut c);
         RollingState::default().save(&mut c);
+        c.0
+    }
+
+    fn shape_pair_bytes() -> usize {
+        let mut c = Counter(0);
+        ShapePair::default().save(&mut c);
+        c.0
+    }
+
+    fn shape_wall_bytes() -> usize {
+        let mut c = Counter(0);
+        ShapeWallContact::default().save(&mut c);
         c.0
     }
 
