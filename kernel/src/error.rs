@@ -57,10 +57,11 @@ impl fmt::Display for Error {
             Error::NumericalInstability(what) => write!(f, "numerical instability: {what}"),
             Error::DegenerateShape(what) => write!(f, "degenerate shape: {what}"),
             Error::IllConditioned(what) => write!(f, "ill-conditioned: {what}"),
-            Error::BufferSize { what, needed, given } => write!(
-                f,
-                "buffer for {what} holds {given}, needs {needed}"
-            ),
+            Error::BufferSize {
+                what,
+                needed,
+                given,
+            } => write!(f, "buffer for {what} holds {given}, needs {needed}"),
             Error::NoSuchObject(what) => write!(f, "no such object: {what}"),
             Error::BadSnapshot(what) => write!(f, "bad snapshot: {what}"),
             Error::InvalidState(what) => write!(f, "invalid state: {what}"),
@@ -76,25 +77,41 @@ pub type Result<T> = core::result::Result<T, Error>;
 /// Check that `x` is finite, naming it in the error.
 #[inline]
 pub fn finite(x: f64, what: &'static str) -> Result<f64> {
-    if x.is_finite() { Ok(x) } else { Err(Error::NotFinite(what)) }
+    if x.is_finite() {
+        Ok(x)
+    } else {
+        Err(Error::NotFinite(what))
+    }
 }
 
 /// Check that `x` is finite and strictly positive.
 #[inline]
 pub fn positive(x: f64, what: &'static str) -> Result<f64> {
     finite(x, what)?;
-    if x > 0.0 { Ok(x) } else { Err(Error::OutOfRange(what)) }
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(Error::OutOfRange(what))
+    }
 }
 
 /// Check that `x` is finite and not negative.
 #[inline]
 pub fn non_negative(x: f64, what: &'static str) -> Result<f64> {
     finite(x, what)?;
-    if x >= 0.0 { Ok(x) } else { Err(Error::OutOfRange(what)) }
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(Error::OutOfRange(what))
+    }
 }
 
 /// Check that every component of `v` is finite.
 #[inline]
 pub fn finite_vec(v: glam::DVec3, what: &'static str) -> Result<glam::DVec3> {
-    if v.is_finite() { Ok(v) } else { Err(Error::NotFinite(what)) }
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(Error::NotFinite(what))
+    }
 }

@@ -92,17 +92,8 @@ pub fn symmetric_eigenvalues(a: &DMat3) -> [f64; 3] {
     let q = (a00 + a11 + a22) / 3.0;
     let p2 = (a00 - q) * (a00 - q) + (a11 - q) * (a11 - q) + (a22 - q) * (a22 - q) + 2.0 * p1;
     let p = libm::sqrt(p2 / 6.0);
-    let b = DMat3::from_cols_array(&[
-        a00 - q,
-        a01,
-        a02,
-        a01,
-        a11 - q,
-        a12,
-        a02,
-        a12,
-        a22 - q,
-    ]) * (1.0 / p);
+    let b = DMat3::from_cols_array(&[a00 - q, a01, a02, a01, a11 - q, a12, a02, a12, a22 - q])
+        * (1.0 / p);
     let r = (b.determinant() * 0.5).clamp(-1.0, 1.0);
     let phi = libm::acos(r) / 3.0;
     let e1 = q + 2.0 * p * libm::cos(phi);
@@ -129,7 +120,9 @@ impl Rng {
             x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
             x ^ (x >> 31)
         };
-        Rng { s: [next(), next(), next(), next()] }
+        Rng {
+            s: [next(), next(), next(), next()],
+        }
     }
 
     /// Next 64 random bits.
@@ -157,7 +150,7 @@ impl Rng {
 
     /// Uniform integer in `[0, n)` (`n > 0`).
     pub fn below(&mut self, n: usize) -> usize {
-        ((self.next_u64() >> 11) as u128 * n as u128 >> 53) as usize
+        (((self.next_u64() >> 11) as u128 * n as u128) >> 53) as usize
     }
 
     /// A uniformly distributed random rotation (Shoemake 1992).

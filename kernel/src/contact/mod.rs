@@ -27,7 +27,10 @@ pub struct Pose {
 impl Pose {
     /// The identity pose at `position`.
     pub fn at(position: DVec3) -> Self {
-        Pose { position, rotation: DQuat::IDENTITY }
+        Pose {
+            position,
+            rotation: DQuat::IDENTITY,
+        }
     }
     /// World coordinates of a body-frame point.
     #[inline]

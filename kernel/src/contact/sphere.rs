@@ -24,7 +24,12 @@ pub fn sphere_sphere(
     let overlap = reach - dist;
     // Midway between the two surface points.
     let position = center_b + normal * (radius_b - 0.5 * overlap);
-    Some(ContactPoint { position, normal, overlap, feature: 0 })
+    Some(ContactPoint {
+        position,
+        normal,
+        overlap,
+        feature: 0,
+    })
 }
 
 /// Contact of a sphere with a plane (the plane is body B).
@@ -36,7 +41,12 @@ pub fn sphere_plane(center: DVec3, radius: f64, plane: &Plane) -> Option<Contact
     }
     let overlap = radius - s;
     let position = center - plane.normal * (s + 0.5 * overlap);
-    Some(ContactPoint { position, normal: plane.normal, overlap, feature: 0 })
+    Some(ContactPoint {
+        position,
+        normal: plane.normal,
+        overlap,
+        feature: 0,
+    })
 }
 
 #[cfg(test)]
@@ -50,7 +60,10 @@ mod tests {
         assert_eq!(c.normal, DVec3::X);
         assert!((c.position.x - 0.45).abs() < 1e-15);
         assert!(sphere_sphere(DVec3::new(1.1, 0.0, 0.0), 0.5, DVec3::ZERO, 0.5).is_none());
-        let p = Plane { normal: DVec3::Z, offset: 0.0 };
+        let p = Plane {
+            normal: DVec3::Z,
+            offset: 0.0,
+        };
         let w = sphere_plane(DVec3::new(0.0, 0.0, 0.4), 0.5, &p).unwrap();
         assert!((w.overlap - 0.1).abs() < 1e-15);
         assert!((w.position.z + 0.05).abs() < 1e-15);
