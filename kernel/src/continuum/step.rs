@@ -1,0 +1,413 @@
+//! One implicit time step: velocities at the end of the step solved by a relaxation iteration
+//! (velocities → mid-step strain rate → stress → momentum residual → velocity correction),
+//! see `docs/continuum.md` for the equations and the reasons behind each choice.
+
+use super::grid::{Fields, Layout};
+use super::params::ContinuumParams;
+use super::plasticity::{
+    dilatancy_increment, effective_modulus, elastic_increment, friction_coefficient, lame,
+    mohr_coulomb_return,
+};
+
+/// What one step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Velocity corrections (linear solves) needed; 0 when the start of step already balances.
+    pub iterations: u32,
+    /// Final scaled momentum residual (`max |R| · h / σref`), ≤ the tolerance.
+    pub residual: f64,
+    /// Time weighting used for this step (1 for the two start-up steps after a jump in the
+    /// boundary conditions, else `ContinuumParams::theta`).
+    pub theta: f64,
+}
+
+/// Per-step constants.
+pub(crate) struct Ctx<'p> {
+    pub p: &'p ContinuumParams,
+    pub l: Layout,
+    pub b: usize,
+    pub h: f64,
+    pub dt: f64,
+    pub theta: f64,
+    /// Driven speed at the end of the step: bottom rows `+vb`, top rows `−vb`.
+    pub vb: f64,
+    pub flux: bool,
+    pub load: f64,
+    pub mu_d: f64,
+    pub sigma_ref: f64,
+}
+
+/// Why an evaluation failed.
+pub(crate) enum Failure {
+    /// A value went NaN or infinite.
+    NotFinite,
+    /// A solid fraction left (0, 1).
+    Fraction,
+}
+
+#[inline]
+fn lerp(old: f64, new: f64, theta: f64) -> f64 {
+    old + theta * (new - old)
+}
+
+/// Compression-positive strain rate `[ε̇xx, ε̇zz, ε̇xz]` of cell `(i, j)` from the face
+/// velocities `old + θ (new − old)`.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub(crate) fn strain_rate(
+    l: &Layout,
+    h: f64,
+    ux_old: &[f64],
+    ux_new: &[f64],
+    uz_old: &[f64],
+    uz_new: &[f64],
+    theta: f64,
+    i: usize,
+    j: usize,
+) -> [f64; 3] {
+    let ux = |ii: usize, k: usize| {
+        let f = l.f(ii, k);
+        lerp(ux_old[f], ux_new[f], theta)
+    };
+    let uz = |ii: usize, k: usize| {
+        let f = l.f(ii, k);
+        lerp(uz_old[f], uz_new[f], theta)
+    };
+    let (il, ir) = (l.left(i), l.right(i));
+    let dux_dz = (ux(i, j + 1) - ux(i, j)) / h;
+    let duz_dz = (uz(i, j + 1) - uz(i, j)) / h;
+    // x derivatives: centred differences of the row-centre averages in the neighbour columns.
+    let uxc = |ii: usize| 0.5 * (ux(ii, j) + ux(ii, j + 1));
+    let uzc = |ii: usize| 0.5 * (uz(ii, j) + uz(ii, j + 1));
+    let dux_dx = (uxc(ir) - uxc(il)) * (0.5 / h);
+    let duz_dx = (uzc(ir) - uzc(il)) * (0.5 / h);
+    [-dux_dx, -duz_dz, -0.5 * (dux_dz + duz_dx)]
+}
+
+/// Viscous (damping) stress `2 μd dev(ε̇)` (plane strain, 3D deviator, no bulk viscosity).
+#[inline]
+pub(crate) fn viscous_stress(mu_d: f64, r: [f64; 3]) -> [f64; 3] {
+    let third = (r[0] + r[1]) / 3.0;
+    [
+        2.0 * mu_d * (r[0] - third),
+        2.0 * mu_d * (r[1] - third),
+        2.0 * mu_d * r[2],
+    ]
+}
+
+/// Set the first iterate: start-of-step velocities with the boundary values of the end of the
+/// step, start-of-step solid fraction.
+pub(crate) fn init_iterate(c: &Ctx, f: &mut Fields) {
+    let (l, b, nz) = (c.l, c.b, c.l.nz);
+    f.ux_new.copy_from_slice(f.ux);
+    f.uz_new.copy_from_slice(f.uz);
+    f.eta_new.copy_from_slice(f.eta);
+    for i in 0..l.nx {
+        for k in 0..=b {
+            f.ux_new[l.f(i, k)] = c.vb;
+            f.ux_new[l.f(i, nz - k)] = -c.vb;
+        }
+        f.uz_new[l.f(i, 0)] = 0.0;
+        if !c.flux {
+            f.uz_new[l.f(i, nz)] = 0.0;
+        }
+    }
+}
+
+/// Volume-fraction flux `η u_z` through horizontal face `(i, k)` at the θ level, with the
+/// donor cell's (upwind) mid-step fraction: the fraction jumps between the sheared sample and
+/// the rigid boundary rows, and a centred face value would carry the wrong fraction across
+/// that jump.
+#[inline]
+fn flux_z(c: &Ctx, f: &Fields, i: usize, k: usize) -> f64 {
+    let (l, nz) = (c.l, c.l.nz);
+    if k == 0 {
+        return 0.0;
+    }
+    let fi = l.f(i, k);
+    let u = lerp(f.uz[fi], f.uz_new[fi], c.theta);
+    if k == nz {
+        // Open top: the top cell's fraction leaves, and (zero gradient) enters.
+        f.eta_mid[l.c(i, nz - 1)] * u
+    } else if u >= 0.0 {
+        f.eta_mid[l.c(i, k - 1)] * u
+    } else {
+        f.eta_mid[l.c(i, k)] * u
+    }
+}
+
+/// Evaluate everything at the current iterate (`ux_new`, `uz_new`, `eta_new`): the mid-step
+/// strain rates, the end-of-step solid fraction and stresses, and the momentum residuals.
+/// Returns the scaled residual norm.
+pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
+    let (l, h, dt, th) = (c.l, c.h, c.dt, c.theta);
+    let (nx, nz, b) = (l.nx, l.nz, c.b);
+    let p = c.p;
+    let rho = p.solid_density;
+
+    // a. Mid-step solid fraction from the previous iterate.
+    for k in 0..l.cells() {
+        f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
+    }
+
+    // b. Mid-step strain rates.
+    for j in 0..nz {
+        for i in 0..nx {
+            let r = strain_rate(&l, h, f.ux, f.ux_new, f.uz, f.uz_new, th, i, j);
+            let ci = l.c(i, j);
+            f.rxx[ci] = r[0];
+            f.rzz[ci] = r[1];
+            f.rxz[ci] = r[2];
+        }
+    }
+
+    // c. Mass balance: end-of-step solid fraction.
+    let ux_th = |f: &Fields, ii: usize, k: usize| {
+        let fi = l.f(ii, k);
+        lerp(f.ux[fi], f.ux_new[fi], th)
+    };
+    // Flux through the vertical face on the left of cell (i, j).
+    let flux_x = |f: &Fields, i: usize, j: usize| {
+        let il = l.left(i);
+        let u =
+            0.25 * (ux_th(f, il, j) + ux_th(f, il, j + 1) + ux_th(f, i, j) + ux_th(f, i, j + 1));
+        let donor = if u >= 0.0 { l.c(il, j) } else { l.c(i, j) };
+        f.eta_mid[donor] * u
+    };
+    for j in 0..nz {
+        for i in 0..nx {
+            let dfx = flux_x(f, l.right(i), j) - flux_x(f, i, j);
+            let dfz = flux_z(c, f, i, j + 1) - flux_z(c, f, i, j);
+            let ci = l.c(i, j);
+            let e = f.eta[ci] - dt / h * (dfx + dfz);
+            if !e.is_finite() {
+                return Err(Failure::NotFinite);
+            }
+            if !(e > 0.0 && e < 1.0) {
+                return Err(Failure::Fraction);
+            }
+            f.eta_new[ci] = e;
+        }
+    }
+
+    // d. Stresses at the end of the step; momentum stresses at the θ level.
+    let nu = p.poisson_ratio;
+    for ci in 0..l.cells() {
+        let em = f.eta_mid[ci];
+        let e_star = effective_modulus(p, em);
+        let mut d = [f.rxx[ci] * dt, f.rzz[ci] * dt, f.rxz[ci] * dt];
+        let dil = dilatancy_increment(p, em, d[2]);
+        d[0] += dil[0];
+        d[1] += dil[1];
+        let ds = elastic_increment(e_star, nu, d);
+        let trial = [f.sxx[ci] + ds[0], f.szz[ci] + ds[1], f.sxz[ci] + ds[2]];
+        let mu = friction_coefficient(p, f.eta_new[ci]);
+        let (s, _) = mohr_coulomb_return(trial, mu, p.cohesion);
+        if !(s[0].is_finite() && s[1].is_finite() && s[2].is_finite()) {
+            return Err(Failure::NotFinite);
+        }
+        f.sxx_new[ci] = s[0];
+        f.szz_new[ci] = s[1];
+        f.sxz_new[ci] = s[2];
+        f.dxx[ci] = d[0];
+        f.dzz[ci] = d[1];
+        f.dxz[ci] = d[2];
+        let (lambda, g) = lame(e_star, nu);
+        f.a_xz[ci] = th * (th * g * dt + c.mu_d);
+        f.a_zz[ci] = th * (th * (lambda + 2.0 * g) * dt + 4.0 / 3.0 * c.mu_d);
+        let v = viscous_stress(c.mu_d, [f.rxx[ci], f.rzz[ci], f.rxz[ci]]);
+        f.mxx[ci] = lerp(f.sxx[ci], s[0], th) + v[0];
+        f.mzz[ci] = lerp(f.szz[ci], s[1], th) + v[1];
+        f.mxz[ci] = lerp(f.sxz[ci], s[2], th) + v[2];
+    }
+
+    // e. Momentum residuals (force per unit volume of the face control volume).
+    let uz_th = |f: &Fields, ii: usize, k: usize| {
+        let fi = l.f(ii, k);
+        lerp(f.uz[fi], f.uz_new[fi], th)
+    };
+    // Momentum flux (per ρ) of component `u` through the centre of cell (i, j): the mass flux
+    // there is the mean of the two face fluxes, the velocity the mean of the two faces.
+    let phi = |f: &Fields, u: &dyn Fn(&Fields, usize, usize) -> f64, i: usize, j: usize| {
+        0.5 * (flux_z(c, f, i, j) + flux_z(c, f, i, j + 1)) * 0.5 * (u(f, i, j) + u(f, i, j + 1))
+    };
+    let mut worst = 0.0f64;
+    for k in 0..=nz {
+        for i in 0..nx {
+            let (il, ir) = (l.left(i), l.right(i));
+            let fi = l.f(i, k);
+            f.res_x[fi] = 0.0;
+            f.res_z[fi] = 0.0;
+            let top = k == nz;
+            if k == 0 || (top && !c.flux) {
+                continue;
+            }
+            // Face control volume: cells k−1 (below) and k (above); the top face has only the
+            // upper half of cell nz−1.
+            let below = l.c(i, k - 1);
+            let (m_new, m_old, cv) = if top {
+                (rho * f.eta_new[below], rho * f.eta[below], 0.5 * h)
+            } else {
+                let above = l.c(i, k);
+                (
+                    rho * 0.5 * (f.eta_new[below] + f.eta_new[above]),
+                    rho * 0.5 * (f.eta[below] + f.eta[above]),
+                    h,
+                )
+            };
+            // Face value of a cell field in column ii (mean of the two cells, or the top cell).
+            let face = |a: &[f64], ii: usize| {
+                if top {
+                    a[l.c(ii, nz - 1)]
+                } else {
+                    0.5 * (a[l.c(ii, k - 1)] + a[l.c(ii, k)])
+                }
+            };
+            let eta_f = |f: &Fields, ii: usize| face(f.eta_mid, ii);
+
+            // z component.
+            let uz_now = uz_th(f, i, k);
+            let inertia = (m_new * f.uz_new[fi] - m_old * f.uz[fi]) / dt;
+            let div_z = if top {
+                (c.load - f.mzz[below]) / cv
+            } else {
+                (f.mzz[l.c(i, k)] - f.mzz[below]) / cv
+            };
+            let div_x = (face(f.mxz, ir) - face(f.mxz, il)) * (0.5 / h);
+            let out_z = if top {
+                flux_z(c, f, i, nz) * uz_now
+            } else {
+                phi(f, &uz_th, i, k)
+            };
+            let adv_z = rho * (out_z - phi(f, &uz_th, i, k - 1)) / cv;
+            let adv_x = rho
+                * (eta_f(f, ir) * ux_th(f, ir, k) * uz_th(f, ir, k)
+                    - eta_f(f, il) * ux_th(f, il, k) * uz_th(f, il, k))
+                * (0.5 / h);
+            let rz = inertia + adv_z + adv_x + div_z + div_x;
+            f.res_z[fi] = rz;
+            worst = worst.max(libm::fabs(rz));
+
+            // x component, on the faces that are not driven.
+            if k > b && k < nz - b {
+                let inertia = (m_new * f.ux_new[fi] - m_old * f.ux[fi]) / dt;
+                let div_z = (f.mxz[l.c(i, k)] - f.mxz[below]) / cv;
+                let div_x = (face(f.mxx, ir) - face(f.mxx, il)) * (0.5 / h);
+                let adv_z = rho * (phi(f, &ux_th, i, k) - phi(f, &ux_th, i, k - 1)) / cv;
+                let adv_x = rho
+                    * (eta_f(f, ir) * ux_th(f, ir, k) * ux_th(f, ir, k)
+                        - eta_f(f, il) * ux_th(f, il, k) * ux_th(f, il, k))
+                    * (0.5 / h);
+                let rx = inertia + adv_z + adv_x + div_z + div_x;
+                f.res_x[fi] = rx;
+                worst = worst.max(libm::fabs(rx));
+            }
+        }
+    }
+    let norm = worst * h / c.sigma_ref;
+    if norm.is_finite() {
+        Ok(norm)
+    } else {
+        Err(Failure::NotFinite)
+    }
+}
+
+/// Solve `A x = rhs` for a tridiagonal `A` (sub-diagonal `lower[1..n]`, diagonal `diag`,
+/// super-diagonal `upper[..n−1]`) in place: `rhs` becomes `x`, `diag` is overwritten.
+/// The systems here are symmetric and diagonally dominant, so no pivoting is needed.
+fn thomas(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64], n: usize) {
+    for k in 1..n {
+        let w = lower[k] / diag[k - 1];
+        diag[k] -= w * upper[k - 1];
+        rhs[k] -= w * rhs[k - 1];
+    }
+    rhs[n - 1] /= diag[n - 1];
+    for k in (0..n - 1).rev() {
+        rhs[k] = (rhs[k] - upper[k] * rhs[k + 1]) / diag[k];
+    }
+}
+
+/// Velocity correction: for each column, the vertical coupling is solved exactly with the
+/// elastic-viscous tangent (two tridiagonal systems, `u_x` and `u_z`); the plastic correction,
+/// the eq. 6 coupling, advection and the `x` coupling are left to the iteration.
+pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
+    let (l, h, dt) = (c.l, c.h, c.dt);
+    let (nz, b) = (l.nz, c.b);
+    let rho = c.p.solid_density;
+    let h2 = h * h;
+    let Fields {
+        eta_new,
+        a_xz,
+        a_zz,
+        res_x,
+        res_z,
+        ux_new,
+        uz_new,
+        lower,
+        diag,
+        upper,
+        rhs,
+        ..
+    } = f;
+    for i in 0..l.nx {
+        // x: free faces b+1 ..= nz−b−1.
+        let (k0, k1) = (b + 1, nz - b - 1);
+        if k1 >= k0 {
+            let n = k1 - k0 + 1;
+            for (idx, k) in (k0..=k1).enumerate() {
+                let (below, above) = (l.c(i, k - 1), l.c(i, k));
+                let m = rho * 0.5 * (eta_new[below] + eta_new[above]);
+                let al = a_xz[below] / h2;
+                let au = a_xz[above] / h2;
+                diag[idx] = m / dt + al + au;
+                lower[idx] = -al;
+                upper[idx] = -au;
+                rhs[idx] = -res_x[l.f(i, k)];
+            }
+            thomas(lower, diag, upper, rhs, n);
+            for (idx, k) in (k0..=k1).enumerate() {
+                ux_new[l.f(i, k)] += rhs[idx];
+            }
+        }
+        // z: faces 1 ..= nz (open top) or 1 ..= nz−1 (closed top).
+        let k1 = if c.flux { nz } else { nz - 1 };
+        for (idx, k) in (1..=k1).enumerate() {
+            let below = l.c(i, k - 1);
+            if k == nz {
+                let m = rho * eta_new[below];
+                let al = a_zz[below] / (h * 0.5 * h);
+                diag[idx] = m / dt + al;
+                lower[idx] = -al;
+                upper[idx] = 0.0;
+            } else {
+                let above = l.c(i, k);
+                let m = rho * 0.5 * (eta_new[below] + eta_new[above]);
+                let al = a_zz[below] / h2;
+                let au = a_zz[above] / h2;
+                diag[idx] = m / dt + al + au;
+                lower[idx] = -al;
+                upper[idx] = -au;
+            }
+            rhs[idx] = -res_z[l.f(i, k)];
+        }
+        thomas(lower, diag, upper, rhs, k1);
+        for (idx, k) in (1..=k1).enumerate() {
+            uz_new[l.f(i, k)] += rhs[idx];
+        }
+    }
+}
+
+/// Make the converged iterate the new state.
+pub(crate) fn commit(f: &mut Fields) {
+    f.eta.copy_from_slice(f.eta_new);
+    f.sxx.copy_from_slice(f.sxx_new);
+    f.szz.copy_from_slice(f.szz_new);
+    f.sxz.copy_from_slice(f.sxz_new);
+    for k in 0..f.exx.len() {
+        f.exx[k] += f.dxx[k];
+        f.ezz[k] += f.dzz[k];
+        f.exz[k] += f.dxz[k];
+    }
+    f.ux.copy_from_slice(f.ux_new);
+    f.uz.copy_from_slice(f.uz_new);
+}
