@@ -29,7 +29,7 @@ fn main() {
     for s in 1..=n {
         let r = cell.step(dt).expect("step");
         max_iter = max_iter.max(r.iterations);
-        if s % every == 0 {
+        if s.is_multiple_of(every) {
             let m = cell.measure();
             println!(
                 "{:.4},{:.3},{:.3},{:.3},{:.5},{:.5},{:.3},{:.3},{:.6},{:.6},{}",

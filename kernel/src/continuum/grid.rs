@@ -13,11 +13,12 @@ pub(crate) const STATE_CELL_FIELDS: usize = 7; // η, σxx, σzz, σxz, εxx, ε
 /// Face state fields.
 pub(crate) const STATE_FACE_FIELDS: usize = 2; // u_x, u_z
 /// Cell-centred scratch fields.
-pub(crate) const SCRATCH_CELL_FIELDS: usize = 16;
+pub(crate) const SCRATCH_CELL_FIELDS: usize = 18;
 /// Face scratch fields.
 pub(crate) const SCRATCH_FACE_FIELDS: usize = 4;
-/// Per-column work vectors of length `rows + 1` (tridiagonal solver).
-pub(crate) const COLUMN_FIELDS: usize = 4;
+/// Per-column work values per face (block-tridiagonal solver: three 2×2 blocks and a
+/// 2-vector per face).
+pub(crate) const COLUMN_FIELDS: usize = 14;
 
 /// Number of `f64` values a [`super::ContinuumCell`] of `columns × rows` needs in its buffer.
 ///
@@ -128,8 +129,11 @@ pub(crate) struct Fields<'b> {
     pub rxx: &'b mut [f64],
     pub rzz: &'b mut [f64],
     pub rxz: &'b mut [f64],
-    pub a_xz: &'b mut [f64],
-    pub a_zz: &'b mut [f64],
+    /// Per-cell 2×2 tangent `A` (row-major: zz-zz, zz-xz, xz-zz, xz-xz), see `step::correct`.
+    pub a_zz_zz: &'b mut [f64],
+    pub a_zz_xz: &'b mut [f64],
+    pub a_xz_zz: &'b mut [f64],
+    pub a_xz_xz: &'b mut [f64],
     pub mxx: &'b mut [f64],
     pub mzz: &'b mut [f64],
     pub mxz: &'b mut [f64],
@@ -171,8 +175,10 @@ impl Layout {
             rxx: take(&mut r, nc),
             rzz: take(&mut r, nc),
             rxz: take(&mut r, nc),
-            a_xz: take(&mut r, nc),
-            a_zz: take(&mut r, nc),
+            a_zz_zz: take(&mut r, nc),
+            a_zz_xz: take(&mut r, nc),
+            a_xz_zz: take(&mut r, nc),
+            a_xz_xz: take(&mut r, nc),
             mxx: take(&mut r, nc),
             mzz: take(&mut r, nc),
             mxz: take(&mut r, nc),
@@ -180,10 +186,10 @@ impl Layout {
             uz_new: take(&mut r, nf),
             res_x: take(&mut r, nf),
             res_z: take(&mut r, nf),
-            lower: take(&mut r, nw),
-            diag: take(&mut r, nw),
-            upper: take(&mut r, nw),
-            rhs: take(&mut r, nw),
+            lower: take(&mut r, 4 * nw),
+            diag: take(&mut r, 4 * nw),
+            upper: take(&mut r, 4 * nw),
+            rhs: take(&mut r, 2 * nw),
         }
     }
 
@@ -216,7 +222,8 @@ mod tests {
         let mut buf = [0.0f64; buffer_len(3, 5)];
         assert_eq!(buf.len(), n);
         let f = l.split(&mut buf);
-        assert_eq!(f.upper.len(), 6);
+        assert_eq!(f.upper.len(), 24);
+        assert_eq!(f.rhs.len(), 12);
         assert_eq!(f.uz.len(), 18);
         assert_eq!(
             state_len(3, 5),

@@ -63,6 +63,8 @@ pub struct ContinuumCell<S> {
     layout: Layout,
     storage: S,
     time: f64,
+    /// Kahan compensation of `time` (steps of any size add up without drift).
+    time_comp: f64,
     steps: u64,
     /// Speed currently applied to the driven rows.
     driven_speed: f64,
@@ -151,6 +153,7 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
             layout,
             storage,
             time: 0.0,
+            time_comp: 0.0,
             steps: 0,
             driven_speed: 0.0,
             startup: 0,
@@ -221,7 +224,7 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
     /// Advance by `dt` seconds (any `dt > 0`: the step is implicit).
     ///
     /// The driven rows move during every step that starts at or after `shear_start` (within
-    /// `1e-9 dt`): choose `dt` dividing `shear_start` for a clean start. The first such step
+    /// half a step): choose `dt` dividing `shear_start` for a clean start. The first such step
     /// and the next are taken with backward Euler (θ = 1), as after a load change.
     ///
     /// # Errors
@@ -231,13 +234,16 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
     /// is unchanged (only scratch space was written).
     pub fn step(&mut self, dt: f64) -> Result<StepReport> {
         positive(dt, "dt")?;
-        let t_new = self.time + dt;
+        let y = dt - self.time_comp;
+        let t_new = self.time + y;
         if !t_new.is_finite() {
             return Err(Error::OutOfRange("dt"));
         }
+        let comp_new = (t_new - self.time) - y;
         let p = self.params;
-        // The boundary rows move during every step that starts at or after `shear_start`.
-        let vb = if self.time + 1e-9 * dt >= p.shear_start {
+        // The boundary rows move during every step that starts at or after `shear_start`
+        // (to within half a step, so that rounding of the time cannot shift the start).
+        let vb = if self.time >= p.shear_start - 0.5 * dt {
             p.boundary_speed()
         } else {
             0.0
@@ -281,6 +287,7 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
             if residual <= p.tolerance {
                 step::commit(&mut f);
                 self.time = t_new;
+                self.time_comp = comp_new;
                 self.steps += 1;
                 self.driven_speed = vb;
                 self.startup = startup.saturating_sub(1);

@@ -108,6 +108,61 @@ pub fn mohr_coulomb_return(s: [f64; 3], mu: f64, cohesion: f64) -> ([f64; 3], bo
     ([mean + hd, mean - hd, s[2] * scale], true)
 }
 
+/// Directional derivative of [`mohr_coulomb_return`] at the trial stress `trial` in the
+/// direction `d` (a change of the trial stress): the change of the returned stress.
+///
+/// Inside the limit this is `d`. On the limit, with `m = (σxx + σzz)/2`, `hd = (σxx − σzz)/2`,
+/// `τ = σxz` of the trial, `r = hypot(hd, τ)` and `s = r_max(m) / r` the returned stress is
+/// `(m + s hd, m − s hd, s τ)`, whose derivative follows from `∂s/∂m = sin φ / r`,
+/// `∂s/∂hd = −s hd / r²`, `∂s/∂τ = −s τ / r²`. Beyond the apex the return is constant: 0.
+#[inline]
+pub fn return_derivative(trial: [f64; 3], mu: f64, cohesion: f64, d: [f64; 3]) -> [f64; 3] {
+    let mean = 0.5 * (trial[0] + trial[1]);
+    let limit = mohr_coulomb_limit(mean, mu, cohesion);
+    if limit <= 0.0 {
+        return [0.0; 3];
+    }
+    let hd = 0.5 * (trial[0] - trial[1]);
+    let tau = trial[2];
+    let r = libm::hypot(hd, tau);
+    if r <= limit {
+        return d;
+    }
+    let s = limit / r;
+    let sin_phi = mu / libm::sqrt(1.0 + mu * mu);
+    let (dm, dhd, dtau) = (0.5 * (d[0] + d[1]), 0.5 * (d[0] - d[1]), d[2]);
+    let ds = sin_phi / r * dm - s * (hd * dhd + tau * dtau) / (r * r);
+    let dev = s * dhd + hd * ds;
+    [dm + dev, dm - dev, s * dtau + tau * ds]
+}
+
+/// Consistent tangent of the whole stress update of one cell for the two strain components
+/// the column solver treats implicitly: `[[∂σzz/∂Δεzz, ∂σzz/∂Δεxz], [∂σxz/∂Δεzz, ∂σxz/∂Δεxz]]`
+/// for the trial `trial` reached with Lamé constants `(lambda, g)`, including the eq. 6
+/// increment (through `psi = (η − ηc) sign(Δεxz)`) and the Mohr–Coulomb return.
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn update_tangent(
+    p: &ContinuumParams,
+    trial: [f64; 3],
+    mu: f64,
+    lambda: f64,
+    g: f64,
+    psi: f64,
+) -> [[f64; 2]; 2] {
+    let c = p.cohesion;
+    let m = lambda + 2.0 * g;
+    let by_zz = return_derivative(trial, mu, c, [lambda, m, 0.0]);
+    let (ax, az) = (psi * p.chi_x, psi * p.chi_z);
+    let by_xz = return_derivative(
+        trial,
+        mu,
+        c,
+        [m * ax + lambda * az, lambda * ax + m * az, 2.0 * g],
+    );
+    [[by_zz[1], by_xz[1]], [by_zz[2], by_xz[2]]]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -135,6 +190,100 @@ mod tests {
         let (r, changed) = mohr_coulomb_return([-1.0, -2.0, 0.3], mu, 0.0);
         assert!(changed);
         assert_eq!(r, [0.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn return_derivative_matches_finite_differences() {
+        let mu = 0.4;
+        let dirs = [
+            [1.0, 0.3, -0.2],
+            [0.0, 0.0, 1.0],
+            [-0.5, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        for trial in [
+            [7.0e3, 5.0e3, 2.5e3],
+            [5.5e3, 5.0e3, 2.2e3],
+            [4.0e3, 6.0e3, 1.9e3],
+        ] {
+            assert!(
+                mohr_coulomb_return(trial, mu, 0.0).1,
+                "{trial:?} must be plastic"
+            );
+            for d in dirs {
+                let e = 1e-3;
+                let at = |k: f64| {
+                    mohr_coulomb_return(
+                        [
+                            trial[0] + k * d[0],
+                            trial[1] + k * d[1],
+                            trial[2] + k * d[2],
+                        ],
+                        mu,
+                        0.0,
+                    )
+                    .0
+                };
+                let (up, dn) = (at(e), at(-e));
+                let an = return_derivative(trial, mu, 0.0, d);
+                for k in 0..3 {
+                    let fd = (up[k] - dn[k]) / (2.0 * e);
+                    assert!(
+                        (fd - an[k]).abs() < 1e-6,
+                        "{trial:?} {d:?} [{k}]: {} vs {fd}",
+                        an[k]
+                    );
+                }
+            }
+        }
+        // Inside the limit: identity. Beyond the apex: zero.
+        assert_eq!(
+            return_derivative([6.0, 5.0, 0.1], mu, 0.0, [1.0, 2.0, 3.0]),
+            [1.0, 2.0, 3.0]
+        );
+        assert_eq!(
+            return_derivative([-6.0, -5.0, 0.1], mu, 0.0, [1.0, 2.0, 3.0]),
+            [0.0; 3]
+        );
+    }
+
+    #[test]
+    fn update_tangent_matches_finite_differences_of_the_update() {
+        let p = ContinuumParams::paper_dense();
+        let (lambda, g) = lame(effective_modulus(&p, 0.49), p.poisson_ratio);
+        let s0 = [6.9e3, 5.0e3, 2.0e3];
+        let update = |dzz: f64, dxz: f64| {
+            let dil = dilatancy_increment(&p, 0.49, dxz);
+            let ds = elastic_increment(
+                effective_modulus(&p, 0.49),
+                p.poisson_ratio,
+                [dil[0], dzz + dil[1], dxz],
+            );
+            let trial = [s0[0] + ds[0], s0[1] + ds[1], s0[2] + ds[2]];
+            (trial, mohr_coulomb_return(trial, 0.4, 0.0).0)
+        };
+        let (dzz, dxz) = (-1e-4, 5e-3);
+        let (trial, s) = update(dzz, dxz);
+        assert!(mohr_coulomb_return(trial, 0.4, 0.0).1);
+        let t = update_tangent(&p, trial, 0.4, lambda, g, (0.49 - p.eta_c) * 1.0);
+        let e = 1e-8;
+        let (a, b) = (update(dzz + e, dxz).1, update(dzz - e, dxz).1);
+        let (c, d) = (update(dzz, dxz + e).1, update(dzz, dxz - e).1);
+        let fd = [
+            [(a[1] - b[1]) / (2.0 * e), (c[1] - d[1]) / (2.0 * e)],
+            [(a[2] - b[2]) / (2.0 * e), (c[2] - d[2]) / (2.0 * e)],
+        ];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!(
+                    (fd[i][j] - t[i][j]).abs() < 1e-4 * g,
+                    "[{i}][{j}] {} vs {}",
+                    t[i][j],
+                    fd[i][j]
+                );
+            }
+        }
+        assert!(s[2] > 0.0);
     }
 
     #[test]

@@ -6,7 +6,7 @@ use super::grid::{Fields, Layout};
 use super::params::ContinuumParams;
 use super::plasticity::{
     dilatancy_increment, effective_modulus, elastic_increment, friction_coefficient, lame,
-    mohr_coulomb_return,
+    mohr_coulomb_return, update_tangent,
 };
 
 /// What one step did.
@@ -145,11 +145,6 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
     let p = c.p;
     let rho = p.solid_density;
 
-    // a. Mid-step solid fraction from the previous iterate.
-    for k in 0..l.cells() {
-        f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
-    }
-
     // b. Mid-step strain rates.
     for j in 0..nz {
         for i in 0..nx {
@@ -161,7 +156,9 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         }
     }
 
-    // c. Mass balance: end-of-step solid fraction.
+    // c. Mass balance: end-of-step solid fraction. The donor-cell fluxes use the mid-step
+    // fraction, which depends on the end-of-step one: two passes, starting from the previous
+    // iterate, make it consistent with the current velocities (the change is O(dt u / h)).
     let ux_th = |f: &Fields, ii: usize, k: usize| {
         let fi = l.f(ii, k);
         lerp(f.ux[fi], f.ux_new[fi], th)
@@ -174,20 +171,31 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         let donor = if u >= 0.0 { l.c(il, j) } else { l.c(i, j) };
         f.eta_mid[donor] * u
     };
-    for j in 0..nz {
-        for i in 0..nx {
-            let dfx = flux_x(f, l.right(i), j) - flux_x(f, i, j);
-            let dfz = flux_z(c, f, i, j + 1) - flux_z(c, f, i, j);
-            let ci = l.c(i, j);
-            let e = f.eta[ci] - dt / h * (dfx + dfz);
-            if !e.is_finite() {
-                return Err(Failure::NotFinite);
-            }
-            if !(e > 0.0 && e < 1.0) {
-                return Err(Failure::Fraction);
-            }
-            f.eta_new[ci] = e;
+    for _pass in 0..2 {
+        for k in 0..l.cells() {
+            f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
         }
+        for j in 0..nz {
+            for i in 0..nx {
+                let dfx = flux_x(f, l.right(i), j) - flux_x(f, i, j);
+                let dfz = flux_z(c, f, i, j + 1) - flux_z(c, f, i, j);
+                let ci = l.c(i, j);
+                let e = f.eta[ci] - dt / h * (dfx + dfz);
+                if !e.is_finite() {
+                    return Err(Failure::NotFinite);
+                }
+                if !(e > 0.0 && e < 1.0) {
+                    return Err(Failure::Fraction);
+                }
+                // Written to the scratch copy first: the second sweep of this pass must still
+                // see the pass's mid-step fractions only.
+                f.dxx[ci] = e;
+            }
+        }
+        f.eta_new.copy_from_slice(f.dxx);
+    }
+    for k in 0..l.cells() {
+        f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
     }
 
     // d. Stresses at the end of the step; momentum stresses at the θ level.
@@ -212,9 +220,21 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         f.dxx[ci] = d[0];
         f.dzz[ci] = d[1];
         f.dxz[ci] = d[2];
+        // Consistent tangent of this update for the velocity correction.
         let (lambda, g) = lame(e_star, nu);
-        f.a_xz[ci] = th * (th * g * dt + c.mu_d);
-        f.a_zz[ci] = th * (th * (lambda + 2.0 * g) * dt + 4.0 / 3.0 * c.mu_d);
+        let sign = if d[2] > 0.0 {
+            1.0
+        } else if d[2] < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let t = update_tangent(p, trial, mu, lambda, g, (em - p.eta_c) * sign);
+        let th2dt = th * th * dt;
+        f.a_zz_zz[ci] = th2dt * t[0][0] + th * 4.0 / 3.0 * c.mu_d;
+        f.a_zz_xz[ci] = 0.5 * th2dt * t[0][1];
+        f.a_xz_zz[ci] = th2dt * t[1][0];
+        f.a_xz_xz[ci] = 0.5 * th2dt * t[1][1] + th * c.mu_d;
         let v = viscous_stress(c.mu_d, [f.rxx[ci], f.rzz[ci], f.rxz[ci]]);
         f.mxx[ci] = lerp(f.sxx[ci], s[0], th) + v[0];
         f.mzz[ci] = lerp(f.szz[ci], s[1], th) + v[1];
@@ -312,33 +332,87 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
     }
 }
 
-/// Solve `A x = rhs` for a tridiagonal `A` (sub-diagonal `lower[1..n]`, diagonal `diag`,
-/// super-diagonal `upper[..n−1]`) in place: `rhs` becomes `x`, `diag` is overwritten.
-/// The systems here are symmetric and diagonally dominant, so no pivoting is needed.
-fn thomas(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64], n: usize) {
+type Block = [f64; 4]; // row-major 2×2
+
+#[inline]
+fn mul(a: &Block, b: &Block) -> Block {
+    [
+        a[0] * b[0] + a[1] * b[2],
+        a[0] * b[1] + a[1] * b[3],
+        a[2] * b[0] + a[3] * b[2],
+        a[2] * b[1] + a[3] * b[3],
+    ]
+}
+
+#[inline]
+fn mul_vec(a: &Block, v: [f64; 2]) -> [f64; 2] {
+    [a[0] * v[0] + a[1] * v[1], a[2] * v[0] + a[3] * v[1]]
+}
+
+#[inline]
+fn inverse(a: &Block) -> Block {
+    let det = a[0] * a[3] - a[1] * a[2];
+    let k = 1.0 / det;
+    [a[3] * k, -a[1] * k, -a[2] * k, a[0] * k]
+}
+
+#[inline]
+fn get(s: &[f64], k: usize) -> Block {
+    [s[4 * k], s[4 * k + 1], s[4 * k + 2], s[4 * k + 3]]
+}
+
+#[inline]
+fn put(s: &mut [f64], k: usize, b: Block) {
+    s[4 * k..4 * k + 4].copy_from_slice(&b);
+}
+
+/// Solve the block-tridiagonal system (2×2 blocks `lower[k]`, `diag[k]`, `upper[k]`, blocks
+/// `k = 0..n`) in place by block elimination: `rhs` becomes the solution, `diag` is
+/// overwritten. The blocks are dominated by the mass term, so no pivoting is needed.
+fn block_thomas(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64], n: usize) {
     for k in 1..n {
-        let w = lower[k] / diag[k - 1];
-        diag[k] -= w * upper[k - 1];
-        rhs[k] -= w * rhs[k - 1];
+        let w = mul(&get(lower, k), &inverse(&get(diag, k - 1)));
+        let wu = mul(&w, &get(upper, k - 1));
+        let d = get(diag, k);
+        put(
+            diag,
+            k,
+            [d[0] - wu[0], d[1] - wu[1], d[2] - wu[2], d[3] - wu[3]],
+        );
+        let wr = mul_vec(&w, [rhs[2 * (k - 1)], rhs[2 * k - 1]]);
+        rhs[2 * k] -= wr[0];
+        rhs[2 * k + 1] -= wr[1];
     }
-    rhs[n - 1] /= diag[n - 1];
-    for k in (0..n - 1).rev() {
-        rhs[k] = (rhs[k] - upper[k] * rhs[k + 1]) / diag[k];
+    let mut next = [0.0f64; 2];
+    for k in (0..n).rev() {
+        let mut r = [rhs[2 * k], rhs[2 * k + 1]];
+        if k + 1 < n {
+            let u = mul_vec(&get(upper, k), next);
+            r = [r[0] - u[0], r[1] - u[1]];
+        }
+        next = mul_vec(&inverse(&get(diag, k)), r);
+        rhs[2 * k] = next[0];
+        rhs[2 * k + 1] = next[1];
     }
 }
 
-/// Velocity correction: for each column, the vertical coupling is solved exactly with the
-/// elastic-viscous tangent (two tridiagonal systems, `u_x` and `u_z`); the plastic correction,
-/// the eq. 6 coupling, advection and the `x` coupling are left to the iteration.
+/// Velocity correction, a Newton step for each column: the unknowns are `(u_z, u_x)` on the
+/// faces `1..=K` (`K = rows` with the open top, else `rows − 1`); the Jacobian of the momentum
+/// residual holds the inertia and, through each cell's 2×2 tangent `A` (inertia-free part of
+/// `∂(S_zz, S_xz) / ∂(Δu_z, Δu_x) · (−h)`, viscosity and the consistent tangent of the
+/// elastic–plastic update including eq. 6), the coupling of the faces above and below — a
+/// block-tridiagonal system. Driven `u_x` are fixed (identity rows). Advection, the
+/// dependence of the mass and of `E*` on `η`, and the `x` coupling are left to the iteration.
 pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
     let (l, h, dt) = (c.l, c.h, c.dt);
     let (nz, b) = (l.nz, c.b);
     let rho = c.p.solid_density;
-    let h2 = h * h;
     let Fields {
         eta_new,
-        a_xz,
-        a_zz,
+        a_zz_zz,
+        a_zz_xz,
+        a_xz_zz,
+        a_xz_xz,
         res_x,
         res_z,
         ux_new,
@@ -349,50 +423,63 @@ pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
         rhs,
         ..
     } = f;
+    let kmax = if c.flux { nz } else { nz - 1 };
+    let x_free = |k: usize| k > b && k < nz - b;
     for i in 0..l.nx {
-        // x: free faces b+1 ..= nz−b−1.
-        let (k0, k1) = (b + 1, nz - b - 1);
-        if k1 >= k0 {
-            let n = k1 - k0 + 1;
-            for (idx, k) in (k0..=k1).enumerate() {
-                let (below, above) = (l.c(i, k - 1), l.c(i, k));
-                let m = rho * 0.5 * (eta_new[below] + eta_new[above]);
-                let al = a_xz[below] / h2;
-                let au = a_xz[above] / h2;
-                diag[idx] = m / dt + al + au;
-                lower[idx] = -al;
-                upper[idx] = -au;
-                rhs[idx] = -res_x[l.f(i, k)];
-            }
-            thomas(lower, diag, upper, rhs, n);
-            for (idx, k) in (k0..=k1).enumerate() {
-                ux_new[l.f(i, k)] += rhs[idx];
-            }
-        }
-        // z: faces 1 ..= nz (open top) or 1 ..= nz−1 (closed top).
-        let k1 = if c.flux { nz } else { nz - 1 };
-        for (idx, k) in (1..=k1).enumerate() {
-            let below = l.c(i, k - 1);
-            if k == nz {
-                let m = rho * eta_new[below];
-                let al = a_zz[below] / (h * 0.5 * h);
-                diag[idx] = m / dt + al;
-                lower[idx] = -al;
-                upper[idx] = 0.0;
+        let a = |j: usize| -> Block {
+            let ci = l.c(i, j);
+            [a_zz_zz[ci], a_zz_xz[ci], a_xz_zz[ci], a_xz_xz[ci]]
+        };
+        for (idx, k) in (1..=kmax).enumerate() {
+            let below = a(k - 1);
+            let top = k == nz;
+            let (m, cv, above) = if top {
+                (rho * eta_new[l.c(i, nz - 1)], 0.5 * h, [0.0; 4])
             } else {
-                let above = l.c(i, k);
-                let m = rho * 0.5 * (eta_new[below] + eta_new[above]);
-                let al = a_zz[below] / h2;
-                let au = a_zz[above] / h2;
-                diag[idx] = m / dt + al + au;
-                lower[idx] = -al;
-                upper[idx] = -au;
+                let m = rho * 0.5 * (eta_new[l.c(i, k - 1)] + eta_new[l.c(i, k)]);
+                (m, h, a(k))
+            };
+            let s = 1.0 / (h * cv);
+            let mut lo = [-below[0] * s, -below[1] * s, -below[2] * s, -below[3] * s];
+            let mut di = [
+                m / dt + (below[0] + above[0]) * s,
+                (below[1] + above[1]) * s,
+                (below[2] + above[2]) * s,
+                m / dt + (below[3] + above[3]) * s,
+            ];
+            let mut up = [-above[0] * s, -above[1] * s, -above[2] * s, -above[3] * s];
+            let fi = l.f(i, k);
+            let mut r = [-res_z[fi], -res_x[fi]];
+            // Fixed u_x: identity row, and no coupling into the fixed unknowns.
+            if !x_free(k) {
+                lo[2] = 0.0;
+                lo[3] = 0.0;
+                up[2] = 0.0;
+                up[3] = 0.0;
+                di = [di[0], 0.0, 0.0, 1.0];
+                r[1] = 0.0;
             }
-            rhs[idx] = -res_z[l.f(i, k)];
+            if !x_free(k - 1) {
+                lo[1] = 0.0;
+                lo[3] = 0.0;
+            }
+            if !x_free(k + 1) {
+                up[1] = 0.0;
+                up[3] = 0.0;
+            }
+            put(lower, idx, lo);
+            put(diag, idx, di);
+            put(upper, idx, up);
+            rhs[2 * idx] = r[0];
+            rhs[2 * idx + 1] = r[1];
         }
-        thomas(lower, diag, upper, rhs, k1);
-        for (idx, k) in (1..=k1).enumerate() {
-            uz_new[l.f(i, k)] += rhs[idx];
+        block_thomas(lower, diag, upper, rhs, kmax);
+        for (idx, k) in (1..=kmax).enumerate() {
+            let fi = l.f(i, k);
+            uz_new[fi] += rhs[2 * idx];
+            if x_free(k) {
+                ux_new[fi] += rhs[2 * idx + 1];
+            }
         }
     }
 }
