@@ -90,6 +90,24 @@ fn columns_stay_bit_identical_and_results_do_not_depend_on_their_number() {
     let m = wide.measure();
     assert!(m.sigma_xz > 1000.0 && m.eta < 0.49, "{m:?}");
     assert_eq!(checked, 300);
+
+    // Long steps from an unsettled state, where the line search rejects trial states (a
+    // failed trial once left the columns different).
+    let mut p = ContinuumParams::paper_dense();
+    p.initial_sigma_zz = 4.0e3;
+    let mut c = cell(p);
+    while c.time() < 8.0 - 1e-9 {
+        c.step(0.5).unwrap();
+        let first = bits(&profile(&c, 0));
+        for col in 1..p.columns {
+            assert_eq!(
+                bits(&profile(&c, col)),
+                first,
+                "column {col} at t = {}",
+                c.time()
+            );
+        }
+    }
 }
 
 #[test]
@@ -550,4 +568,94 @@ fn same_input_gives_the_same_bits() {
     assert_eq!(sa, sb);
     assert_eq!(format!("{:?}", a.measure()), format!("{:?}", b.measure()));
     assert!(a.measure().sigma_xz > 1000.0);
+}
+
+#[test]
+fn parameter_variants_run_and_keep_their_invariants() {
+    type Edit = fn(&mut ContinuumParams);
+    let variants: [(&str, Edit); 9] = [
+        ("no damping", |p| p.damping_factor = 0.0),
+        ("cohesion", |p| p.cohesion = 1.0e3),
+        ("chi_x", |p| p.chi_x = 5.0),
+        ("backward Euler", |p| p.theta = 1.0),
+        ("closed top", |p| p.mass_flux = false),
+        ("two boundary rows", |p| {
+            p.rows = 13;
+            p.boundary_rows = 2;
+        }),
+        ("friction(eta)", |p| {
+            p.friction_slope = 10.0;
+            p.friction_min = 0.3; // 0.2 would put the loose K0 = 0.66 outside the limit
+            p.friction_max = 0.7;
+        }),
+        ("stiff and frictional", |p| {
+            p.youngs_modulus = 5.0e6;
+            p.friction = 1.0;
+        }),
+        ("settling from 4 kPa", |p| p.initial_sigma_zz = 4.0e3),
+    ];
+    for (name, edit) in variants {
+        for base in [
+            ContinuumParams::paper_dense(),
+            ContinuumParams::paper_loose(),
+        ] {
+            let mut p = base;
+            edit(&mut p);
+            // Without damping (outside the paper's model, which says it is needed) the dense
+            // case's yield onset has only inertia to regularise the non-associated eq. 6
+            // dilatancy: steps of 0.2 s and 0.5 s there end in a reported non-convergence.
+            let long = if p.damping_factor > 0.0 { 0.5 } else { 0.1 };
+            for dt in [0.02, long] {
+                let mut c = cell(p);
+                let mut worst = 0.0f64;
+                let n = (15.0 / dt) as u64;
+                for _ in 0..n {
+                    if let Err(e) = c.step(dt) {
+                        panic!("{name}, dt {dt}: {e} at t = {}", c.time());
+                    }
+                    worst = worst.max(worst_yield_ratio(&c));
+                }
+                let m = c.measure();
+                assert!(worst <= 1.0 + 1e-12, "{name}, dt {dt}: r / r_max = {worst}");
+                assert!(
+                    m.sigma_xz > 0.0 && m.eta > 0.3 && m.eta < 0.6,
+                    "{name}: {m:?}"
+                );
+                if p.mass_flux && p.damping_factor > 0.0 {
+                    assert!((m.sigma_zz - 5.0e3).abs() < 50.0, "{name}, dt {dt}: {m:?}");
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn damping_stops_the_oscillations() {
+    // Range of the sample σzz and of the mid-height u_x over the last 5 s of 15.
+    let swing = |damping: f64| {
+        let mut p = ContinuumParams::paper_dense();
+        p.damping_factor = damping;
+        let mut c = cell(p);
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        let (mut ulo, mut uhi) = (f64::MAX, f64::MIN);
+        run(&mut c, 15.0, 0.01, |c| {
+            if c.time() > 10.0 {
+                let s = c.measure().sigma_zz;
+                lo = lo.min(s);
+                hi = hi.max(s);
+                let u = profile(c, 0)[3].u_x;
+                ulo = ulo.min(u);
+                uhi = uhi.max(u);
+            }
+        });
+        (hi - lo, uhi - ulo)
+    };
+    let (damped, damped_u) = swing(0.1);
+    let (free, free_u) = swing(0.0);
+    println!(
+        "σzz swing {damped:.3} Pa damped, {free:.1} Pa undamped; u_x swing {damped_u:.2e}, {free_u:.2e} m/s"
+    );
+    assert!(damped < 2.0, "{damped}");
+    assert!(free > 20.0 * damped, "{free} vs {damped}");
+    assert!(free_u > 20.0 * damped_u, "{free_u} vs {damped_u}");
 }

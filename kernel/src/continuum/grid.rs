@@ -15,7 +15,7 @@ pub(crate) const STATE_FACE_FIELDS: usize = 2; // u_x, u_z
 /// Cell-centred scratch fields.
 pub(crate) const SCRATCH_CELL_FIELDS: usize = 18;
 /// Face scratch fields.
-pub(crate) const SCRATCH_FACE_FIELDS: usize = 4;
+pub(crate) const SCRATCH_FACE_FIELDS: usize = 8;
 /// Per-column work values per face (block-tridiagonal solver: three 2×2 blocks and a
 /// 2-vector per face).
 pub(crate) const COLUMN_FIELDS: usize = 14;
@@ -142,6 +142,11 @@ pub(crate) struct Fields<'b> {
     pub uz_new: &'b mut [f64],
     pub res_x: &'b mut [f64],
     pub res_z: &'b mut [f64],
+    /// Iterate before the last correction, and the correction (line search).
+    pub ux_prev: &'b mut [f64],
+    pub uz_prev: &'b mut [f64],
+    pub ux_step: &'b mut [f64],
+    pub uz_step: &'b mut [f64],
     // column work
     pub lower: &'b mut [f64],
     pub diag: &'b mut [f64],
@@ -186,6 +191,10 @@ impl Layout {
             uz_new: take(&mut r, nf),
             res_x: take(&mut r, nf),
             res_z: take(&mut r, nf),
+            ux_prev: take(&mut r, nf),
+            uz_prev: take(&mut r, nf),
+            ux_step: take(&mut r, nf),
+            uz_step: take(&mut r, nf),
             lower: take(&mut r, 4 * nw),
             diag: take(&mut r, 4 * nw),
             upper: take(&mut r, 4 * nw),

@@ -268,23 +268,20 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
         };
         let needed = buffer_len(p.columns, p.rows);
         let mut f = self.layout.split(&mut self.storage.as_mut()[..needed]);
-        step::init_iterate(&ctx, &mut f);
+        step::init_iterate(&ctx, &mut f, vb - self.driven_speed);
+        let fail = |e: Failure| match e {
+            Failure::NotFinite => Error::NumericalInstability("continuum state went non-finite"),
+            Failure::Fraction => {
+                Error::NumericalInstability("continuum solid fraction left (0, 1)")
+            }
+            Failure::NoUsableStep => {
+                Error::NumericalInstability("continuum implicit iteration did not converge")
+            }
+        };
         let mut iterations = 0u32;
+        let mut residual = step::evaluate(&ctx, &mut f).map_err(fail)?;
         loop {
-            let residual = match step::evaluate(&ctx, &mut f) {
-                Ok(r) => r,
-                Err(Failure::NotFinite) => {
-                    return Err(Error::NumericalInstability(
-                        "continuum state went non-finite",
-                    ));
-                }
-                Err(Failure::Fraction) => {
-                    return Err(Error::NumericalInstability(
-                        "continuum solid fraction left (0, 1)",
-                    ));
-                }
-            };
-            if residual <= p.tolerance {
+            if residual.max <= p.tolerance {
                 step::commit(&mut f);
                 self.time = t_new;
                 self.time_comp = comp_new;
@@ -293,7 +290,7 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
                 self.startup = startup.saturating_sub(1);
                 return Ok(StepReport {
                     iterations,
-                    residual,
+                    residual: residual.max,
                     theta,
                 });
             }
@@ -302,7 +299,7 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
                     "continuum implicit iteration did not converge",
                 ));
             }
-            step::correct(&ctx, &mut f);
+            residual = step::newton_iteration(&ctx, &mut f, residual).map_err(fail)?;
             iterations += 1;
         }
     }

@@ -140,6 +140,11 @@ pub fn return_derivative(trial: [f64; 3], mu: f64, cohesion: f64, d: [f64; 3]) -
 /// the column solver treats implicitly: `[[∂σzz/∂Δεzz, ∂σzz/∂Δεxz], [∂σxz/∂Δεzz, ∂σxz/∂Δεxz]]`
 /// for the trial `trial` reached with Lamé constants `(lambda, g)`, including the eq. 6
 /// increment (through `psi = (η − ηc) sign(Δεxz)`) and the Mohr–Coulomb return.
+///
+/// `eta_path = (½ η, |Δεxz|, Δσ_e)` adds the dependence on `η` of the mid-step: a
+/// compression `Δεzz` raises the mid-step fraction by `≈ ½ η Δεzz` (mass balance), which
+/// raises `E*` (by `n_str / η` per unit `η`, scaling the elastic increment `Δσ_e`) and the eq. 6
+/// factor `(η − ηc)` (by `χ |Δεxz|`). `None` leaves it out.
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn update_tangent(
@@ -149,10 +154,20 @@ pub fn update_tangent(
     lambda: f64,
     g: f64,
     psi: f64,
+    eta_path: Option<(f64, f64, [f64; 3])>,
 ) -> [[f64; 2]; 2] {
     let c = p.cohesion;
     let m = lambda + 2.0 * g;
-    let by_zz = return_derivative(trial, mu, c, [lambda, m, 0.0]);
+    let mut dir_zz = [lambda, m, 0.0];
+    if let Some((half_eta, abs_dxz, ds_e)) = eta_path {
+        let (dx, dz) = (p.chi_x * abs_dxz, p.chi_z * abs_dxz);
+        let k = half_eta;
+        let e_path = 0.5 * p.n_str; // (n / η) · (½ η)
+        dir_zz[0] += k * (m * dx + lambda * dz) + e_path * ds_e[0];
+        dir_zz[1] += k * (lambda * dx + m * dz) + e_path * ds_e[1];
+        dir_zz[2] += e_path * ds_e[2];
+    }
+    let by_zz = return_derivative(trial, mu, c, dir_zz);
     let (ax, az) = (psi * p.chi_x, psi * p.chi_z);
     let by_xz = return_derivative(
         trial,
@@ -265,7 +280,7 @@ mod tests {
         let (dzz, dxz) = (-1e-4, 5e-3);
         let (trial, s) = update(dzz, dxz);
         assert!(mohr_coulomb_return(trial, 0.4, 0.0).1);
-        let t = update_tangent(&p, trial, 0.4, lambda, g, (0.49 - p.eta_c) * 1.0);
+        let t = update_tangent(&p, trial, 0.4, lambda, g, (0.49 - p.eta_c) * 1.0, None);
         let e = 1e-8;
         let (a, b) = (update(dzz + e, dxz).1, update(dzz - e, dxz).1);
         let (c, d) = (update(dzz, dxz + e).1, update(dzz, dxz - e).1);

@@ -43,6 +43,8 @@ pub(crate) enum Failure {
     NotFinite,
     /// A solid fraction left (0, 1).
     Fraction,
+    /// No trial along the Newton correction could be evaluated.
+    NoUsableStep,
 }
 
 #[inline]
@@ -96,12 +98,24 @@ pub(crate) fn viscous_stress(mu_d: f64, r: [f64; 3]) -> [f64; 3] {
 }
 
 /// Set the first iterate: start-of-step velocities with the boundary values of the end of the
-/// step, start-of-step solid fraction.
-pub(crate) fn init_iterate(c: &Ctx, f: &mut Fields) {
+/// step, start-of-step solid fraction. A change `jump` of the driven speed is spread linearly
+/// over the faces between the driven rows (the steady simple-shear profile): for long steps
+/// that is close to the answer, while putting the whole jump into the first sample row would
+/// strain it by `jump · dt / h` and can leave Newton without a usable first correction.
+pub(crate) fn init_iterate(c: &Ctx, f: &mut Fields, jump: f64) {
     let (l, b, nz) = (c.l, c.b, c.l.nz);
     f.ux_new.copy_from_slice(f.ux);
     f.uz_new.copy_from_slice(f.uz);
     f.eta_new.copy_from_slice(f.eta);
+    if jump != 0.0 {
+        let span = (nz - 2 * b) as f64;
+        for k in b + 1..nz - b {
+            let add = jump * (1.0 - 2.0 * (k - b) as f64 / span);
+            for i in 0..l.nx {
+                f.ux_new[l.f(i, k)] += add;
+            }
+        }
+    }
     for i in 0..l.nx {
         for k in 0..=b {
             f.ux_new[l.f(i, k)] = c.vb;
@@ -136,10 +150,19 @@ fn flux_z(c: &Ctx, f: &Fields, i: usize, k: usize) -> f64 {
     }
 }
 
+/// Scaled momentum residual norms (`|R| · h / σref`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Norms {
+    /// Largest over the faces: the convergence test.
+    pub max: f64,
+    /// Root of the sum of squares: the line-search merit.
+    pub l2: f64,
+}
+
 /// Evaluate everything at the current iterate (`ux_new`, `uz_new`, `eta_new`): the mid-step
 /// strain rates, the end-of-step solid fraction and stresses, and the momentum residuals.
-/// Returns the scaled residual norm.
-pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
+/// Returns the scaled residual norms.
+pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<Norms, Failure> {
     let (l, h, dt, th) = (c.l, c.h, c.dt, c.theta);
     let (nx, nz, b) = (l.nx, l.nz, c.b);
     let p = c.p;
@@ -156,13 +179,18 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         }
     }
 
-    // c. Mass balance: end-of-step solid fraction. The donor-cell fluxes use the mid-step
-    // fraction, which depends on the end-of-step one: two passes, starting from the previous
-    // iterate, make it consistent with the current velocities (the change is O(dt u / h)).
+    // c. Mass balance: end-of-step solid fraction, with donor-cell fluxes at the mid-step
+    // fraction `(η + η_new) / 2` and the current velocities. Along each column this is a
+    // linear tridiagonal system in `η_new`, solved exactly (a fixed-point iteration diverges
+    // once `u dt / h` exceeds ~1, which long steps reach in the top rows). The `x` fluxes use
+    // the previous iterate's fraction (lagged; zero for the x-uniform state).
     let ux_th = |f: &Fields, ii: usize, k: usize| {
         let fi = l.f(ii, k);
         lerp(f.ux[fi], f.ux_new[fi], th)
     };
+    for k in 0..l.cells() {
+        f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
+    }
     // Flux through the vertical face on the left of cell (i, j).
     let flux_x = |f: &Fields, i: usize, j: usize| {
         let il = l.left(i);
@@ -171,29 +199,66 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         let donor = if u >= 0.0 { l.c(il, j) } else { l.c(i, j) };
         f.eta_mid[donor] * u
     };
-    for _pass in 0..2 {
-        for k in 0..l.cells() {
-            f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
+    for j in 0..nz {
+        for i in 0..nx {
+            f.dxx[l.c(i, j)] = flux_x(f, l.right(i), j) - flux_x(f, i, j);
         }
-        for j in 0..nz {
-            for i in 0..nx {
-                let dfx = flux_x(f, l.right(i), j) - flux_x(f, i, j);
-                let dfz = flux_z(c, f, i, j + 1) - flux_z(c, f, i, j);
-                let ci = l.c(i, j);
-                let e = f.eta[ci] - dt / h * (dfx + dfz);
-                if !e.is_finite() {
-                    return Err(Failure::NotFinite);
-                }
-                if !(e > 0.0 && e < 1.0) {
-                    return Err(Failure::Fraction);
-                }
-                // Written to the scratch copy first: the second sweep of this pass must still
-                // see the pass's mid-step fractions only.
-                f.dxx[ci] = e;
-            }
-        }
-        f.eta_new.copy_from_slice(f.dxx);
     }
+    let courant = 0.5 * dt / h;
+    for i in 0..nx {
+        let uz = |f: &Fields, k: usize| {
+            let fi = l.f(i, k);
+            lerp(f.uz[fi], f.uz_new[fi], th)
+        };
+        for j in 0..nz {
+            let ci = l.c(i, j);
+            let (mut lo, mut di, mut up) = (0.0, 1.0, 0.0);
+            let mut rhs = f.eta[ci] - dt / h * f.dxx[ci];
+            // Face above (j + 1): out of this cell if u > 0 (donor j), or at the top face
+            // (donor j whatever the sign); else in from j + 1.
+            let ut = uz(f, j + 1);
+            if ut >= 0.0 || j + 1 == nz {
+                di += courant * ut;
+                rhs -= courant * ut * f.eta[ci];
+            } else {
+                let ca = l.c(i, j + 1);
+                up += courant * ut;
+                rhs -= courant * ut * f.eta[ca];
+            }
+            // Face below (j): from j − 1 if u > 0, else out through it (donor j); none at
+            // the bottom.
+            if j > 0 {
+                let ub = uz(f, j);
+                if ub >= 0.0 {
+                    let cb = l.c(i, j - 1);
+                    lo -= courant * ub;
+                    rhs += courant * ub * f.eta[cb];
+                } else {
+                    di -= courant * ub;
+                    rhs += courant * ub * f.eta[ci];
+                }
+            }
+            f.lower[j] = lo;
+            f.diag[j] = di;
+            f.upper[j] = up;
+            f.rhs[j] = rhs;
+        }
+        thomas(f.lower, f.diag, f.upper, f.rhs, nz);
+        for j in 0..nz {
+            let e = f.rhs[j];
+            if !e.is_finite() {
+                return Err(Failure::NotFinite);
+            }
+            if !(e > 0.0 && e < 1.0) {
+                return Err(Failure::Fraction);
+            }
+            // Held in `mxx` (rewritten below) until every column has succeeded: `eta_new`
+            // carries over to the next evaluation, and a partial update would make the columns
+            // differ (through the x fluxes) after a failed trial.
+            f.mxx[l.c(i, j)] = e;
+        }
+    }
+    f.eta_new.copy_from_slice(f.mxx);
     for k in 0..l.cells() {
         f.eta_mid[k] = 0.5 * (f.eta[k] + f.eta_new[k]);
     }
@@ -229,7 +294,15 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         } else {
             0.0
         };
-        let t = update_tangent(p, trial, mu, lambda, g, (em - p.eta_c) * sign);
+        let t = update_tangent(
+            p,
+            trial,
+            mu,
+            lambda,
+            g,
+            (em - p.eta_c) * sign,
+            Some((0.5 * em, libm::fabs(d[2]), ds)),
+        );
         let th2dt = th * th * dt;
         f.a_zz_zz[ci] = th2dt * t[0][0] + th * 4.0 / 3.0 * c.mu_d;
         f.a_zz_xz[ci] = 0.5 * th2dt * t[0][1];
@@ -252,6 +325,7 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
         0.5 * (flux_z(c, f, i, j) + flux_z(c, f, i, j + 1)) * 0.5 * (u(f, i, j) + u(f, i, j + 1))
     };
     let mut worst = 0.0f64;
+    let mut sum_sq = 0.0f64;
     for k in 0..=nz {
         for i in 0..nx {
             let (il, ir) = (l.left(i), l.right(i));
@@ -307,6 +381,7 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
             let rz = inertia + adv_z + adv_x + div_z + div_x;
             f.res_z[fi] = rz;
             worst = worst.max(libm::fabs(rz));
+            sum_sq += rz * rz;
 
             // x component, on the faces that are not driven.
             if k > b && k < nz - b {
@@ -321,14 +396,35 @@ pub(crate) fn evaluate(c: &Ctx, f: &mut Fields) -> Result<f64, Failure> {
                 let rx = inertia + adv_z + adv_x + div_z + div_x;
                 f.res_x[fi] = rx;
                 worst = worst.max(libm::fabs(rx));
+                sum_sq += rx * rx;
             }
         }
     }
-    let norm = worst * h / c.sigma_ref;
-    if norm.is_finite() {
-        Ok(norm)
+    let scale = h / c.sigma_ref;
+    let norms = Norms {
+        max: worst * scale,
+        l2: libm::sqrt(sum_sq) * scale,
+    };
+    if norms.max.is_finite() && norms.l2.is_finite() {
+        Ok(norms)
     } else {
         Err(Failure::NotFinite)
+    }
+}
+
+/// Solve `A x = rhs` for a tridiagonal `A` (sub-diagonal `lower[1..n]`, diagonal `diag`,
+/// super-diagonal `upper[..n−1]`) in place: `rhs` becomes `x`, `diag` is overwritten.
+/// Used for the mass balance, whose matrix is diagonally dominant unless a cell would be
+/// compressed by more than 200 % in one step, so no pivoting is needed.
+fn thomas(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64], n: usize) {
+    for k in 1..n {
+        let w = lower[k] / diag[k - 1];
+        diag[k] -= w * upper[k - 1];
+        rhs[k] -= w * rhs[k - 1];
+    }
+    rhs[n - 1] /= diag[n - 1];
+    for k in (0..n - 1).rev() {
+        rhs[k] = (rhs[k] - upper[k] * rhs[k + 1]) / diag[k];
     }
 }
 
@@ -403,7 +499,11 @@ fn block_thomas(lower: &[f64], diag: &mut [f64], upper: &[f64], rhs: &mut [f64],
 /// elastic–plastic update including eq. 6), the coupling of the faces above and below — a
 /// block-tridiagonal system. Driven `u_x` are fixed (identity rows). Advection, the
 /// dependence of the mass and of `E*` on `η`, and the `x` coupling are left to the iteration.
-pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
+///
+/// With `elastic`, the tangent is the elastic one of `E*(η_mid)` instead (no plastic, eq. 6
+/// or cross terms): the paper's "relaxation of stress", a slower but more forgiving
+/// direction used when the Newton direction does not reduce the residual.
+pub(crate) fn correct(c: &Ctx, f: &mut Fields, elastic: bool) {
     let (l, h, dt) = (c.l, c.h, c.dt);
     let (nz, b) = (l.nz, c.b);
     let rho = c.p.solid_density;
@@ -413,6 +513,7 @@ pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
         a_zz_xz,
         a_xz_zz,
         a_xz_xz,
+        eta_mid,
         res_x,
         res_z,
         ux_new,
@@ -423,12 +524,23 @@ pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
         rhs,
         ..
     } = f;
+    let (th, nu) = (c.theta, c.p.poisson_ratio);
     let kmax = if c.flux { nz } else { nz - 1 };
     let x_free = |k: usize| k > b && k < nz - b;
     for i in 0..l.nx {
         let a = |j: usize| -> Block {
             let ci = l.c(i, j);
-            [a_zz_zz[ci], a_zz_xz[ci], a_xz_zz[ci], a_xz_xz[ci]]
+            if elastic {
+                let (lambda, g) = lame(effective_modulus(c.p, eta_mid[ci]), nu);
+                [
+                    th * (th * dt * (lambda + 2.0 * g) + 4.0 / 3.0 * c.mu_d),
+                    0.0,
+                    0.0,
+                    th * (th * dt * g + c.mu_d),
+                ]
+            } else {
+                [a_zz_zz[ci], a_zz_xz[ci], a_xz_zz[ci], a_xz_xz[ci]]
+            }
         };
         for (idx, k) in (1..=kmax).enumerate() {
             let below = a(k - 1);
@@ -481,6 +593,67 @@ pub(crate) fn correct(c: &Ctx, f: &mut Fields) {
                 ux_new[fi] += rhs[2 * idx + 1];
             }
         }
+    }
+}
+
+/// Largest number of halvings of a Newton correction in the line search.
+pub(crate) const MAX_BACKTRACKS: u32 = 12;
+
+/// One globalised iteration from the current iterate, whose residual norms are `residual`:
+/// the Newton correction, halved until the root-sum-square residual decreases (at most
+/// [`MAX_BACKTRACKS`] halvings); if it never does, the same with the elastic-tangent
+/// correction; if that fails too, the smallest step is kept (so the state stays near an
+/// evaluated one) and the iteration limit decides. A trial state that cannot be evaluated
+/// (non-finite, `η` out of (0, 1)) counts as an infinite residual. Returns the new norms.
+pub(crate) fn newton_iteration(c: &Ctx, f: &mut Fields, residual: Norms) -> Result<Norms, Failure> {
+    f.ux_prev.copy_from_slice(f.ux_new);
+    f.uz_prev.copy_from_slice(f.uz_new);
+    let mut smallest = None;
+    for elastic in [false, true] {
+        f.ux_new.copy_from_slice(f.ux_prev);
+        f.uz_new.copy_from_slice(f.uz_prev);
+        if elastic {
+            // The tangent arrays belong to the previous iterate; re-evaluate it.
+            evaluate(c, f)?;
+        }
+        correct(c, f, elastic);
+        for k in 0..f.ux_new.len() {
+            f.ux_step[k] = f.ux_new[k] - f.ux_prev[k];
+            f.uz_step[k] = f.uz_new[k] - f.uz_prev[k];
+        }
+        let mut alpha = 1.0;
+        for _ in 0..=MAX_BACKTRACKS {
+            if let Ok(r) = evaluate(c, f) {
+                if r.l2 < residual.l2 {
+                    return Ok(r);
+                }
+                if !elastic {
+                    smallest = Some(alpha);
+                }
+            }
+            alpha *= 0.5;
+            set_step(f, alpha);
+        }
+    }
+    // Neither direction reduced the residual: the smallest evaluable Newton step.
+    let alpha = smallest.ok_or(Failure::NoUsableStep)?;
+    f.ux_new.copy_from_slice(f.ux_prev);
+    f.uz_new.copy_from_slice(f.uz_prev);
+    evaluate(c, f)?;
+    correct(c, f, false);
+    for k in 0..f.ux_new.len() {
+        f.ux_step[k] = f.ux_new[k] - f.ux_prev[k];
+        f.uz_step[k] = f.uz_new[k] - f.uz_prev[k];
+    }
+    set_step(f, alpha);
+    evaluate(c, f)
+}
+
+/// Iterate = previous + `alpha` × correction.
+fn set_step(f: &mut Fields, alpha: f64) {
+    for k in 0..f.ux_new.len() {
+        f.ux_new[k] = f.ux_prev[k] + alpha * f.ux_step[k];
+        f.uz_new[k] = f.uz_prev[k] + alpha * f.uz_step[k];
     }
 }
 
