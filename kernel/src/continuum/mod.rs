@@ -4,7 +4,8 @@
 //! the solid volume fraction `η` at cell centres and both velocity components on the
 //! horizontal faces (the direction in which the pseudo-1D state varies). Mass and momentum
 //! balances (eq. 4) for one solid phase with bulk stresses; the end-of-step velocities are
-//! solved implicitly by relaxing the stress to convergence; non-linear plane-strain elasticity
+//! solved implicitly, iterating velocities → strain rate → stress → momentum to convergence
+//! (a column Newton step with the consistent tangent); non-linear plane-strain elasticity
 //! (eqs. 7–8), the extra strain increment of eq. 6, Mohr–Coulomb (eq. 9) and a viscous
 //! damping stress. Shear is imposed by driving the boundary rows in `x`; the external load by
 //! letting mass flow through the open top face. The scheme, equation by equation, is in
@@ -15,7 +16,7 @@
 //! - caller memory: `ContinuumCell<&mut [f64]>` (sizes chosen at run time, no allocation —
 //!   what a C host or an embedded user passes in);
 //! - a fixed array: `ContinuumCell<[f64; buffer_len(4, 11)]>` ([`ContinuumCellArray`]);
-//! - the heap, allocated once: [`ContinuumCell::new_heap`] (feature `alloc`).
+//! - the heap, allocated once: `ContinuumCell::new_heap` (feature `alloc`).
 //!
 //! Stepping never allocates.
 //!

@@ -1,4 +1,5 @@
-//! One implicit time step: velocities at the end of the step solved by a relaxation iteration
+//! One implicit time step: velocities at the end of the step solved by a globalised Newton
+//! iteration on the momentum residual, evaluated in the paper's order
 //! (velocities → mid-step strain rate → stress → momentum residual → velocity correction),
 //! see `docs/continuum.md` for the equations and the reasons behind each choice.
 
