@@ -1,5 +1,6 @@
 //! `shearcell`: run the paper's shear-cell scenarios and the peer benchmark scene.
 
+mod bench;
 mod cputime;
 mod output;
 mod peer;
@@ -28,6 +29,9 @@ enum Command {
     PeerScene(peer::PeerArgs),
     /// Redraw figure.svg and figure_full.svg of a run directory from its series.csv.
     Figure(output::FigureArgs),
+    /// Cost per particle-step of loaded cells, variants side by side (mix vs spheres,
+    /// features a scene does not use).
+    Bench(bench::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::PeerScene(args) => peer::run(&args),
         Command::Figure(args) => output::figure_command(&args),
+        Command::Bench(args) => bench::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -41,9 +41,10 @@ pub struct RunArgs {
     /// Half-width of the uniform diameter spread of the spheres sample (fraction).
     #[arg(long, default_value_t = 0.05)]
     pub size_spread: f64,
-    /// Time step as a fraction of the shortest contact duration.
-    #[arg(long, default_value_t = shearcell_kernel::cell::DEFAULT_FRACTION_OF_CONTACT_TIME)]
-    pub dt_fraction: f64,
+    /// Time step as a fraction of the shortest contact duration (default: the sample's,
+    /// 0.04 for spheres, 0.1 for the mixture whose contact time counts lever arms).
+    #[arg(long)]
+    pub dt_fraction: Option<f64>,
     /// Neighbour skin as a fraction of the particle diameter.
     #[arg(long, default_value_t = 0.125)]
     pub skin_fraction: f64,
@@ -76,7 +77,9 @@ pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
     def.particles = args.particles as usize;
     def.seed = args.seed;
     def.size_spread = args.size_spread;
-    def.time_step_fraction = args.dt_fraction;
+    if let Some(f) = args.dt_fraction {
+        def.time_step_fraction = f;
+    }
     def.skin_fraction = args.skin_fraction;
     if let Some(l) = args.cell_length {
         def.cell_length = l;

@@ -1,0 +1,238 @@
+//! `shearcell bench`: cost per particle-step of loaded shear cells, measured side by side.
+//!
+//! Each scenario is prepared once (compressed under load, friction on, shear started) and
+//! snapshotted; every variant then restores the same state and times the same number of
+//! steps. Variants are interleaved over several rounds, so that a shared machine's load
+//! affects them alike, and the medians and their ratios to the baseline are reported.
+
+use crate::cputime::process_cpu_seconds;
+use clap::Args;
+use shearcell_kernel::law::ContactLaw;
+use shearcell_kernel::{
+    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
+};
+use std::time::Instant;
+
+/// Options of `shearcell bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Particles per sample.
+    #[arg(long, default_value_t = 2000)]
+    pub particles: usize,
+    /// Timed steps per measurement.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    /// Rounds (each variant is timed once per round; the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub rounds: usize,
+    /// Which comparisons: shape (mix vs spheres), features (what a scene does not use costs
+    /// nothing), or all.
+    #[arg(long, default_value = "all")]
+    pub suite: String,
+    /// Seed of the samples.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// A prepared, loaded sample: the cell and its snapshot.
+struct Prepared {
+    name: &'static str,
+    cell: ShearCell<Heap>,
+    snapshot: Vec<u8>,
+}
+
+/// Compress and shear a sample briefly (a quick protocol), then snapshot it.
+fn prepare(scenario: Scenario, particles: usize, seed: u64) -> Result<Prepared, String> {
+    let mut def = SampleDef::paper(scenario);
+    def.particles = particles;
+    def.seed = seed;
+    def.cell_length *= (particles as f64 / 5000.0).cbrt();
+    let capacity = if scenario.is_mix() {
+        Capacity::mixed(particles)
+    } else {
+        Capacity::spheres(particles)
+    };
+    let mut cell =
+        ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity)).map_err(|e| e.to_string())?;
+    def.populate(&mut cell).map_err(|e| e.to_string())?;
+    let protocol = ShearProtocol {
+        approach_velocity: 0.5,
+        load_change_time: 0.3,
+        friction_start_time: 0.3,
+        shear_start_time: 0.35,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut cell).map_err(|e| e.to_string())?;
+    while cell.time() < 0.4 || run.stage() != Stage::Shear {
+        run.step(&mut cell).map_err(|e| e.to_string())?;
+    }
+    let mut snapshot = vec![0u8; cell.snapshot_size()];
+    cell.write_snapshot(&mut snapshot)
+        .map_err(|e| e.to_string())?;
+    Ok(Prepared {
+        name: scenario.name(),
+        cell,
+        snapshot,
+    })
+}
+
+/// One timed configuration.
+struct Variant {
+    label: String,
+    sample: usize,
+    law: Option<ContactLaw>,
+    measure_every: Option<usize>,
+}
+
+/// Time `steps` steps of `variant` from its sample's snapshot: CPU nanoseconds per
+/// particle-step.
+fn time_variant(samples: &mut [Prepared], v: &Variant, steps: usize) -> Result<f64, String> {
+    let s = &mut samples[v.sample];
+    s.cell
+        .restore_snapshot(&s.snapshot)
+        .map_err(|e| e.to_string())?;
+    if let Some(law) = v.law {
+        s.cell.set_law(law).map_err(|e| e.to_string())?;
+    }
+    let region = s.cell.central_region(0.8).map_err(|e| e.to_string())?;
+    let cpu0 = process_cpu_seconds();
+    let wall0 = Instant::now();
+    for k in 0..steps {
+        s.cell.step().map_err(|e| e.to_string())?;
+        if let Some(every) = v.measure_every {
+            if k % every == 0 {
+                std::hint::black_box(s.cell.measure(&region).map_err(|e| e.to_string())?);
+            }
+        }
+    }
+    let cpu = process_cpu_seconds() - cpu0;
+    let _ = wall0;
+    Ok(cpu * 1e9 / (steps as f64 * s.cell.len() as f64))
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Run the benchmark.
+pub fn run(args: &BenchArgs) -> Result<(), String> {
+    if args.particles < 50 || args.steps == 0 || args.rounds == 0 {
+        return Err("--particles must be at least 50, --steps and --rounds positive".into());
+    }
+    let suites = match args.suite.as_str() {
+        "all" => vec!["shape", "features"],
+        "shape" => vec!["shape"],
+        "features" => vec!["features"],
+        other => {
+            return Err(format!(
+                "unknown --suite '{other}' (shape, features or all)"
+            ));
+        }
+    };
+    eprintln!(
+        "preparing loaded samples of {} particles ...",
+        args.particles
+    );
+    let mut samples = vec![prepare(Scenario::SpheresDense, args.particles, args.seed)?];
+    if suites.contains(&"shape") {
+        samples.push(prepare(Scenario::MixDense, args.particles, args.seed)?);
+    }
+    let law = *samples[0].cell.law();
+    let mut variants = Vec::new();
+    if suites.contains(&"shape") {
+        variants.push(Variant {
+            label: "spheres".into(),
+            sample: 0,
+            law: None,
+            measure_every: None,
+        });
+        variants.push(Variant {
+            label: "mix (1/3 tetra, 1/3 octa)".into(),
+            sample: 1,
+            law: None,
+            measure_every: None,
+        });
+    }
+    if suites.contains(&"features") {
+        variants.push(Variant {
+            label: "spheres, full law".into(),
+            sample: 0,
+            law: None,
+            measure_every: None,
+        });
+        variants.push(Variant {
+            label: "spheres, no rolling resistance".into(),
+            sample: 0,
+            law: Some(ContactLaw {
+                rolling_friction: 0.0,
+                ..law
+            }),
+            measure_every: None,
+        });
+        variants.push(Variant {
+            label: "spheres, frictionless".into(),
+            sample: 0,
+            law: Some(ContactLaw {
+                friction: 0.0,
+                wall_friction: 0.0,
+                side_wall_friction: 0.0,
+                rolling_friction: 0.0,
+                ..law
+            }),
+            measure_every: None,
+        });
+        variants.push(Variant {
+            label: "spheres, measured every 1000 steps".into(),
+            sample: 0,
+            law: None,
+            measure_every: Some(1000),
+        });
+        variants.push(Variant {
+            label: "spheres, measured every step".into(),
+            sample: 0,
+            law: None,
+            measure_every: Some(1),
+        });
+    }
+    let mut times: Vec<Vec<f64>> = vec![Vec::new(); variants.len()];
+    // A discarded warm-up round: caches, page faults and frequency settle.
+    for v in &variants {
+        time_variant(&mut samples, v, args.steps.div_ceil(4))?;
+    }
+    for round in 0..args.rounds {
+        for (k, v) in variants.iter().enumerate() {
+            times[k].push(time_variant(&mut samples, v, args.steps)?);
+        }
+        eprintln!("round {}/{} done", round + 1, args.rounds);
+    }
+    println!(
+        "shearcell bench: {} particles, {} steps per measurement, {} rounds (CPU time, median)",
+        args.particles, args.steps, args.rounds
+    );
+    println!("| variant | ns per particle-step | ratio |");
+    println!("|---|---:|---:|");
+    let mut base = f64::NAN;
+    for (k, v) in variants.iter().enumerate() {
+        let m = median(&mut times[k]);
+        if k == 0 || v.label == "spheres, full law" {
+            base = m;
+        }
+        println!("| {} | {:.1} | {:.3} |", v.label, m, m / base);
+    }
+    for s in &samples {
+        println!(
+            "sample {}: {} particles, dt {:.3e} s, {} pair contacts",
+            s.name,
+            s.cell.len(),
+            s.cell.time_step(),
+            s.cell.diagnostics().pair_contacts
+        );
+    }
+    Ok(())
+}
