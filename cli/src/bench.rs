@@ -11,7 +11,6 @@ use shearcell_kernel::law::ContactLaw;
 use shearcell_kernel::{
     Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
 };
-use std::time::Instant;
 
 /// Options of `shearcell bench`.
 #[derive(Args, Debug)]
@@ -96,17 +95,13 @@ fn time_variant(samples: &mut [Prepared], v: &Variant, steps: usize) -> Result<f
     }
     let region = s.cell.central_region(0.8).map_err(|e| e.to_string())?;
     let cpu0 = process_cpu_seconds();
-    let wall0 = Instant::now();
     for k in 0..steps {
         s.cell.step().map_err(|e| e.to_string())?;
-        if let Some(every) = v.measure_every {
-            if k % every == 0 {
-                std::hint::black_box(s.cell.measure(&region).map_err(|e| e.to_string())?);
-            }
+        if v.measure_every.is_some_and(|every| k % every == 0) {
+            std::hint::black_box(s.cell.measure(&region).map_err(|e| e.to_string())?);
         }
     }
     let cpu = process_cpu_seconds() - cpu0;
-    let _ = wall0;
     Ok(cpu * 1e9 / (steps as f64 * s.cell.len() as f64))
 }
 
