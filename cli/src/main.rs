@@ -4,6 +4,7 @@ mod bench;
 mod cputime;
 mod output;
 mod peer;
+mod pool;
 mod run;
 mod series;
 

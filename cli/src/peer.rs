@@ -28,6 +28,9 @@ pub struct PeerArgs {
     /// Neighbour skin, m.
     #[arg(long, default_value_t = 1.0e-3)]
     pub skin: f64,
+    /// Threads (1: the serial step; results are bit-identical for any count).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// The scene's box: x periodic, y and z walls.
@@ -151,6 +154,10 @@ fn build_cell(args: &PeerArgs) -> Result<(ShearCell<Heap>, f64), String> {
 
 /// Run the benchmark and print its figures.
 pub fn run(args: &PeerArgs) -> Result<(), String> {
+    if args.threads == 0 {
+        return Err("--threads must be at least 1".into());
+    }
+    let pool = crate::pool::RayonPool::new(args.threads)?;
     let (mut cell, area) = build_cell(args)?;
     let n = cell.len();
     let (mut sig_top, mut sig_bot, mut tau_top, mut tau_bot) = (0.0, 0.0, 0.0, 0.0);
@@ -159,27 +166,35 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     let mut contact_samples = 0usize;
     let cpu0 = process_cpu_seconds();
     let wall0 = Instant::now();
-    for step in 1..=args.steps {
-        cell.step().map_err(|e| format!("step {step}: {e}"))?;
-        if step % 100 == 0 {
-            let top = cell.wall(WallId::Top).force;
-            let bottom = cell.wall(WallId::Bottom).force;
-            sig_top += top.z / area;
-            sig_bot += -bottom.z / area;
-            tau_top += top.x.abs() / area;
-            tau_bot += bottom.x.abs() / area;
-            wall_samples += 1;
+    pool.install(|| -> Result<(), String> {
+        for step in 1..=args.steps {
+            cell.step_parallel(&pool)
+                .map_err(|e| format!("step {step}: {e}"))?;
+            if step % 100 == 0 {
+                let top = cell.wall(WallId::Top).force;
+                let bottom = cell.wall(WallId::Bottom).force;
+                sig_top += top.z / area;
+                sig_bot += -bottom.z / area;
+                tau_top += top.x.abs() / area;
+                tau_bot += bottom.x.abs() / area;
+                wall_samples += 1;
+            }
+            if step % 1000 == 0 {
+                contacts += 2.0 * cell.contact_count() as f64 / n as f64;
+                contact_samples += 1;
+            }
         }
-        if step % 1000 == 0 {
-            contacts += 2.0 * cell.contact_count() as f64 / n as f64;
-            contact_samples += 1;
-        }
-    }
+        Ok(())
+    })?;
     let cpu = process_cpu_seconds() - cpu0;
     let wall = wall0.elapsed().as_secs_f64();
     let mean = |s: f64, k: usize| if k > 0 { s / k as f64 } else { f64::NAN };
     let work = (n * args.steps) as f64;
-    println!("particles={n} steps={} dt={:e}", args.steps, args.dt);
+    println!(
+        "particles={n} steps={} dt={:e} threads={}",
+        args.steps, args.dt, args.threads
+    );
+    println!("state_hash={:016x}", cell.state_hash());
     println!("neighbour_builds={}", cell.neighbour_builds());
     println!(
         "half_list_pairs_per_particle={:.3}",

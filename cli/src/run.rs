@@ -57,6 +57,9 @@ pub struct RunArgs {
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Threads (results are bit-identical for any count).
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
 }
 
 /// The sample definition the options describe.
@@ -130,6 +133,14 @@ pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
 /// Run the scenario.
 pub fn run(args: &RunArgs) -> Result<(), String> {
     check_args(args)?;
+    if args.threads == 0 {
+        return Err("--threads must be at least 1".into());
+    }
+    let pool = crate::pool::RayonPool::new(args.threads)?;
+    pool.install(|| run_in(args, &pool))
+}
+
+fn run_in(args: &RunArgs, pool: &crate::pool::RayonPool) -> Result<(), String> {
     let def = sample_def(args)?;
     let out = args
         .out
@@ -175,7 +186,8 @@ pub fn run(args: &RunArgs) -> Result<(), String> {
         }
         let n = steps_per_row.min((total_steps - cell.steps()) as usize);
         for _ in 0..n {
-            protocol.step(&mut cell).map_err(|e| {
+            protocol.update(&mut cell).map_err(|e| e.to_string())?;
+            cell.step_parallel(pool).map_err(|e| {
                 format!("step {} (t = {:.6} s): {e}", cell.steps() + 1, cell.time())
             })?;
         }

@@ -7,13 +7,14 @@
 use crate::contact::ManifoldMode;
 use crate::contact::Plane;
 use crate::error::{Error, Result, finite, finite_vec, non_negative, positive};
-use crate::forces::{self, LoopParams, LoopStats, ShapeScene};
+use crate::forces::{self, Adjacency, ContactOutput, LoopParams, LoopStats, Outputs, ShapeScene};
 use crate::integrate;
 use crate::law::ContactLaw;
 use crate::neighbour::{
     self, BuildInput, Lists, OldLists, RollingState, ShapePair, ShapeWallContact, SpherePair,
     WallContact,
 };
+use crate::parallel::{self, ParallelFor, SharedSlice};
 use crate::particle::{Body, BodyProps, PolyhedronDef, SPHERE, SphereDef, Wrench};
 use crate::shape;
 use crate::shape::polyhedron::ConvexPolyhedron;
@@ -132,6 +133,63 @@ pub struct Buffers<S: Storage> {
     pub shape_walls_spare: S::Slab<ShapeWallContact>,
     /// The shape table (`None` = free slot).
     pub shapes: S::Slab<Option<ConvexPolyhedron>>,
+    /// Buffers of the parallel step (`None`: the cell steps serially only).
+    pub parallel: Option<ParallelBuffers<S>>,
+}
+
+/// Per-chunk results of a parallel phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct ChunkStats {
+    /// Contacts counted by the chunk.
+    pub contacts: usize,
+    /// A maximum (displacement, overlap ratio) or flag of the chunk.
+    pub max: f64,
+}
+
+/// What the parallel step needs besides the serial buffers: the stored force of every contact
+/// entry, the per-particle index of its entries, and per-chunk results. Lengths: `*_out` and
+/// `*_in` as their lists, `*_end` one per particle, `chunk_stats` at least the number of
+/// chunks of a step ([`ParallelBuffers::chunk_capacity`]).
+pub struct ParallelBuffers<S: Storage> {
+    /// Stored forces of the sphere pairs.
+    pub sphere_pairs_out: S::Slab<ContactOutput>,
+    /// Stored forces of the sphere–wall contacts.
+    pub sphere_walls_out: S::Slab<ContactOutput>,
+    /// Stored forces of the polyhedron pairs.
+    pub shape_pairs_out: S::Slab<ContactOutput>,
+    /// Stored forces of the polyhedron–wall contacts.
+    pub shape_walls_out: S::Slab<ContactOutput>,
+    /// End of each particle's incoming sphere pairs in `sphere_in`.
+    pub sphere_in_end: S::Slab<u32>,
+    /// Sphere pairs by their second particle.
+    pub sphere_in: S::Slab<u32>,
+    /// End of each particle's outgoing sphere pairs.
+    pub sphere_out_end: S::Slab<u32>,
+    /// End of each particle's incoming polyhedron pairs in `shape_in`.
+    pub shape_in_end: S::Slab<u32>,
+    /// Polyhedron pairs by their second particle.
+    pub shape_in: S::Slab<u32>,
+    /// End of each particle's outgoing polyhedron pairs.
+    pub shape_out_end: S::Slab<u32>,
+    /// End of each particle's sphere–wall entries.
+    pub wall_end: S::Slab<u32>,
+    /// End of each particle's polyhedron–wall entries.
+    pub shape_wall_end: S::Slab<u32>,
+    /// Per-chunk results.
+    pub chunk_stats: S::Slab<ChunkStats>,
+}
+
+impl<S: Storage> ParallelBuffers<S> {
+    /// Chunks a step can need for the given capacity.
+    pub fn chunk_capacity(c: &Capacity) -> usize {
+        let k = parallel::CONTACT_CHUNK;
+        parallel::chunks(c.particles, parallel::PARTICLE_CHUNK).max(
+            parallel::chunks(c.sphere_pairs, k)
+                + 2 * parallel::chunks(c.wall_contacts, k)
+                + parallel::chunks(c.shape_pairs, k),
+        ) + 4
+    }
 }
 
 impl<S: Storage> Buffers<S> {
@@ -242,6 +300,25 @@ impl Buffers<crate::storage::Heap> {
             shape_walls: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
             shape_walls_spare: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
             shapes: vec![None; capacity.shapes].into_boxed_slice(),
+            parallel: Some(ParallelBuffers {
+                sphere_pairs_out: vec![ContactOutput::default(); p].into_boxed_slice(),
+                sphere_walls_out: vec![ContactOutput::default(); w].into_boxed_slice(),
+                shape_pairs_out: vec![ContactOutput::default(); q].into_boxed_slice(),
+                shape_walls_out: vec![ContactOutput::default(); qw].into_boxed_slice(),
+                sphere_in_end: vec![0u32; n].into_boxed_slice(),
+                sphere_in: vec![0u32; p].into_boxed_slice(),
+                sphere_out_end: vec![0u32; n].into_boxed_slice(),
+                shape_in_end: vec![0u32; n].into_boxed_slice(),
+                shape_in: vec![0u32; q].into_boxed_slice(),
+                shape_out_end: vec![0u32; n].into_boxed_slice(),
+                wall_end: vec![0u32; n].into_boxed_slice(),
+                shape_wall_end: vec![0u32; n].into_boxed_slice(),
+                chunk_stats: vec![
+                    ChunkStats::default();
+                    ParallelBuffers::<crate::storage::Heap>::chunk_capacity(capacity)
+                ]
+                .into_boxed_slice(),
+            }),
         }
     }
 }
@@ -345,6 +422,7 @@ impl<
             shape_walls: &mut self.shape_walls,
             shape_walls_spare: &mut self.shape_walls_spare,
             shapes: &mut self.shapes,
+            parallel: None,
         }
     }
 }
@@ -1122,6 +1200,30 @@ impl<S: Storage> ShearCell<S> {
     /// failure detected during the step (non-finite state, a full neighbour list) is
     /// reported with the state as it was at detection.
     pub fn step(&mut self) -> Result<()> {
+        self.step_impl(None)
+    }
+
+    /// Advance one time step using the host's threads (see [`crate::parallel`]). The result
+    /// is bit-identical to [`ShearCell::step`] whatever the number of threads. Falls back to
+    /// the serial step for a one-thread pool or a cell without parallel buffers (e.g.
+    /// [`FixedBuffers`]).
+    pub fn step_parallel(&mut self, pool: &dyn ParallelFor) -> Result<()> {
+        if pool.threads() > 1 && self.buf.parallel.is_some() {
+            self.step_impl(Some(pool))
+        } else {
+            self.step_impl(None)
+        }
+    }
+
+    /// Advance `count` steps with the host's threads.
+    pub fn step_n_parallel(&mut self, count: usize, pool: &dyn ParallelFor) -> Result<()> {
+        for _ in 0..count {
+            self.step_parallel(pool)?;
+        }
+        Ok(())
+    }
+
+    fn step_impl(&mut self, pool: Option<&dyn ParallelFor>) -> Result<()> {
         let limit = self.stable_time_step();
         if self.dt.is_nan() || self.dt <= 0.0 {
             return Err(Error::OutOfRange(
@@ -1142,28 +1244,9 @@ impl<S: Storage> ShearCell<S> {
             self.lx *= libm::exp(l.col(0).x * dt);
         }
         self.walls_half_kick_and_drift(dt);
-        let max_disp2 = {
-            let b = &mut self.buf;
-            if self.n_polyhedra == 0 {
-                integrate::kick_drift_spheres(
-                    &mut b.bodies[..n],
-                    &b.props[..n],
-                    &b.wrenches[..n],
-                    &b.reference_positions[..n],
-                    dt,
-                    self.gravity,
-                )
-            } else {
-                integrate::kick_drift_mixed(
-                    &mut b.bodies[..n],
-                    &b.props[..n],
-                    &mut b.orientations[..n],
-                    &b.wrenches[..n],
-                    &b.reference_positions[..n],
-                    dt,
-                    self.gravity,
-                )
-            }
+        let max_disp2 = match pool {
+            None => self.kick_drift(0..n),
+            Some(pool) => self.kick_drift_parallel(pool),
         };
         let max_disp = libm::sqrt(max_disp2);
         let mut wall_drift = 0.0f64;
@@ -1177,30 +1260,16 @@ impl<S: Storage> ShearCell<S> {
         if rebuilt {
             self.rebuild()?;
         }
-        let (pair_stats, wall_stats, on_walls) = self.compute_forces();
+        let (pair_stats, wall_stats, on_walls) = match pool {
+            None => self.compute_forces(),
+            Some(pool) => self.compute_forces_parallel(pool),
+        };
         for (w, f) in self.walls.iter_mut().zip(on_walls) {
             w.force = f;
         }
-        let finite_state = {
-            let b = &mut self.buf;
-            if self.n_polyhedra == 0 {
-                integrate::kick_spheres(
-                    &mut b.bodies[..n],
-                    &b.props[..n],
-                    &b.wrenches[..n],
-                    dt,
-                    self.gravity,
-                )
-            } else {
-                integrate::kick_mixed(
-                    &mut b.bodies[..n],
-                    &b.props[..n],
-                    &b.orientations[..n],
-                    &b.wrenches[..n],
-                    dt,
-                    self.gravity,
-                )
-            }
+        let finite_state = match pool {
+            None => self.kick(0..n),
+            Some(pool) => self.kick_parallel(pool),
         };
         self.walls_half_kick(dt);
         self.time += dt;
@@ -1226,6 +1295,323 @@ impl<S: Storage> ShearCell<S> {
             }
         }
         Ok(())
+    }
+
+    /// First half kick and drift of particles `r`; the largest squared displacement.
+    fn kick_drift(&mut self, r: core::ops::Range<usize>) -> f64 {
+        let (dt, g) = (self.dt, self.gravity);
+        let b = &mut self.buf;
+        if self.n_polyhedra == 0 {
+            integrate::kick_drift_spheres(
+                &mut b.bodies[r.clone()],
+                &b.props[r.clone()],
+                &b.wrenches[r.clone()],
+                &b.reference_positions[r],
+                dt,
+                g,
+            )
+        } else {
+            integrate::kick_drift_mixed(
+                &mut b.bodies[r.clone()],
+                &b.props[r.clone()],
+                &mut b.orientations[r.clone()],
+                &b.wrenches[r.clone()],
+                &b.reference_positions[r],
+                dt,
+                g,
+            )
+        }
+    }
+
+    /// Second half kick of particles `r`; whether every velocity stayed finite.
+    fn kick(&mut self, r: core::ops::Range<usize>) -> bool {
+        let (dt, g) = (self.dt, self.gravity);
+        let b = &mut self.buf;
+        if self.n_polyhedra == 0 {
+            integrate::kick_spheres(
+                &mut b.bodies[r.clone()],
+                &b.props[r.clone()],
+                &b.wrenches[r],
+                dt,
+                g,
+            )
+        } else {
+            integrate::kick_mixed(
+                &mut b.bodies[r.clone()],
+                &b.props[r.clone()],
+                &b.orientations[r.clone()],
+                &b.wrenches[r],
+                dt,
+                g,
+            )
+        }
+    }
+
+    fn kick_drift_parallel(&mut self, pool: &dyn ParallelFor) -> f64 {
+        let n = self.n;
+        let (dt, g, mixed) = (self.dt, self.gravity, self.n_polyhedra > 0);
+        let b = &mut self.buf;
+        let par = b.parallel.as_mut().expect("checked by step_parallel");
+        let tasks = parallel::chunks(n, parallel::PARTICLE_CHUNK);
+        let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
+        let bodies = SharedSlice::new(&mut b.bodies[..n]);
+        let orientations = SharedSlice::new(&mut b.orientations[..n]);
+        let (props, wrenches, reference) =
+            (&b.props[..n], &b.wrenches[..n], &b.reference_positions[..n]);
+        pool.run(tasks, &|k| {
+            let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+            // SAFETY: chunk ranges (and the one-element stats range k) are disjoint.
+            let (bodies, stat) =
+                unsafe { (bodies.range(r.clone()), &mut stats.range(k..k + 1)[0]) };
+            stat.max = if mixed {
+                // SAFETY: as above.
+                let q = unsafe { orientations.range(r.clone()) };
+                integrate::kick_drift_mixed(
+                    bodies,
+                    &props[r.clone()],
+                    q,
+                    &wrenches[r.clone()],
+                    &reference[r],
+                    dt,
+                    g,
+                )
+            } else {
+                integrate::kick_drift_spheres(
+                    bodies,
+                    &props[r.clone()],
+                    &wrenches[r.clone()],
+                    &reference[r],
+                    dt,
+                    g,
+                )
+            };
+        });
+        par.chunk_stats[..tasks]
+            .iter()
+            .fold(0.0, |m, s| m.max(s.max))
+    }
+
+    fn kick_parallel(&mut self, pool: &dyn ParallelFor) -> bool {
+        let n = self.n;
+        let (dt, g, mixed) = (self.dt, self.gravity, self.n_polyhedra > 0);
+        let b = &mut self.buf;
+        let par = b.parallel.as_mut().expect("checked by step_parallel");
+        let tasks = parallel::chunks(n, parallel::PARTICLE_CHUNK);
+        let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
+        let bodies = SharedSlice::new(&mut b.bodies[..n]);
+        let (props, wrenches, q) = (&b.props[..n], &b.wrenches[..n], &b.orientations[..n]);
+        pool.run(tasks, &|k| {
+            let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+            // SAFETY: chunk ranges (and the one-element stats range k) are disjoint.
+            let (bodies, stat) =
+                unsafe { (bodies.range(r.clone()), &mut stats.range(k..k + 1)[0]) };
+            let ok = if mixed {
+                integrate::kick_mixed(
+                    bodies,
+                    &props[r.clone()],
+                    &q[r.clone()],
+                    &wrenches[r],
+                    dt,
+                    g,
+                )
+            } else {
+                integrate::kick_spheres(bodies, &props[r.clone()], &wrenches[r], dt, g)
+            };
+            stat.max = if ok { 0.0 } else { 1.0 };
+        });
+        par.chunk_stats[..tasks].iter().all(|s| s.max == 0.0)
+    }
+
+    /// The force phase on the host's threads: every contact entry stores its force, then
+    /// every particle sums its entries in list order (bit-identical to the serial loops).
+    fn compute_forces_parallel(
+        &mut self,
+        pool: &dyn ParallelFor,
+    ) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
+        let n = self.n;
+        let p = LoopParams::new(&self.law, self.dt, self.lx);
+        let friction = self.law.has_friction();
+        let wall_friction = self.law.has_wall_friction();
+        let rolling = self.law.has_rolling();
+        let (np, nw, nq, nqw) = (
+            self.n_sphere_pairs,
+            self.n_wall_contacts,
+            self.n_shape_pairs,
+            self.n_shape_walls,
+        );
+        let b = &mut self.buf;
+        let par = b.parallel.as_mut().expect("checked by step_parallel");
+        let c = parallel::CONTACT_CHUNK;
+        let (t1, t2, t3, t4) = (
+            parallel::chunks(np, c),
+            parallel::chunks(nw, c),
+            parallel::chunks(nq, c),
+            parallel::chunks(nqw, c),
+        );
+        let tasks = t1 + t2 + t3 + t4;
+        {
+            let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
+            let sphere_pairs = SharedSlice::new(&mut b.sphere_pairs[..np]);
+            let rolling_state = SharedSlice::new(&mut b.rolling[..np]);
+            let walls_list = SharedSlice::new(&mut b.wall_contacts[..nw]);
+            let shape_pairs = SharedSlice::new(&mut b.shape_pairs[..nq]);
+            let shape_walls = SharedSlice::new(&mut b.shape_walls[..nqw]);
+            let out_sp = SharedSlice::new(&mut par.sphere_pairs_out[..np]);
+            let out_w = SharedSlice::new(&mut par.sphere_walls_out[..nw]);
+            let out_q = SharedSlice::new(&mut par.shape_pairs_out[..nq]);
+            let out_qw = SharedSlice::new(&mut par.shape_walls_out[..nqw]);
+            let bodies = &b.bodies[..n];
+            let scene = ShapeScene {
+                bodies,
+                props: &b.props[..n],
+                orientations: &b.orientations[..n],
+                shapes: &b.shapes,
+                mode: self.manifold,
+            };
+            let walls = &self.walls;
+            pool.run(tasks, &|task| {
+                // SAFETY (every range below): chunks of one list are disjoint, each task owns
+                // one chunk of one list and one stats slot.
+                let stat = unsafe { &mut stats.range(task..task + 1)[0] };
+                let s = if task < t1 {
+                    let r = parallel::chunk_range(task, np, c);
+                    let (pairs, roll, out) = unsafe {
+                        (
+                            sphere_pairs.range(r.clone()),
+                            rolling_state.range(r.clone()),
+                            out_sp.range(r),
+                        )
+                    };
+                    match (friction, rolling) {
+                        (false, false) => {
+                            forces::sphere_pairs_store::<false, false>(pairs, roll, bodies, out, &p)
+                        }
+                        (true, false) => {
+                            forces::sphere_pairs_store::<true, false>(pairs, roll, bodies, out, &p)
+                        }
+                        (false, true) => {
+                            forces::sphere_pairs_store::<false, true>(pairs, roll, bodies, out, &p)
+                        }
+                        (true, true) => {
+                            forces::sphere_pairs_store::<true, true>(pairs, roll, bodies, out, &p)
+                        }
+                    }
+                } else if task < t1 + t2 {
+                    let r = parallel::chunk_range(task - t1, nw, c);
+                    let (list, out) = unsafe { (walls_list.range(r.clone()), out_w.range(r)) };
+                    match (wall_friction, rolling) {
+                        (false, false) => {
+                            forces::sphere_walls_store::<false, false>(list, bodies, walls, out, &p)
+                        }
+                        (true, false) => {
+                            forces::sphere_walls_store::<true, false>(list, bodies, walls, out, &p)
+                        }
+                        (false, true) => {
+                            forces::sphere_walls_store::<false, true>(list, bodies, walls, out, &p)
+                        }
+                        (true, true) => {
+                            forces::sphere_walls_store::<true, true>(list, bodies, walls, out, &p)
+                        }
+                    }
+                } else if task < t1 + t2 + t3 {
+                    let r = parallel::chunk_range(task - t1 - t2, nq, c);
+                    let (list, out) = unsafe { (shape_pairs.range(r.clone()), out_q.range(r)) };
+                    match (friction, rolling) {
+                        (false, false) => {
+                            forces::shape_pairs_store::<false, false>(list, &scene, out, &p)
+                        }
+                        (true, false) => {
+                            forces::shape_pairs_store::<true, false>(list, &scene, out, &p)
+                        }
+                        (false, true) => {
+                            forces::shape_pairs_store::<false, true>(list, &scene, out, &p)
+                        }
+                        (true, true) => {
+                            forces::shape_pairs_store::<true, true>(list, &scene, out, &p)
+                        }
+                    }
+                } else {
+                    let r = parallel::chunk_range(task - t1 - t2 - t3, nqw, c);
+                    let (list, out) = unsafe { (shape_walls.range(r.clone()), out_qw.range(r)) };
+                    match (wall_friction, rolling) {
+                        (false, false) => {
+                            forces::shape_walls_store::<false, false>(list, &scene, walls, out, &p)
+                        }
+                        (true, false) => {
+                            forces::shape_walls_store::<true, false>(list, &scene, walls, out, &p)
+                        }
+                        (false, true) => {
+                            forces::shape_walls_store::<false, true>(list, &scene, walls, out, &p)
+                        }
+                        (true, true) => {
+                            forces::shape_walls_store::<true, true>(list, &scene, walls, out, &p)
+                        }
+                    }
+                };
+                stat.contacts = s.contacts;
+                stat.max = s.max_overlap_ratio;
+            });
+        }
+        let mut pair_stats = LoopStats::default();
+        let mut wall_stats = LoopStats::default();
+        for (k, st) in par.chunk_stats[..tasks].iter().enumerate() {
+            let target = if k < t1 || (t1 + t2..t1 + t2 + t3).contains(&k) {
+                &mut pair_stats
+            } else {
+                &mut wall_stats
+            };
+            target.contacts += st.contacts;
+            target.max_overlap_ratio = target.max_overlap_ratio.max(st.max);
+        }
+        // Sum per particle.
+        {
+            let adj = Adjacency {
+                sphere_in_end: &par.sphere_in_end[..n],
+                sphere_in: &par.sphere_in[..np],
+                sphere_out_end: &par.sphere_out_end[..n],
+                shape_in_end: &par.shape_in_end[..n],
+                shape_in: &par.shape_in[..nq],
+                shape_out_end: &par.shape_out_end[..n],
+                wall_end: &par.wall_end[..n],
+                shape_wall_end: &par.shape_wall_end[..n],
+            };
+            let outs = Outputs {
+                sphere_pairs: &par.sphere_pairs_out[..np],
+                sphere_walls: &par.sphere_walls_out[..nw],
+                shape_pairs: &par.shape_pairs_out[..nq],
+                shape_walls: &par.shape_walls_out[..nqw],
+            };
+            let wrenches = SharedSlice::new(&mut b.wrenches[..n]);
+            let (st, wt) = (friction || rolling, wall_friction || rolling);
+            pool.run(parallel::chunks(n, parallel::PARTICLE_CHUNK), &|k| {
+                let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+                // SAFETY: chunk ranges are disjoint.
+                let w = unsafe { wrenches.range(r.clone()) };
+                forces::gather(r.start, w, &adj, &outs, st, wt);
+            });
+        }
+        // Forces on the walls, in list order as the serial loops sum them.
+        let mut on_walls = [DVec3::ZERO; WALL_COUNT];
+        for (c, o) in b.wall_contacts[..nw]
+            .iter()
+            .zip(&par.sphere_walls_out[..nw])
+        {
+            if o.active != 0 {
+                on_walls[c.wall as usize] -= o.force;
+            }
+        }
+        if self.n_polyhedra > 0 {
+            let mut shape_on = [DVec3::ZERO; WALL_COUNT];
+            for (c, o) in b.shape_walls[..nqw].iter().zip(&par.shape_walls_out[..nqw]) {
+                if o.active != 0 {
+                    shape_on[c.wall as usize] -= o.force;
+                }
+            }
+            for (w, f) in on_walls.iter_mut().zip(shape_on) {
+                *w += f;
+            }
+        }
+        (pair_stats, wall_stats, on_walls)
     }
 
     /// Zero the accumulators and run the force loops chosen for this scene.
@@ -1391,6 +1777,7 @@ impl<S: Storage> ShearCell<S> {
             body.position.x = neighbour::wrap_x(body.position.x, self.lx);
             *r = body.position;
         }
+        self.index_lists();
         for (o, w) in self.wall_offsets_at_build.iter_mut().zip(&self.walls) {
             *o = w.plane.offset;
         }
@@ -1398,6 +1785,41 @@ impl<S: Storage> ShearCell<S> {
         self.builds += 1;
         self.lists_valid = true;
         Ok(())
+    }
+
+    /// Rebuild the per-particle index of the lists the parallel step sums by.
+    pub(crate) fn index_lists(&mut self) {
+        let n = self.n;
+        let b = &mut self.buf;
+        if let Some(par) = b.parallel.as_mut() {
+            let sp = &b.sphere_pairs[..self.n_sphere_pairs];
+            let sp = sp.iter().map(|p| (p.i, p.j));
+            index_pairs(
+                sp,
+                n,
+                &mut par.sphere_in_end,
+                &mut par.sphere_in,
+                &mut par.sphere_out_end,
+            );
+            let qp = b.shape_pairs[..self.n_shape_pairs]
+                .iter()
+                .map(|p| (p.i, p.j));
+            index_pairs(
+                qp,
+                n,
+                &mut par.shape_in_end,
+                &mut par.shape_in,
+                &mut par.shape_out_end,
+            );
+            let w = b.wall_contacts[..self.n_wall_contacts]
+                .iter()
+                .map(|c| c.particle);
+            index_entries(w, n, &mut par.wall_end);
+            let qw = b.shape_walls[..self.n_shape_walls]
+                .iter()
+                .map(|c| c.particle);
+            index_entries(qw, n, &mut par.shape_wall_end);
+        }
     }
 
     // ----- crate-internal views for measurement ----------------------------------------
@@ -1423,5 +1845,48 @@ impl<S: Storage> ShearCell<S> {
 
     pub(crate) fn walls(&self) -> &[Wall; WALL_COUNT] {
         &self.walls
+    }
+}
+
+/// Per-particle index of a pair list sorted by `(i, j)`: for each particle the end of its
+/// incoming pairs (as `j`) in `in_list`, the pair indices grouped by particle in increasing
+/// order, and the end of its outgoing pairs (as `i`) in the list itself.
+fn index_pairs(
+    pairs: impl Iterator<Item = (u32, u32)> + Clone,
+    n: usize,
+    in_end: &mut [u32],
+    in_list: &mut [u32],
+    out_end: &mut [u32],
+) {
+    in_end[..n].fill(0);
+    out_end[..n].fill(0);
+    for (i, j) in pairs.clone() {
+        in_end[j as usize] += 1;
+        out_end[i as usize] += 1;
+    }
+    let (mut a, mut b) = (0u32, 0u32);
+    for p in 0..n {
+        a += in_end[p];
+        in_end[p] = a - in_end[p]; // start, for filling
+        b += out_end[p];
+        out_end[p] = b;
+    }
+    for (k, (_, j)) in pairs.enumerate() {
+        let slot = &mut in_end[j as usize];
+        in_list[*slot as usize] = k as u32;
+        *slot += 1; // ends up at the end of the group
+    }
+}
+
+/// Per-particle end of the entries of a list sorted by particle.
+fn index_entries(particles: impl Iterator<Item = u32>, n: usize, end: &mut [u32]) {
+    end[..n].fill(0);
+    for p in particles {
+        end[p as usize] += 1;
+    }
+    let mut a = 0u32;
+    for e in &mut end[..n] {
+        a += *e;
+        *e = a;
     }
 }

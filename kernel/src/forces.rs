@@ -248,9 +248,8 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
             stats.contacts += usize::from(c.overlap > 0.0);
             let r_min = bi.radius.min(bj.radius);
-            if c.overlap > stats.max_overlap_ratio * r_min {
-                stats.max_overlap_ratio = c.overlap / r_min;
-            }
+            stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.overlap / r_min);
+            {}
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
             if FRICTION || ROLLING {
@@ -737,9 +736,8 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
         ) {
             stats.contacts += 1;
             let r_min = bi.radius.min(bj.radius);
-            if c.max_overlap > stats.max_overlap_ratio * r_min {
-                stats.max_overlap_ratio = c.max_overlap / r_min;
-            }
+            stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.max_overlap / r_min);
+            {}
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
             wrenches[i].torque += c.torque_a;
@@ -816,13 +814,331 @@ pub(crate) fn shape_walls<const FRICTION: bool, const ROLLING: bool>(
             &mut point_forces,
         ) {
             stats.contacts += 1;
-            if f.max_overlap > stats.max_overlap_ratio * b.radius {
-                stats.max_overlap_ratio = f.max_overlap / b.radius;
-            }
+            stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.max_overlap / b.radius);
+            {}
             wrenches[i].force += f.force;
             wrenches[i].torque += f.torque_a;
             on_walls[w] -= f.force;
         }
     }
     (on_walls, stats)
+}
+
+// ----- stored forces for the parallel step -------------------------------------------------
+
+/// The force of one contact entry, stored by the parallel force phase and summed per particle
+/// afterwards in neighbour-list order.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C)]
+pub struct ContactOutput {
+    /// Force on A (the first particle; the particle of a wall contact), N.
+    pub force: DVec3,
+    /// Torque on A, N·m.
+    pub torque_a: DVec3,
+    /// Torque on B (unused for walls), N·m.
+    pub torque_b: DVec3,
+    /// Whether the entry produced a force this step.
+    pub active: u32,
+    /// Padding (kept zero).
+    pub reserved: u32,
+}
+
+impl ContactOutput {
+    const NONE: ContactOutput = ContactOutput {
+        force: DVec3::ZERO,
+        torque_a: DVec3::ZERO,
+        torque_b: DVec3::ZERO,
+        active: 0,
+        reserved: 0,
+    };
+}
+
+/// Sphere pairs of one chunk: evaluate and store (see [`sphere_pairs`]).
+pub(crate) fn sphere_pairs_store<const FRICTION: bool, const ROLLING: bool>(
+    pairs: &mut [SpherePair],
+    rolling: &mut [RollingState],
+    bodies: &[Body],
+    out: &mut [ContactOutput],
+    p: &LoopParams,
+) -> LoopStats {
+    let mut stats = LoopStats::default();
+    let mut dummy = RollingState::default();
+    for (k, pair) in pairs.iter_mut().enumerate() {
+        let (bi, bj) = (&bodies[pair.i as usize], &bodies[pair.j as usize]);
+        let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
+        out[k] = match sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
+            Some(c) => {
+                stats.contacts += usize::from(c.overlap > 0.0);
+                let r_min = bi.radius.min(bj.radius);
+                stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.overlap / r_min);
+                ContactOutput {
+                    force: c.force,
+                    torque_a: c.torque_i,
+                    torque_b: c.torque_j,
+                    active: 1,
+                    reserved: 0,
+                }
+            }
+            None => ContactOutput::NONE,
+        };
+    }
+    stats
+}
+
+/// Sphere–wall contacts of one chunk: evaluate and store.
+pub(crate) fn sphere_walls_store<const FRICTION: bool, const ROLLING: bool>(
+    contacts: &mut [WallContact],
+    bodies: &[Body],
+    walls: &[Wall; WALL_COUNT],
+    out: &mut [ContactOutput],
+    p: &LoopParams,
+) -> LoopStats {
+    let mut stats = LoopStats::default();
+    for (k, c) in contacts.iter_mut().enumerate() {
+        let i = c.particle as usize;
+        let w = c.wall as usize;
+        out[k] = match sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
+            Some(f) => {
+                stats.contacts += usize::from(f.overlap > 0.0);
+                stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.overlap / bodies[i].radius);
+                ContactOutput {
+                    force: f.force,
+                    torque_a: f.torque,
+                    ..ContactOutput::NONE
+                }
+                .activated()
+            }
+            None => ContactOutput::NONE,
+        };
+    }
+    stats
+}
+
+impl ContactOutput {
+    #[inline]
+    fn activated(mut self) -> Self {
+        self.active = 1;
+        self
+    }
+}
+
+/// Shape pairs of one chunk: evaluate and store.
+pub(crate) fn shape_pairs_store<const FRICTION: bool, const ROLLING: bool>(
+    pairs: &mut [ShapePair],
+    scene: &ShapeScene<'_>,
+    out: &mut [ContactOutput],
+    p: &LoopParams,
+) -> LoopStats {
+    let mut stats = LoopStats::default();
+    let mut manifold = Manifold::new();
+    let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
+    let single = scene.mode == ManifoldMode::SinglePoint;
+    for (k, pair) in pairs.iter_mut().enumerate() {
+        let (i, j) = (pair.i as usize, pair.j as usize);
+        let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
+        shape_pair_manifold(
+            pair,
+            bi,
+            bj,
+            scene.props[i].shape,
+            scene.props[j].shape,
+            scene.orientations[i],
+            scene.orientations[j],
+            scene.shapes,
+            scene.mode,
+            p.lx,
+            &mut manifold,
+        );
+        let xj = DVec3::new(
+            bj.position.x + pair.image * p.lx,
+            bj.position.y,
+            bj.position.z,
+        );
+        let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
+        out[k] = match manifold_contact::<FRICTION, ROLLING, true>(
+            &manifold,
+            &mut pair.history,
+            &mut pair.points,
+            single,
+            &mut pair.rolling,
+            &a,
+            &b,
+            pair.damping,
+            pair.effective_mass,
+            p.friction,
+            p,
+            &mut point_forces,
+        ) {
+            Some(c) => {
+                stats.contacts += 1;
+                let r_min = bi.radius.min(bj.radius);
+                stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.max_overlap / r_min);
+                ContactOutput {
+                    force: c.force,
+                    torque_a: c.torque_a,
+                    torque_b: c.torque_b,
+                    active: 1,
+                    reserved: 0,
+                }
+            }
+            None => ContactOutput::NONE,
+        };
+    }
+    stats
+}
+
+/// Polyhedron–wall contacts of one chunk: evaluate and store.
+pub(crate) fn shape_walls_store<const FRICTION: bool, const ROLLING: bool>(
+    contacts: &mut [ShapeWallContact],
+    scene: &ShapeScene<'_>,
+    walls: &[Wall; WALL_COUNT],
+    out: &mut [ContactOutput],
+    p: &LoopParams,
+) -> LoopStats {
+    let mut stats = LoopStats::default();
+    let mut manifold = Manifold::new();
+    let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
+    let single = scene.mode == ManifoldMode::SinglePoint;
+    for (k, c) in contacts.iter_mut().enumerate() {
+        let i = c.particle as usize;
+        let w = c.wall as usize;
+        let b = &scene.bodies[i];
+        shape_wall_manifold(
+            b,
+            scene.props[i].shape,
+            scene.orientations[i],
+            scene.shapes,
+            &walls[w],
+            scene.mode,
+            &mut manifold,
+        );
+        let (a, wall_side) = (Side::body(b, b.position), Side::wall(&walls[w]));
+        out[k] = match manifold_contact::<FRICTION, ROLLING, true>(
+            &manifold,
+            &mut c.history,
+            &mut c.points,
+            single,
+            &mut c.rolling,
+            &a,
+            &wall_side,
+            c.damping,
+            c.effective_mass,
+            p.wall_friction[w],
+            p,
+            &mut point_forces,
+        ) {
+            Some(f) => {
+                stats.contacts += 1;
+                stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.max_overlap / b.radius);
+                ContactOutput {
+                    force: f.force,
+                    torque_a: f.torque_a,
+                    ..ContactOutput::NONE
+                }
+                .activated()
+            }
+            None => ContactOutput::NONE,
+        };
+    }
+    stats
+}
+
+/// Per-particle views of the stored outputs: for each particle, where its entries are.
+pub(crate) struct Adjacency<'a> {
+    /// End (exclusive) of particle `p`'s incoming sphere pairs in `sphere_in`.
+    pub sphere_in_end: &'a [u32],
+    /// Sphere-pair indices with `j == p`, grouped by `p`, increasing.
+    pub sphere_in: &'a [u32],
+    /// End of particle `p`'s outgoing sphere pairs (pairs are sorted by `i`).
+    pub sphere_out_end: &'a [u32],
+    /// As above for shape pairs.
+    pub shape_in_end: &'a [u32],
+    /// As above for shape pairs.
+    pub shape_in: &'a [u32],
+    /// As above for shape pairs.
+    pub shape_out_end: &'a [u32],
+    /// End of particle `p`'s sphere-wall entries.
+    pub wall_end: &'a [u32],
+    /// End of particle `p`'s polyhedron-wall entries.
+    pub shape_wall_end: &'a [u32],
+}
+
+#[inline]
+fn span(ends: &[u32], p: usize) -> core::ops::Range<usize> {
+    let start = if p == 0 { 0 } else { ends[p - 1] as usize };
+    start..ends[p] as usize
+}
+
+/// The stored outputs of a step.
+pub(crate) struct Outputs<'a> {
+    pub sphere_pairs: &'a [ContactOutput],
+    pub sphere_walls: &'a [ContactOutput],
+    pub shape_pairs: &'a [ContactOutput],
+    pub shape_walls: &'a [ContactOutput],
+}
+
+/// Sum the stored forces of particles `first..first + wrenches.len()`, each in the order the
+/// serial step adds them (sphere pairs, sphere walls, shape pairs, shape walls; within pairs
+/// the particle as `j` before as `i`, each in list order), so that the result is bit-identical.
+pub(crate) fn gather(
+    first: usize,
+    wrenches: &mut [Wrench],
+    adj: &Adjacency<'_>,
+    out: &Outputs<'_>,
+    sphere_torque: bool,
+    wall_torque: bool,
+) {
+    for (offset, w) in wrenches.iter_mut().enumerate() {
+        let p = first + offset;
+        let mut f = DVec3::ZERO;
+        let mut t = DVec3::ZERO;
+        for &k in &adj.sphere_in[span(adj.sphere_in_end, p)] {
+            let o = &out.sphere_pairs[k as usize];
+            if o.active != 0 {
+                f -= o.force;
+                if sphere_torque {
+                    t += o.torque_b;
+                }
+            }
+        }
+        for o in &out.sphere_pairs[span(adj.sphere_out_end, p)] {
+            if o.active != 0 {
+                f += o.force;
+                if sphere_torque {
+                    t += o.torque_a;
+                }
+            }
+        }
+        for o in &out.sphere_walls[span(adj.wall_end, p)] {
+            if o.active != 0 {
+                f += o.force;
+                if wall_torque {
+                    t += o.torque_a;
+                }
+            }
+        }
+        for &k in &adj.shape_in[span(adj.shape_in_end, p)] {
+            let o = &out.shape_pairs[k as usize];
+            if o.active != 0 {
+                f -= o.force;
+                t += o.torque_b;
+            }
+        }
+        for o in &out.shape_pairs[span(adj.shape_out_end, p)] {
+            if o.active != 0 {
+                f += o.force;
+                t += o.torque_a;
+            }
+        }
+        for o in &out.shape_walls[span(adj.shape_wall_end, p)] {
+            if o.active != 0 {
+                f += o.force;
+                t += o.torque_a;
+            }
+        }
+        *w = Wrench {
+            force: f,
+            torque: t,
+        };
+    }
 }

@@ -47,15 +47,15 @@ pub(crate) fn kick_spheres(
     gravity: DVec3,
 ) -> bool {
     let half = 0.5 * dt;
-    let mut sum = 0.0;
+    let mut finite = true;
     for ((b, p), w) in bodies.iter_mut().zip(props).zip(wrenches) {
         b.velocity = b.half_velocity + (w.force * p.inv_mass + gravity) * half;
         b.angular_velocity = b.half_angular_velocity + w.torque * (p.inv_inertia.x * half);
         b.half_velocity = b.velocity;
         b.half_angular_velocity = b.angular_velocity;
-        sum += b.velocity.element_sum() + b.angular_velocity.element_sum();
+        finite &= (b.velocity + b.angular_velocity).is_finite();
     }
-    sum.is_finite()
+    finite
 }
 
 /// Principal-frame inertia helpers for the rotation of a non-spherical body.
@@ -167,7 +167,7 @@ pub(crate) fn kick_mixed(
     gravity: DVec3,
 ) -> bool {
     let half = 0.5 * dt;
-    let mut sum = 0.0;
+    let mut finite = true;
     for (((b, p), q), w) in bodies.iter_mut().zip(props).zip(orientations).zip(wrenches) {
         b.velocity = b.half_velocity + (w.force * p.inv_mass + gravity) * half;
         if p.shape == SPHERE {
@@ -178,7 +178,7 @@ pub(crate) fn kick_mixed(
         }
         b.half_velocity = b.velocity;
         b.half_angular_velocity = b.angular_velocity;
-        sum += b.velocity.element_sum() + b.angular_velocity.element_sum() + q.x;
+        finite &= (b.velocity + b.angular_velocity).is_finite() && q.is_finite();
     }
-    sum.is_finite()
+    finite
 }

@@ -631,6 +631,7 @@ impl<S: Storage> ShearCell<S> {
             self.buf.shape_walls[k] = Persist::load(&mut r);
         }
         debug_assert_eq!(r.pos, data.len());
+        self.index_lists();
         Ok(())
     }
 

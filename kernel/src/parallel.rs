@@ -1,0 +1,92 @@
+//! Host-supplied parallelism. The kernel spawns nothing: like Box2D v3's task callbacks, the
+//! host hands [`ShearCell::step_parallel`](crate::ShearCell::step_parallel) something that
+//! runs a range of work items on its threads ([`ParallelFor`]), and the kernel splits each
+//! phase of a step (contact forces, their per-particle sums, integration) into fixed-size
+//! chunks of work.
+//!
+//! Chunks depend only on the sizes of the lists, never on the number of threads, and every
+//! sum is taken in a fixed order (each pair's force is stored, then each particle adds the
+//! forces of its pairs in neighbour-list order — the order the serial step uses). So 1, 2 or
+//! N threads, and the serial step, give the same bits.
+
+use core::marker::PhantomData;
+use core::ops::Range;
+
+/// Runs work items on the host's threads.
+pub trait ParallelFor: Sync {
+    /// Call `task(k)` exactly once for every `k` in `0..count`, in any order and on any
+    /// threads, and return when all calls have returned. `task` never panics across this
+    /// call in the kernel's use; an implementation may run everything on the calling thread.
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync));
+
+    /// Number of threads the host offers (a hint; 1 for a serial implementation).
+    fn threads(&self) -> usize {
+        1
+    }
+}
+
+/// Runs every item on the calling thread, in order.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Serial;
+
+impl ParallelFor for Serial {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        for k in 0..count {
+            task(k);
+        }
+    }
+}
+
+/// Particles per integration or summation chunk.
+pub const PARTICLE_CHUNK: usize = 512;
+/// Contacts per force chunk.
+pub const CONTACT_CHUNK: usize = 1024;
+
+/// Number of chunks of `chunk` items covering `len` items.
+#[inline]
+pub(crate) fn chunks(len: usize, chunk: usize) -> usize {
+    len.div_ceil(chunk)
+}
+
+/// Range of chunk `k`.
+#[inline]
+pub(crate) fn chunk_range(k: usize, len: usize, chunk: usize) -> Range<usize> {
+    let start = k * chunk;
+    start..(start + chunk).min(len)
+}
+
+/// A mutable slice that tasks running concurrently write through in disjoint ranges.
+pub(crate) struct SharedSlice<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _marker: PhantomData<&'a mut [T]>,
+}
+
+// SAFETY: the slice is only accessed through `range`, whose contract requires concurrent
+// callers to use disjoint ranges; `T: Send` lets its elements be written from other threads.
+unsafe impl<T: Send> Sync for SharedSlice<'_, T> {}
+// SAFETY: as above.
+unsafe impl<T: Send> Send for SharedSlice<'_, T> {}
+
+impl<'a, T> SharedSlice<'a, T> {
+    /// Share `slice` for the duration of a parallel phase.
+    pub(crate) fn new(slice: &'a mut [T]) -> Self {
+        SharedSlice {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+            _marker: PhantomData,
+        }
+    }
+
+    /// The elements in `r`.
+    ///
+    /// # Safety
+    /// No two live results of `range` may overlap, and `r` must lie within the slice.
+    #[inline]
+    pub(crate) unsafe fn range(&self, r: Range<usize>) -> &'a mut [T] {
+        debug_assert!(r.start <= r.end && r.end <= self.len);
+        // SAFETY: in bounds (asserted by the caller's contract) and not aliased by any other
+        // live reference (the caller's contract), for the lifetime of the shared borrow.
+        unsafe { core::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
+    }
+}
