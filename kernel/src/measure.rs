@@ -576,6 +576,66 @@ impl<S: Storage> ShearCell<S> {
         }
     }
 
+    /// Elastic energy stored in the contact springs, J: `½ k_n δ²` per contact (for a
+    /// polyhedral pair, of its total overlap), `½ k_t w |ξ|²` per tangential spring and
+    /// `½ |M_k|² / k_r` per rolling spring. With [`ShearCell::kinetic_energy`] it gives the
+    /// energy of a closed assembly, which an undamped frictionless one conserves.
+    pub fn elastic_energy(&self) -> f64 {
+        let bodies = self.bodies();
+        let kn = self.law.normal_stiffness;
+        let kt = self.law.tangential_stiffness();
+        let lx = self.length_x();
+        let mut e = 0.0;
+        let (pairs, rolls) = self.sphere_pairs();
+        for (p, r) in pairs.iter().zip(rolls) {
+            let (bi, bj) = (&bodies[p.i as usize], &bodies[p.j as usize]);
+            let mut d = bi.position - bj.position;
+            d.x -= p.image * lx;
+            let overlap = bi.radius + bj.radius - d.length();
+            if overlap > 0.0 {
+                e += 0.5 * kn * overlap * overlap + 0.5 * kt * p.tangential.length_squared();
+                if r.stiffness > 0.0 {
+                    e += 0.5 * r.torque.length_squared() / r.stiffness;
+                }
+            }
+        }
+        let walls = self.walls();
+        for c in self.wall_contact_list() {
+            let b = &bodies[c.particle as usize];
+            let overlap = b.radius - walls[c.wall as usize].plane.signed_distance(b.position);
+            if overlap > 0.0 {
+                e += 0.5 * kn * overlap * overlap + 0.5 * kt * c.tangential.length_squared();
+                if c.rolling.stiffness > 0.0 {
+                    e += 0.5 * c.rolling.torque.length_squared() / c.rolling.stiffness;
+                }
+            }
+        }
+        let p = LoopParams::new(&self.law, self.time_step(), lx);
+        let props = self.props();
+        let q = self.orientations();
+        let mut manifold = Manifold::new();
+        for pair in self.shape_pair_list() {
+            let mut copy = *pair;
+            let (i, j) = (pair.i as usize, pair.j as usize);
+            forces::shape_pair_manifold(
+                &mut copy,
+                &bodies[i],
+                &bodies[j],
+                props[i].shape,
+                props[j].shape,
+                q[i],
+                q[j],
+                self.shapes(),
+                self.manifold_mode(),
+                p.lx,
+                &mut manifold,
+            );
+            let total: f64 = manifold.iter().map(|c| c.overlap.max(0.0)).sum();
+            e += 0.5 * kn * total * total;
+        }
+        e
+    }
+
     /// Translational plus rotational kinetic energy of all particles, J.
     pub fn kinetic_energy(&self) -> f64 {
         let mut e = 0.0;

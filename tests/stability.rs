@@ -1,0 +1,286 @@
+//! Numerical stability under stress: time steps up to the refusal limit, energy conservation
+//! of an undamped frictionless assembly, energy decay with damping and friction, overlapping
+//! starts, intersecting polyhedron cores, a particle pushed through a wall, extreme
+//! parameters and size ratios.
+
+use glam::DVec3;
+use shearcell_kernel::law::{ContactLaw, NormalDamping};
+use shearcell_kernel::math::Rng;
+use shearcell_kernel::particle::PolyhedronDef;
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
+use shearcell_kernel::{Capacity, CellDef, Error, Heap, ShearCell, SphereDef};
+use shearcell_tests::cell;
+
+fn closed_box(law: ContactLaw, l: f64, n: usize, r: f64, seed: u64) -> ShearCell<Heap> {
+    let def = CellDef {
+        length_x: l,
+        length_y: l,
+        bottom_z: 0.0,
+        top_z: l,
+        law,
+        skin: 0.2 * r,
+        ..CellDef::default()
+    };
+    let mut c = cell(&def, Capacity::spheres(n));
+    let mut rng = Rng::new(seed);
+    let mut placed = Vec::new();
+    while placed.len() < n {
+        let p = DVec3::new(rng.range(0.0, l), rng.range(r, l - r), rng.range(r, l - r));
+        if placed.iter().all(|q: &DVec3| {
+            let mut d = p - *q;
+            d.x -= l * (d.x / l).round();
+            d.length() > 2.05 * r
+        }) {
+            placed.push(p);
+            c.add_sphere(&SphereDef {
+                position: p,
+                radius: r,
+                velocity: rng.unit_vector() * 0.3,
+                ..SphereDef::default()
+            })
+            .unwrap();
+        }
+    }
+    c
+}
+
+fn elastic_law() -> ContactLaw {
+    ContactLaw {
+        damping: NormalDamping::Restitution(1.0),
+        wall_damping: NormalDamping::Restitution(1.0),
+        friction: 0.0,
+        wall_friction: 0.0,
+        side_wall_friction: 0.0,
+        rolling_friction: 0.0,
+        ..ContactLaw::PAPER
+    }
+}
+
+fn energy(c: &ShearCell<Heap>) -> f64 {
+    c.kinetic_energy() + c.elastic_energy()
+}
+
+#[test]
+fn an_undamped_frictionless_gas_conserves_energy() {
+    let mut c = closed_box(elastic_law(), 0.03, 300, 1.0e-3, 5);
+    c.set_time_step(0.04 * c.contact_time()).unwrap();
+    let e0 = energy(&c);
+    let mut max_dev: f64 = 0.0;
+    let steps = 100_000;
+    for _ in 0..steps / 100 {
+        c.step_n(100).unwrap();
+        max_dev = max_dev.max((energy(&c) - e0).abs() / e0);
+    }
+    let drift = (energy(&c) - e0) / e0;
+    eprintln!(
+        "relative energy drift over {steps} steps: {drift:.2e} (max deviation {max_dev:.2e})"
+    );
+    assert!(max_dev < 1e-3, "energy deviation {max_dev}");
+    assert!(c.neighbour_builds() > 10, "the gas moved and collided");
+}
+
+#[test]
+fn with_damping_and_friction_energy_never_rises() {
+    let mut c = closed_box(ContactLaw::PAPER, 0.03, 300, 1.0e-3, 6);
+    c.set_time_step(0.04 * c.contact_time()).unwrap();
+    let e0 = energy(&c);
+    let mut previous = e0;
+    for _ in 0..400 {
+        c.step_n(50).unwrap();
+        let e = energy(&c);
+        // Springs exchange energy with motion within a step; allow rounding-level noise.
+        assert!(e <= previous * (1.0 + 1e-9) + 1e-15, "{e} > {previous}");
+        previous = e;
+    }
+    assert!(previous < 0.9 * e0, "the gas cools: {previous} vs {e0}");
+}
+
+#[test]
+fn time_steps_up_to_the_limit_stay_stable_and_beyond_are_refused() {
+    let base = closed_box(ContactLaw::PAPER, 0.03, 300, 1.0e-3, 7);
+    let tc = base.contact_time();
+    for fraction in [0.005, 0.02, 0.05, 0.1, 0.15, 0.2] {
+        let mut c = closed_box(ContactLaw::PAPER, 0.03, 300, 1.0e-3, 7);
+        c.set_time_step(fraction * tc).unwrap();
+        let e0 = energy(&c);
+        let steps = (0.02 / (fraction * tc)) as usize;
+        c.step_n(steps).unwrap();
+        assert!(
+            energy(&c).is_finite() && energy(&c) <= e0 * 1.0001,
+            "dt = {fraction} t_c"
+        );
+    }
+    let mut c = closed_box(ContactLaw::PAPER, 0.03, 300, 1.0e-3, 7);
+    for fraction in [0.21, 0.5, 1.0, 10.0] {
+        assert!(matches!(
+            c.set_time_step(fraction * tc),
+            Err(Error::UnstableTimeStep { .. })
+        ));
+    }
+}
+
+#[test]
+fn overlapping_starts_separate_with_bounded_velocities() {
+    let law = ContactLaw::PAPER;
+    let def = CellDef {
+        length_x: 0.05,
+        length_y: 0.05,
+        top_z: 0.05,
+        law,
+        skin: 2e-4,
+        ..CellDef::default()
+    };
+    let mut c = cell(&def, Capacity::spheres(8));
+    let r = 1.0e-3;
+    // Half a diameter of overlap, and a sphere whose centre is beyond the bottom wall.
+    c.add_sphere(&SphereDef {
+        position: DVec3::new(0.02, 0.025, 0.02),
+        radius: r,
+        ..SphereDef::default()
+    })
+    .unwrap();
+    c.add_sphere(&SphereDef {
+        position: DVec3::new(0.021, 0.025, 0.02),
+        radius: r,
+        ..SphereDef::default()
+    })
+    .unwrap();
+    c.add_sphere(&SphereDef {
+        position: DVec3::new(0.03, 0.025, 0.5 * r),
+        radius: r,
+        ..SphereDef::default()
+    })
+    .unwrap();
+    c.set_time_step(0.04 * c.contact_time()).unwrap();
+    let m = c.props()[0].mass;
+    // The stored elastic energy bounds the speeds: ½ k δ² = ½ m v².
+    let v_max = (law.normal_stiffness / m).sqrt() * r * 1.5;
+    for _ in 0..2000 {
+        c.step().unwrap();
+        for b in c.bodies() {
+            assert!(
+                b.velocity.is_finite() && b.velocity.length() <= v_max,
+                "{:?}",
+                b.velocity
+            );
+        }
+    }
+    assert!(c.bodies()[2].position.z > 0.5 * r, "pushed out of the wall");
+    let (a, b) = (c.bodies()[0].position, c.bodies()[1].position);
+    assert!((a - b).length() > 1.9 * r, "the pair separated");
+}
+
+#[test]
+fn polyhedra_with_intersecting_cores_separate() {
+    let def = CellDef {
+        length_x: 0.06,
+        length_y: 0.06,
+        top_z: 0.06,
+        skin: 5e-4,
+        ..CellDef::default()
+    };
+    let mut c = cell(&def, Capacity::mixed(8));
+    let tetra = c.add_shape(ConvexPolyhedron::paper_tetrahedron()).unwrap();
+    let octa = c.add_shape(ConvexPolyhedron::paper_octahedron()).unwrap();
+    let mut rng = Rng::new(3);
+    for (k, shape) in [tetra, octa, tetra].into_iter().enumerate() {
+        c.add_polyhedron(&PolyhedronDef {
+            shape,
+            position: DVec3::new(0.03 + 1.5e-3 * k as f64, 0.03, 0.03),
+            orientation: rng.rotation(),
+            ..PolyhedronDef::default()
+        })
+        .unwrap();
+    }
+    c.set_time_step(0.1 * c.contact_time()).unwrap();
+    for _ in 0..5000 {
+        c.step().unwrap();
+        for b in c.bodies() {
+            assert!(b.velocity.is_finite() && b.velocity.length() < 20.0);
+            assert!(b.angular_velocity.is_finite());
+        }
+    }
+    assert!(
+        c.orientations()
+            .iter()
+            .all(|q| (q.length() - 1.0).abs() < 1e-9)
+    );
+    // They no longer overlap deeply: every pair's bounding spheres are at least apart by the
+    // sum of their inradii (the cores were intersecting at the start).
+    let b = c.bodies();
+    for i in 0..b.len() {
+        for j in i + 1..b.len() {
+            assert!((b[i].position - b[j].position).length() > 3.0e-3, "{i} {j}");
+        }
+    }
+}
+
+#[test]
+fn extreme_parameters_run_or_are_refused_clearly() {
+    // Stiffness over six orders of magnitude, densities over four, size ratio ten.
+    for (k, rho, ratio) in [
+        (1.0e2, 2600.0, 1.0),
+        (1.0e8, 2600.0, 1.0),
+        (1.0e4, 1.0, 10.0),
+        (1.0e4, 1.0e4, 10.0),
+    ] {
+        let law = ContactLaw {
+            normal_stiffness: k,
+            ..ContactLaw::PAPER
+        };
+        let def = CellDef {
+            length_x: 0.1,
+            length_y: 0.1,
+            top_z: 0.1,
+            law,
+            skin: 5e-4,
+            ..CellDef::default()
+        };
+        let mut c = cell(&def, Capacity::spheres(64));
+        let big = 5.0e-3;
+        c.add_sphere(&SphereDef {
+            position: DVec3::splat(0.05),
+            radius: big,
+            density: rho,
+            ..SphereDef::default()
+        })
+        .unwrap();
+        let small = big / ratio;
+        let mut rng = Rng::new(1);
+        for _ in 0..30 {
+            let dir = rng.unit_vector();
+            let p = DVec3::splat(0.05) + dir * (big + small * 0.98);
+            c.add_sphere(&SphereDef {
+                position: p,
+                radius: small,
+                density: rho,
+                velocity: -dir * 0.1,
+                ..SphereDef::default()
+            })
+            .unwrap();
+        }
+        c.set_time_step(0.04 * c.contact_time()).unwrap();
+        c.step_n(500).unwrap();
+        let m = c.measure(&c.central_region(0.8).unwrap()).unwrap();
+        assert!(
+            m.stress.is_finite(),
+            "k = {k}, rho = {rho}, ratio = {ratio}"
+        );
+        assert!(
+            c.bodies()
+                .iter()
+                .all(|b| b.position.is_finite() && b.velocity.is_finite())
+        );
+    }
+    // Nonsense parameters are refused by name.
+    let bad = ContactLaw {
+        normal_stiffness: -1.0,
+        ..ContactLaw::PAPER
+    };
+    assert_eq!(bad.validate(), Err(Error::OutOfRange("normal_stiffness")));
+    let bad = ContactLaw {
+        friction: f64::NAN,
+        ..ContactLaw::PAPER
+    };
+    assert_eq!(bad.validate(), Err(Error::NotFinite("friction")));
+}
