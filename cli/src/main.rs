@@ -1,5 +1,6 @@
 //! `shearcell`: run the paper's shear-cell scenarios and the peer benchmark scene.
 
+mod accuracy;
 mod bench;
 mod cputime;
 mod output;
@@ -33,6 +34,9 @@ enum Command {
     /// Cost per particle-step of loaded cells, variants side by side (mix vs spheres,
     /// features a scene does not use).
     Bench(bench::BenchArgs),
+    /// Run time against error: sweep time step, stiffness, skin, output interval (and the
+    /// contact manifold of polyhedra) against a reference run, over several seeds.
+    Accuracy(accuracy::AccuracyArgs),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +64,7 @@ fn main() -> ExitCode {
         Command::PeerScene(args) => peer::run(&args),
         Command::Figure(args) => output::figure_command(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Accuracy(args) => accuracy::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
