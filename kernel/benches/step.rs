@@ -1,0 +1,51 @@
+//! One step of a loaded shear cell (spheres, and the polyhedra mixture), and the
+//! measurement of a cell. `cargo bench -p shearcell-kernel --features alloc --bench step`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use shearcell_kernel::{
+    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
+};
+use std::hint::black_box;
+
+/// A sample compressed under load with friction on and shear started.
+fn loaded(scenario: Scenario, n: usize) -> ShearCell<Heap> {
+    let mut def = SampleDef::paper(scenario);
+    def.particles = n;
+    def.cell_length *= (n as f64 / 5000.0).cbrt();
+    let cap = if scenario.is_mix() {
+        Capacity::mixed(n)
+    } else {
+        Capacity::spheres(n)
+    };
+    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&cap)).unwrap();
+    def.populate(&mut cell).unwrap();
+    let protocol = ShearProtocol {
+        approach_velocity: 0.5,
+        load_change_time: 0.3,
+        friction_start_time: 0.3,
+        shear_start_time: 0.35,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
+    while cell.time() < 0.37 || run.stage() != Stage::Shear {
+        run.step(&mut cell).unwrap();
+    }
+    cell
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("step");
+    group.sample_size(20);
+    let mut spheres = loaded(Scenario::SpheresDense, 2000);
+    group.bench_function("spheres_2000", |b| b.iter(|| spheres.step().unwrap()));
+    let region = spheres.central_region(0.8).unwrap();
+    group.bench_function("measure_spheres_2000", |b| {
+        b.iter(|| black_box(spheres.measure(&region).unwrap()))
+    });
+    let mut mix = loaded(Scenario::MixDense, 600);
+    group.bench_function("mix_600", |b| b.iter(|| mix.step().unwrap()));
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
