@@ -435,7 +435,8 @@ pub struct StepDiagnostics {
     pub pair_contacts: usize,
     /// Particle–wall contacts.
     pub wall_contacts: usize,
-    /// Largest overlap divided by the smaller radius of its contact.
+    /// Largest overlap of the step divided by the smallest particle radius (a conservative
+    /// measure of how deep contacts go; a polyhedron counts with its bounding radius).
     pub max_overlap_ratio: f64,
     /// Whether the neighbour lists were rebuilt during the step.
     pub rebuilt: bool,
@@ -465,6 +466,7 @@ pub struct ShearCell<S: Storage> {
     pub(crate) builds: u64,
     pub(crate) lists_valid: bool,
     pub(crate) max_radius: f64,
+    pub(crate) min_radius: f64,
     pub(crate) min_mass: f64,
     pub(crate) last: StepDiagnostics,
     /// Velocity gradient imposed on the walls and the periodic length, if any.
@@ -524,6 +526,7 @@ impl<S: Storage> ShearCell<S> {
             builds: 0,
             lists_valid: false,
             max_radius: 0.0,
+            min_radius: f64::INFINITY,
             min_mass: f64::INFINITY,
             last: StepDiagnostics::default(),
             imposed_gradient: None,
@@ -570,6 +573,7 @@ impl<S: Storage> ShearCell<S> {
         self.buf.reference_positions[i] = position;
         self.n += 1;
         self.max_radius = self.max_radius.max(def.radius);
+        self.min_radius = self.min_radius.min(def.radius);
         self.min_mass = self.min_mass.min(mass);
         self.lists_valid = false;
         if self.auto_dt {
@@ -742,6 +746,7 @@ impl<S: Storage> ShearCell<S> {
         self.n += 1;
         self.n_polyhedra += 1;
         self.max_radius = self.max_radius.max(radius);
+        self.min_radius = self.min_radius.min(radius);
         // Contacts at a vertex act with a lever arm: the lightest "mass" a contact sees is
         // 1 / (1/m + R²/I_min).
         let rotational = 1.0 / (1.0 / mass + radius * radius / inertia.min_element());
@@ -791,6 +796,7 @@ impl<S: Storage> ShearCell<S> {
         self.n_shape_walls = 0;
         self.n_polyhedra = 0;
         self.max_radius = 0.0;
+        self.min_radius = f64::INFINITY;
         self.min_mass = f64::INFINITY;
         self.lists_valid = false;
     }
@@ -1277,9 +1283,7 @@ impl<S: Storage> ShearCell<S> {
         self.last = StepDiagnostics {
             pair_contacts: pair_stats.contacts,
             wall_contacts: wall_stats.contacts,
-            max_overlap_ratio: pair_stats
-                .max_overlap_ratio
-                .max(wall_stats.max_overlap_ratio),
+            max_overlap_ratio: pair_stats.max_overlap.max(wall_stats.max_overlap) / self.min_radius,
             rebuilt,
         };
         if !finite_state {
@@ -1549,7 +1553,7 @@ impl<S: Storage> ShearCell<S> {
                     }
                 };
                 stat.contacts = s.contacts;
-                stat.max = s.max_overlap_ratio;
+                stat.max = s.max_overlap;
             });
         }
         let mut pair_stats = LoopStats::default();
@@ -1561,7 +1565,7 @@ impl<S: Storage> ShearCell<S> {
                 &mut wall_stats
             };
             target.contacts += st.contacts;
-            target.max_overlap_ratio = target.max_overlap_ratio.max(st.max);
+            target.max_overlap = target.max_overlap.max(st.max);
         }
         // Sum per particle.
         {
@@ -1674,7 +1678,7 @@ impl<S: Storage> ShearCell<S> {
                 (true, true) => forces::shape_pairs::<true, true>(pairs, &scene, wrenches, &p),
             };
             pair_stats.contacts += s.contacts;
-            pair_stats.max_overlap_ratio = pair_stats.max_overlap_ratio.max(s.max_overlap_ratio);
+            pair_stats.max_overlap = pair_stats.max_overlap.max(s.max_overlap);
             let contacts = &mut b.shape_walls[..self.n_shape_walls];
             let (forces_on, s) = match (wall_friction, rolling_on) {
                 (false, false) => {
@@ -1694,7 +1698,7 @@ impl<S: Storage> ShearCell<S> {
                 *w += f;
             }
             wall_stats.contacts += s.contacts;
-            wall_stats.max_overlap_ratio = wall_stats.max_overlap_ratio.max(s.max_overlap_ratio);
+            wall_stats.max_overlap = wall_stats.max_overlap.max(s.max_overlap);
         }
         (pair_stats, wall_stats, on_walls)
     }

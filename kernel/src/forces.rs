@@ -58,8 +58,8 @@ impl LoopParams {
 pub(crate) struct LoopStats {
     /// Pairs in contact.
     pub contacts: usize,
-    /// Largest overlap divided by the smaller radius of its pair.
-    pub max_overlap_ratio: f64,
+    /// Largest overlap, m.
+    pub max_overlap: f64,
 }
 
 /// One evaluated sphere contact.
@@ -247,8 +247,7 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
             stats.contacts += usize::from(c.overlap > 0.0);
-            let r_min = bi.radius.min(bj.radius);
-            stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.overlap / r_min);
+            stats.max_overlap = stats.max_overlap.max(c.overlap);
             {}
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
@@ -408,10 +407,7 @@ pub(crate) fn sphere_walls<const FRICTION: bool, const ROLLING: bool>(
         let w = c.wall as usize;
         if let Some(f) = sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
             stats.contacts += usize::from(f.overlap > 0.0);
-            let ratio = f.overlap / bodies[i].radius;
-            if ratio > stats.max_overlap_ratio {
-                stats.max_overlap_ratio = ratio;
-            }
+            stats.max_overlap = stats.max_overlap.max(f.overlap);
             wrenches[i].force += f.force;
             if FRICTION || ROLLING {
                 wrenches[i].torque += f.torque;
@@ -735,8 +731,7 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
             &mut point_forces,
         ) {
             stats.contacts += 1;
-            let r_min = bi.radius.min(bj.radius);
-            stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.max_overlap / r_min);
+            stats.max_overlap = stats.max_overlap.max(c.max_overlap);
             {}
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
@@ -814,7 +809,7 @@ pub(crate) fn shape_walls<const FRICTION: bool, const ROLLING: bool>(
             &mut point_forces,
         ) {
             stats.contacts += 1;
-            stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.max_overlap / b.radius);
+            stats.max_overlap = stats.max_overlap.max(f.max_overlap);
             {}
             wrenches[i].force += f.force;
             wrenches[i].torque += f.torque_a;
@@ -869,8 +864,7 @@ pub(crate) fn sphere_pairs_store<const FRICTION: bool, const ROLLING: bool>(
         out[k] = match sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
             Some(c) => {
                 stats.contacts += usize::from(c.overlap > 0.0);
-                let r_min = bi.radius.min(bj.radius);
-                stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.overlap / r_min);
+                stats.max_overlap = stats.max_overlap.max(c.overlap);
                 ContactOutput {
                     force: c.force,
                     torque_a: c.torque_i,
@@ -900,7 +894,7 @@ pub(crate) fn sphere_walls_store<const FRICTION: bool, const ROLLING: bool>(
         out[k] = match sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
             Some(f) => {
                 stats.contacts += usize::from(f.overlap > 0.0);
-                stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.overlap / bodies[i].radius);
+                stats.max_overlap = stats.max_overlap.max(f.overlap);
                 ContactOutput {
                     force: f.force,
                     torque_a: f.torque,
@@ -971,8 +965,7 @@ pub(crate) fn shape_pairs_store<const FRICTION: bool, const ROLLING: bool>(
         ) {
             Some(c) => {
                 stats.contacts += 1;
-                let r_min = bi.radius.min(bj.radius);
-                stats.max_overlap_ratio = stats.max_overlap_ratio.max(c.max_overlap / r_min);
+                stats.max_overlap = stats.max_overlap.max(c.max_overlap);
                 ContactOutput {
                     force: c.force,
                     torque_a: c.torque_a,
@@ -1029,7 +1022,7 @@ pub(crate) fn shape_walls_store<const FRICTION: bool, const ROLLING: bool>(
         ) {
             Some(f) => {
                 stats.contacts += 1;
-                stats.max_overlap_ratio = stats.max_overlap_ratio.max(f.max_overlap / b.radius);
+                stats.max_overlap = stats.max_overlap.max(f.max_overlap);
                 ContactOutput {
                     force: f.force,
                     torque_a: f.torque_a,

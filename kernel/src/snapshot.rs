@@ -403,6 +403,7 @@ impl<S: Storage> ShearCell<S> {
         self.builds.save(s);
         self.lists_valid.save(s);
         self.max_radius.save(s);
+        self.min_radius.save(s);
         self.min_mass.save(s);
         self.last.save(s);
         self.lx_at_build.save(s);
@@ -442,6 +443,7 @@ impl<S: Storage> ShearCell<S> {
         self.builds = Persist::load(r);
         self.lists_valid = Persist::load(r);
         self.max_radius = Persist::load(r);
+        self.min_radius = Persist::load(r);
         self.min_mass = Persist::load(r);
         self.last = Persist::load(r);
         self.lx_at_build = Persist::load(r);
