@@ -5,7 +5,12 @@
 //!   plus generic line and scatter plots.
 //! - [`vtk`]: VTK XML PolyData (`.vtp`) and ParaView collection (`.pvd`) files for spheres,
 //!   rounded polyhedra and the cell walls.
+//! - [`continuum_cmd`]: `shearcell continuum`, the paper's continuum model started from the
+//!   paper's cases or from a DEM run;
+//! - [`optim`]: a bounded Levenberg–Marquardt minimiser.
 #![warn(missing_docs)]
 
+pub mod continuum_cmd;
 pub mod figure;
+pub mod optim;
 pub mod vtk;

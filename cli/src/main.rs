@@ -7,6 +7,7 @@ mod run;
 mod series;
 
 use clap::{Parser, Subcommand};
+use shearcell_cli::continuum_cmd;
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -28,6 +29,9 @@ enum Command {
     PeerScene(peer::PeerArgs),
     /// Redraw figure.svg and figure_full.svg of a run directory from its series.csv.
     Figure(output::FigureArgs),
+    /// Run the paper's 2D continuum model (Figs. 9–10), optionally from a DEM run's state at
+    /// shear start: continuum.csv, profile.csv, params.txt, figure.svg.
+    Continuum(Box<continuum_cmd::ContinuumArgs>),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +58,7 @@ fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::PeerScene(args) => peer::run(&args),
         Command::Figure(args) => output::figure_command(&args),
+        Command::Continuum(args) => continuum_cmd::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
