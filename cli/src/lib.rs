@@ -7,10 +7,12 @@
 //!   rounded polyhedra and the cell walls.
 //! - [`continuum_cmd`]: `shearcell continuum`, the paper's continuum model started from the
 //!   paper's cases or from a DEM run;
-//! - [`optim`]: a bounded Levenberg–Marquardt minimiser.
+//! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
+//!   [`optim`], a bounded Levenberg–Marquardt minimiser.
 #![warn(missing_docs)]
 
 pub mod continuum_cmd;
 pub mod figure;
+pub mod fit;
 pub mod optim;
 pub mod vtk;

@@ -7,7 +7,7 @@ mod run;
 mod series;
 
 use clap::{Parser, Subcommand};
-use shearcell_cli::continuum_cmd;
+use shearcell_cli::{continuum_cmd, fit};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -32,6 +32,9 @@ enum Command {
     /// Run the paper's 2D continuum model (Figs. 9–10), optionally from a DEM run's state at
     /// shear start: continuum.csv, profile.csv, params.txt, figure.svg.
     Continuum(Box<continuum_cmd::ContinuumArgs>),
+    /// Fit friction, n_str, χz and damping of the continuum model to a DEM series by least
+    /// squares: fit.txt, fit.csv, continuum.csv, figure.svg.
+    Fit(Box<fit::FitArgs>),
 }
 
 fn main() -> ExitCode {
@@ -59,6 +62,7 @@ fn main() -> ExitCode {
         Command::PeerScene(args) => peer::run(&args),
         Command::Figure(args) => output::figure_command(&args),
         Command::Continuum(args) => continuum_cmd::run(&args),
+        Command::Fit(args) => fit::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -160,6 +160,8 @@ where
             .map(|j| (lo[j] + span[j] * u[j]).clamp(lo[j], hi[j]))
             .collect()
     };
+    // The start exactly as given (projected), not as mapped to u and back.
+    let x_start: Vec<f64> = (0..n).map(|j| x0[j].clamp(lo[j], hi[j])).collect();
     let mut u: Vec<f64> = (0..n)
         .map(|j| {
             if span[j] > 0.0 {
@@ -170,15 +172,17 @@ where
         })
         .collect();
     let mut evaluations = 0usize;
-    let mut eval = |u: &[f64], evaluations: &mut usize| -> Option<(Vec<f64>, f64)> {
+    let mut eval_x = |x: &[f64], evaluations: &mut usize| -> Option<(Vec<f64>, f64)> {
         *evaluations += 1;
-        let r = f(&to_x(u))?;
+        let r = f(x)?;
         let c = cost_of(&r);
         c.is_finite().then_some((r, c))
     };
-    let Some((mut r, mut cost)) = eval(&u, &mut evaluations) else {
+    let first = eval_x(&x_start, &mut evaluations);
+    let mut eval = |u: &[f64], evaluations: &mut usize| eval_x(&to_x(u), evaluations);
+    let Some((mut r, mut cost)) = first else {
         return Outcome {
-            x: to_x(&u),
+            x: x_start,
             cost: f64::INFINITY,
             start_cost: f64::INFINITY,
             evaluations,
@@ -187,6 +191,7 @@ where
         };
     };
     let start_cost = cost;
+    let mut moved = false;
     let movable: Vec<usize> = (0..n).filter(|&j| span[j] > 0.0).collect();
     let mut lambda = 1e-3;
     let mut iterations = 0usize;
@@ -282,6 +287,7 @@ where
             match eval(&trial, &mut evaluations) {
                 Some((rt, ct)) if ct < cost => {
                     let relative = (cost - ct) / cost;
+                    moved = true;
                     u = trial;
                     r = rt;
                     cost = ct;
@@ -304,7 +310,7 @@ where
         }
     };
     Outcome {
-        x: to_x(&u),
+        x: if moved { to_x(&u) } else { x_start },
         cost,
         start_cost,
         evaluations,
