@@ -462,6 +462,17 @@ pub fn shear_start(case: &str, m: &ModelArgs) -> f64 {
     })
 }
 
+/// A note if the DEM's shear-start row is more than 0.05 s from the continuum's shear start
+/// (e.g. a DEM run with another protocol: set `--shear-start`).
+pub fn shear_start_note(d: &DemInitialState, p: &ContinuumParams) -> Option<String> {
+    ((d.time - p.shear_start).abs() > 0.05).then(|| {
+        format!(
+            "note: the DEM's shear-start row is at t = {} s but the continuum shears from {} s (--shear-start)",
+            d.time, p.shear_start
+        )
+    })
+}
+
 /// Number of steps of size `dt` that reach `t_end` (the last one may pass it by < `dt`).
 pub fn step_count(t_end: f64, dt: f64) -> u64 {
     ((t_end / dt) * (1.0 - 1e-12)).ceil().max(1.0) as u64
@@ -739,6 +750,9 @@ pub fn run(args: &ContinuumArgs) -> Result<(), String> {
         dem.as_ref().map(|(_, _, d)| d),
         &args.model,
     )?;
+    if let Some(note) = dem.as_ref().and_then(|(_, _, d)| shear_start_note(d, &p)) {
+        println!("{note}");
+    }
     let t_end = args
         .t_end
         .or(dem.as_ref().map(|(_, _, d)| d.t_last))

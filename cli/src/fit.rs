@@ -310,7 +310,7 @@ impl Target {
                 .iter()
                 .map(|&s| interpolate(t, y, s, k == 3))
                 .collect();
-            if values[k].iter().all(|v| !v.is_finite()) {
+            if weights[k] > 0.0 && values[k].iter().all(|v| !v.is_finite()) {
                 return Err(format!(
                     "DEM series: no value of '{name}' in the fit window {t0} s to {t1} s"
                 ));
@@ -814,6 +814,9 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
         cc::dem_initial_state(&table, cc::shear_start(&args.case, &args.model))
             .map_err(|e| format!("{}: {e}", args.dem.display()))?;
     let base = cc::resolve_params(&args.case, 11, 1, Some(&init), &args.model)?;
+    if let Some(note) = cc::shear_start_note(&init, &base) {
+        println!("{note}");
+    }
     let t_first = table
         .column("t")
         .and_then(|t| t.first().copied())
@@ -891,10 +894,11 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
     let _ = writeln!(text, "DEM series: {}", args.dem.display());
     let _ = writeln!(
         text,
-        "initial state from the DEM at t = {} s (row {}): σzz = {:.2} Pa (also the load), K0 = {:.4} ({}), η0 = {:.5}; ηc = {:.5} (mean of the last {} rows, {:.3}–{:.3} s){}",
+        "initial state from the DEM at t = {} s (row {}): σzz = {:.2} Pa (load {:.2} Pa), K0 = {:.4} ({}), η0 = {:.5}; ηc = {:.5} (mean of the last {} rows, {:.3}–{:.3} s){}",
         init.time,
         init.row + 1,
         init.sigma_zz,
+        stages[0].problem.base.external_load,
         init.k0,
         init.k0_column,
         init.eta0,

@@ -216,14 +216,22 @@ fn dem_series_sets_sigma_zz_k0_eta0_and_eta_c_exactly() {
         "0.55",
         "--load",
         "5000",
+        "--shear-start",
+        "2.5",
         "--out",
         out2.to_str().unwrap(),
     ]);
     assert!(out.success, "{}", out.stderr);
+    // The stage-2 row still decides, and the mismatch with --shear-start is pointed out.
+    assert!(
+        out.stdout
+            .contains("note: the DEM's shear-start row is at t = 3.005 s")
+    );
     let params = read_params(&out2.join("params.txt"));
     assert_eq!(param(&params, "eta_c"), 0.55);
     assert_eq!(param(&params, "external_load"), 5000.0);
     assert_eq!(param(&params, "initial_sigma_zz"), 5432.1);
+    assert_eq!(param(&params, "shear_start"), 2.5);
 }
 
 #[test]
