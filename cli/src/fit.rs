@@ -983,11 +983,9 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
     std::fs::write(args.out.join("params.txt"), cc::params_text(&fitted))
         .map_err(|e| format!("cannot write params.txt: {e}"))?;
 
-    let describe = |s: &StageReport| {
-        s.problem
-            .free
-            .iter()
-            .zip(&s.outcome.x)
+    let describe = |free: &[FitParam], x: &[f64]| {
+        free.iter()
+            .zip(x)
             .map(|(f, v)| format!("{} = {v:.4}", f.name()))
             .collect::<Vec<_>>()
             .join(", ")
@@ -1000,10 +998,15 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
         args.dt,
         t1,
         &table,
-        &format!("Continuum fit to {}: {}", args.dem.display(), describe(s0)),
+        &format!(
+            "Continuum fit to {}: {}",
+            args.dem.display(),
+            describe(&s0.problem.free, &s0.outcome.x)
+        ),
     )?;
+    // The starting values may not run (e.g. outside the kernel's limits): best effort.
     let p_start = s0.problem.params(&s0.outcome.start);
-    if p_start.validate().is_ok() {
+    if s0.outcome.start_cost.is_finite() {
         write_fitted_run(
             &args.out,
             "start_",
@@ -1011,16 +1014,10 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
             args.dt,
             t1,
             &table,
-            &format!("Continuum at the starting values: {}", {
-                let s = StageReport {
-                    outcome: FitOutcome {
-                        x: s0.outcome.start.clone(),
-                        ..s0.outcome.clone()
-                    },
-                    ..s0.clone()
-                };
-                describe(&s)
-            }),
+            &format!(
+                "Continuum at the starting values: {}",
+                describe(&s0.problem.free, &s0.outcome.start)
+            ),
         )?;
     }
     if let Some(s1) = stages.get(1) {
@@ -1031,7 +1028,10 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
             args.dt,
             t1,
             &table,
-            &format!("Continuum fit with μ(η): {}", describe(s1)),
+            &format!(
+                "Continuum fit with μ(η): {}",
+                describe(&s1.problem.free, &s1.outcome.x)
+            ),
         )?;
     }
     print!("{text}");
