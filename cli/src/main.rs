@@ -10,6 +10,7 @@ mod run;
 mod series;
 
 use clap::{Parser, Subcommand};
+use shearcell_cli::{continuum_cmd, fit};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -37,6 +38,12 @@ enum Command {
     /// Run time against error: sweep time step, stiffness, skin, output interval (and the
     /// contact manifold of polyhedra) against a reference run, over several seeds.
     Accuracy(accuracy::AccuracyArgs),
+    /// Run the paper's 2D continuum model (Figs. 9–10), optionally from a DEM run's state at
+    /// shear start: continuum.csv, profile.csv, params.txt, figure.svg.
+    Continuum(Box<continuum_cmd::ContinuumArgs>),
+    /// Fit friction, n_str, χz and damping of the continuum model to a DEM series by least
+    /// squares: fit.txt, fit.csv, continuum.csv, figure.svg.
+    Fit(Box<fit::FitArgs>),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +72,8 @@ fn main() -> ExitCode {
         Command::Figure(args) => output::figure_command(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Accuracy(args) => accuracy::run(&args),
+        Command::Continuum(args) => continuum_cmd::run(&args),
+        Command::Fit(args) => fit::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
