@@ -5,7 +5,8 @@ use crate::series::{self, SeriesWriter};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use shearcell_kernel::{
-    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, Stage, WallId,
+    Buffers, Capacity, Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, Stage,
+    WallId,
 };
 use std::io::Write;
 use std::path::PathBuf;
@@ -57,8 +58,8 @@ pub struct RunArgs {
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
-    /// Threads (results are bit-identical for any count).
-    #[arg(long, default_value_t = 1)]
+    /// Threads (0: one per core; results are bit-identical for any count).
+    #[arg(long, default_value_t = 0)]
     pub threads: usize,
 }
 
@@ -133,9 +134,6 @@ pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
 /// Run the scenario.
 pub fn run(args: &RunArgs) -> Result<(), String> {
     check_args(args)?;
-    if args.threads == 0 {
-        return Err("--threads must be at least 1".into());
-    }
     let pool = crate::pool::RayonPool::new(args.threads)?;
     pool.install(|| run_in(args, &pool))
 }
@@ -237,7 +235,8 @@ fn run_in(args: &RunArgs, pool: &crate::pool::RayonPool) -> Result<(), String> {
     let elapsed = started.elapsed().as_secs_f64();
     let summary = format!(
         "scenario={}\nparticles={}\nseed={}\ncell_length_m={}\ntime_step_s={:e}\nsteps={}\n\
-         neighbour_builds={}\nk0={}\nwall_seconds={:.1}\nparticle_steps_per_s={:.4e}\n",
+         neighbour_builds={}\nk0={}\nwall_seconds={:.1}\nparticle_steps_per_s={:.4e}\n\
+         threads={}\nstate_hash={:016x}\n",
         def.scenario.name(),
         def.particles,
         def.seed,
@@ -249,7 +248,9 @@ fn run_in(args: &RunArgs, pool: &crate::pool::RayonPool) -> Result<(), String> {
             .k0()
             .map_or("undefined".to_string(), |k| format!("{k:.4}")),
         elapsed,
-        cell.len() as f64 * cell.steps() as f64 / elapsed
+        cell.len() as f64 * cell.steps() as f64 / elapsed,
+        pool.threads(),
+        cell.state_hash()
     );
     std::fs::File::create(out.join("summary.txt"))
         .and_then(|mut f| f.write_all(summary.as_bytes()))
