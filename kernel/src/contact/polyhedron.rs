@@ -99,6 +99,13 @@ pub struct PairCache {
 }
 
 const HAS_AXIS: u8 = 1;
+/// The last call found a contact: skip the rejection test, go straight to the warm GJK.
+const IN_CONTACT: u8 = 2;
+
+#[inline]
+fn is_unit(a: DVec3) -> bool {
+    (a.length_squared() - 1.0).abs() <= 1e-9
+}
 
 impl PairCache {
     /// A cold cache.
@@ -113,16 +120,18 @@ impl PairCache {
     /// The cached axis (A's body frame, from B towards A), if valid.
     #[inline]
     pub fn axis(&self) -> Option<DVec3> {
+        // Validated when stored or loaded: the flag suffices.
         if self.flags & HAS_AXIS == 0 {
-            return None;
-        }
-        let a = DVec3::from_array(self.axis);
-        let l2 = a.length_squared();
-        if (l2 - 1.0).abs() <= 1e-9 {
-            Some(a)
-        } else {
             None
+        } else {
+            Some(DVec3::from_array(self.axis))
         }
+    }
+
+    /// Whether the last call on this pair found a contact.
+    #[inline]
+    pub fn was_touching(&self) -> bool {
+        self.flags & IN_CONTACT != 0
     }
 
     /// The cache as bytes (for snapshots of pair state), native endianness.
@@ -153,16 +162,18 @@ impl PairCache {
             c.simplex[k] = [b[24 + 2 * k], b[25 + 2 * k]];
         }
         c.len = b[32];
-        c.flags = b[33];
+        c.flags = b[33] & (HAS_AXIS | IN_CONTACT);
+        if !is_unit(DVec3::from_array(c.axis)) {
+            c.flags &= !HAS_AXIS;
+        }
         c
     }
 
-    fn store(&mut self, axis: DVec3, simplex: &Simplex) {
-        if axis.is_finite() {
+    fn store(&mut self, axis: DVec3, simplex: &Simplex, touching: bool) {
+        self.flags = if touching { IN_CONTACT } else { 0 };
+        if is_unit(axis) {
             self.axis = axis.to_array();
             self.flags |= HAS_AXIS;
-        } else {
-            self.flags &= !HAS_AXIS;
         }
         self.len = simplex.n as u8;
         for k in 0..simplex.n {
@@ -1057,7 +1068,8 @@ pub fn polyhedron_polyhedron(
         return;
     }
     // Warm rejection along the cached axis: min_A − max_B ≥ r_A + r_B proves no contact.
-    if let Some(ax) = cache.axis() {
+    // (Skipped for a pair that touched at the last call: the warm GJK is the faster test there.)
+    if let (Some(ax), false) = (cache.axis(), cache.was_touching()) {
         let aw = pose_a.rotation * ax;
         let ab = pose_b.rotation.conjugate() * aw;
         let min_a = min_dot(a.vertices(), ax);
@@ -1077,11 +1089,11 @@ pub fn polyhedron_polyhedron(
             return;
         }
         Some(Query::Apart(v)) => {
-            cache.store(v.normalize_or_zero(), &s);
+            cache.store(v.normalize_or_zero(), &s, false);
             return;
         }
         Some(Query::Contact(c)) => {
-            cache.store(c.n, &s);
+            cache.store(c.n, &s, true);
             c
         }
     };
@@ -1133,7 +1145,7 @@ pub fn polyhedron_plane(
         feature: feature_key(FeatureKind::VertexPlane, i as u8, 0),
     };
     if mode == ManifoldMode::SinglePoint || positive == 1 {
-        let _ = out.push(point(imin, total));
+        push_finite(out, point(imin, total));
         return;
     }
     // Pressure weights: each lower face clipped to its positive-overlap part, vertex weights from
@@ -1181,12 +1193,12 @@ pub fn polyhedron_plane(
         }
     }
     if !cand.normalise(total) {
-        let _ = out.push(point(imin, total));
+        push_finite(out, point(imin, total));
         return;
     }
     cand.reduce();
     for c in &cand.c {
-        let _ = out.push(point(c.tag as usize, c.w));
+        push_finite(out, point(c.tag as usize, c.w));
     }
     sort_by_feature(out);
 }
@@ -1194,6 +1206,15 @@ pub fn polyhedron_plane(
 // ---------------------------------------------------------------------------------------------
 // Manifold construction
 // ---------------------------------------------------------------------------------------------
+
+/// Appends `cp` unless it has a non-finite field (overflowing input such as a huge or
+/// non-unit plane normal).
+#[inline]
+fn push_finite(out: &mut Manifold, cp: ContactPoint) {
+    if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+        let _ = out.push(cp);
+    }
+}
 
 fn sort_by_feature(out: &mut Manifold) {
     let s = out.as_mut_slice();
@@ -1279,6 +1300,24 @@ fn fan_shares(p: &[PV], shares: &mut ShareBuf) -> bool {
     true
 }
 
+/// The first index in `0..n` outside `skip` maximising `f`.
+#[inline]
+fn first_max<F: Fn(usize) -> f64>(n: usize, f: F, skip: &[usize]) -> usize {
+    let mut best = usize::MAX;
+    let mut bv = f64::NEG_INFINITY;
+    for i in 0..n {
+        if skip.contains(&i) {
+            continue;
+        }
+        let v = f(i);
+        if best == usize::MAX || v > bv {
+            best = i;
+            bv = v;
+        }
+    }
+    if best == usize::MAX { 0 } else { best }
+}
+
 /// A candidate manifold point: 2D position in the contact plane, weight, tag.
 #[derive(Clone, Copy)]
 struct Cand {
@@ -1343,24 +1382,12 @@ impl Candidates {
         }
         let c = &self.c;
         let y = |i: usize| c[i].y;
-        let first_max = |f: &dyn Fn(usize) -> f64, skip: &[usize]| -> usize {
-            let mut best: Option<(usize, f64)> = None;
-            for i in 0..n {
-                if skip.contains(&i) {
-                    continue;
-                }
-                let v = f(i);
-                if best.is_none_or(|(_, bv)| v > bv) {
-                    best = Some((i, v));
-                }
-            }
-            best.map_or(0, |(i, _)| i)
-        };
+
         // Ties go to the first candidate (the clipping order is deterministic).
-        let k1 = first_max(&|i| c[i].w, &[]);
-        let k2 = first_max(&|i| (y(i) - y(k1)).length_squared(), &[k1]);
+        let k1 = first_max(n, |i| c[i].w, &[]);
+        let k2 = first_max(n, |i| (y(i) - y(k1)).length_squared(), &[k1]);
         let e = y(k2) - y(k1);
-        let k3 = first_max(&|i| libm::fabs(e.perp_dot(y(i) - y(k1))), &[k1, k2]);
+        let k3 = first_max(n, |i| libm::fabs(e.perp_dot(y(i) - y(k1))), &[k1, k2]);
         // Orient (k1, k2, k3) counter-clockwise.
         let (k2, k3) = if e.perp_dot(y(k3) - y(k1)) >= 0.0 {
             (k2, k3)
@@ -1373,7 +1400,8 @@ impl Candidates {
             -(b - a).perp_dot(y(i) - a)
         };
         let k4 = first_max(
-            &|i| outside(i, 0).max(outside(i, 1)).max(outside(i, 2)).max(0.0),
+            n,
+            |i| outside(i, 0).max(outside(i, 1)).max(outside(i, 2)).max(0.0),
             &tri,
         );
         // Kept polygon in counter-clockwise order: insert k4 after the edge it lies beyond.
@@ -1656,16 +1684,21 @@ fn build_manifold(
         single(out);
         return;
     }
-    // Local overlap at each vertex: gap between the two face planes along n.
-    let height = |s: DVec2, nf: DVec3, o: f64, cf: f64| {
-        let x = origin + t1 * s.x + t2 * s.y;
-        (o - nf.dot(x)) / cf
+    // Local overlap at each vertex: gap between the two face planes along n. The height of a
+    // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
+    let linear = |nf: DVec3, o: f64, cf: f64| {
+        (
+            (o - nf.dot(origin)) / cf,
+            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
+        )
     };
+    let (ha0, ga) = linear(na, oa, ca);
+    let (hb0, gb) = linear(nb, ob, cb);
     let mut p2: PolyBuf = heapless::Vec::new();
     let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
     for (k, v) in poly.iter().enumerate() {
-        let ta = height(v.s, na, oa, ca);
-        let tb = height(v.s, nb, ob, cb);
+        let ta = ha0 + ga.dot(v.s);
+        let tb = hb0 + gb.dot(v.s);
         let _ = mids.push(0.5 * (ta + tb));
         let _ = p2.push(PV {
             p: v.s,
@@ -1695,6 +1728,9 @@ fn build_manifold(
     }
     cand.reduce();
     let key_at_closest = pair_key(c.fa, c.fb);
+    // The contact frame in world coordinates, once.
+    let ow = rel.to_world(origin + n * (0.5 * (rb - ra)));
+    let (t1w, t2w) = (rel.dir_to_world(t1), rel.dir_to_world(t2));
     for k in &cand.c {
         let idx = k.tag as usize;
         let s = k.y;
@@ -1705,9 +1741,9 @@ fn build_manifold(
         } else {
             poly[idx].key
         };
-        let x = origin + t1 * s.x + t2 * s.y + n * (mids[idx] + 0.5 * (rb - ra));
+        let position = ow + t1w * s.x + t2w * s.y + nw * mids[idx];
         let cp = ContactPoint {
-            position: rel.to_world(x),
+            position,
             normal: nw,
             overlap: k.w,
             feature,
