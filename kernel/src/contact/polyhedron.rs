@@ -264,7 +264,8 @@ impl Relative {
         self.pa = pose_a.position;
         self.rot = rot;
         self.t = t;
-        self.scale = a.core_radius() + b.core_radius() + t.length();
+        // A size for relative tolerances (the 1-norm: no square root needed).
+        self.scale = a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs();
         true
     }
     #[inline]
@@ -1583,11 +1584,16 @@ fn build_manifold(
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
     let av = a.vertices();
     let bv = rel.bverts();
-    let (_, ha) = argmin_dot(av, n);
-    let (_, hb) = argmax_dot(bv, n);
-    let near_a = av.iter().filter(|v| v.dot(n) - ha < total).count();
-    let near_b = bv.iter().filter(|v| hb - v.dot(n) < total).count();
-    if near_a <= 1 || near_b <= 1 {
+    let near = |vs: &[DVec3], sign: f64| {
+        let mut h = [0.0f64; MAX_VERTICES];
+        let mut lo = f64::INFINITY;
+        for (x, v) in h.iter_mut().zip(vs) {
+            *x = sign * v.dot(n);
+            lo = lo.min(*x);
+        }
+        h[..vs.len()].iter().filter(|&&x| x - lo < total).count()
+    };
+    if near(av, 1.0) <= 1 || near(bv, -1.0) <= 1 {
         single(out);
         return;
     }
@@ -1705,6 +1711,11 @@ fn build_manifold(
             delta: reach - (ta - tb),
             tag: k as u8,
         });
+    }
+    // Only one vertex with positive overlap: a point contact after all (e.g. crossing edges).
+    if p2.iter().filter(|v| v.delta > 0.0).count() <= 1 {
+        single(out);
+        return;
     }
     let mut part: PolyBuf = heapless::Vec::new();
     positive_part(&p2, &mut part);
