@@ -72,6 +72,38 @@ fn vertex_on_face() {
 }
 
 #[test]
+fn vertex_on_edge_and_vertex_on_vertex() {
+    let t = ConvexPolyhedron::tetrahedron(1.0, 0.1).unwrap();
+    let c = ConvexPolyhedron::cube(1.0, 0.1).unwrap();
+    let o = ConvexPolyhedron::octahedron(1.0, 0.1).unwrap();
+    let down = DQuat::from_rotation_arc(t.vertices()[0].normalize(), -DVec3::Z);
+    let gap = 0.13;
+    // Vertex down onto the top edge (along y) of a cube turned 45° about y.
+    let pb = pose(DVec3::ZERO, DQuat::from_rotation_y(FRAC_PI_4));
+    let pa = pose(DVec3::new(0.0, 0.3, SQRT_2 + gap + 1.0), down);
+    // Vertex down onto the top vertex of an octahedron.
+    let po = Pose::at(DVec3::ZERO);
+    let pv = pose(DVec3::new(0.0, 0.0, 1.0 + gap + 1.0), down);
+    for mode in MODES {
+        let m = manifold(&t, &pa, &c, &pb, mode);
+        assert_eq!(m.len(), 1, "{mode:?}: {m:?}");
+        assert_eq!(kind(m[0].feature), FeatureKind::VertexEdge as u8);
+        assert!((m[0].overlap - (0.2 - gap)).abs() < 1e-13);
+        assert!((m[0].normal - DVec3::Z).length() < 1e-12);
+        assert!((m[0].position - DVec3::new(0.0, 0.3, SQRT_2 + gap / 2.0)).length() < 1e-12);
+        let m = manifold(&t, &pv, &o, &po, mode);
+        assert_eq!(m.len(), 1, "{mode:?}: {m:?}");
+        assert_eq!(kind(m[0].feature), FeatureKind::VertexVertex as u8);
+        assert!((m[0].overlap - (0.2 - gap)).abs() < 1e-13);
+        assert!((m[0].normal - DVec3::Z).length() < 1e-12);
+        // Swapped roles: the normal flips, the kinds mirror.
+        let m = manifold(&c, &pb, &t, &pa, mode);
+        assert_eq!(kind(m[0].feature), FeatureKind::EdgeVertex as u8);
+        assert!((m[0].normal + DVec3::Z).length() < 1e-12);
+    }
+}
+
+#[test]
 fn edge_crossing_edge() {
     let c = ConvexPolyhedron::cube(1.0, 0.1).unwrap();
     let gap = 0.12;

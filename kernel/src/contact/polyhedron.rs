@@ -1201,6 +1201,9 @@ pub fn polyhedron_plane(
     for c in &cand.c {
         push_finite(out, point(c.tag as usize, c.w));
     }
+    if out.is_empty() {
+        push_finite(out, point(imin, total));
+    }
     sort_by_feature(out);
 }
 
@@ -1209,10 +1212,14 @@ pub fn polyhedron_plane(
 // ---------------------------------------------------------------------------------------------
 
 /// Appends `cp` unless it has a non-finite field (overflowing input such as a huge or
-/// non-unit plane normal).
+/// non-unit plane normal) or a zero share (a weight that underflowed or was reduced to zero).
 #[inline]
 fn push_finite(out: &mut Manifold, cp: ContactPoint) {
-    if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+    if cp.position.is_finite()
+        && cp.normal.is_finite()
+        && cp.overlap.is_finite()
+        && cp.overlap > 0.0
+    {
         let _ = out.push(cp);
     }
 }
@@ -1759,9 +1766,7 @@ fn build_manifold(
             overlap: k.w,
             feature,
         };
-        if cp.position.is_finite() && cp.overlap.is_finite() && cp.normal.is_finite() {
-            let _ = out.push(cp);
-        }
+        push_finite(out, cp);
     }
     if out.is_empty() {
         single(out);
