@@ -614,3 +614,70 @@ fn sliding_and_spinning_a_resting_face_changes_the_force_smoothly() {
     // Rotation steps of 0.002 rad with a lever below the unit size.
     assert!(jt <= 0.002 * fmax, "torque jump {jt} (F {fmax})");
 }
+
+#[test]
+fn pair_cache_is_small_plain_data() {
+    assert!(std::mem::size_of::<PairCache>() <= 40);
+    let t = ConvexPolyhedron::paper_tetrahedron();
+    let o = ConvexPolyhedron::paper_octahedron();
+    let pa = Pose::at(DVec3::ZERO);
+    let pb = pose(DVec3::new(0.0052, 0.001, 0.0), DQuat::from_rotation_z(0.3));
+    let mut cache = PairCache::default();
+    assert_eq!(cache, PairCache::COLD);
+    let mut m = Manifold::new();
+    polyhedron_polyhedron(
+        &t,
+        &pa,
+        &o,
+        &pb,
+        ManifoldMode::MultiPoint,
+        &mut cache,
+        &mut m,
+    );
+    assert_ne!(cache, PairCache::COLD, "the call leaves warm-start data");
+    assert!(!m.is_empty(), "the pair touches");
+    let bytes = cache.to_bytes();
+    assert_eq!(PairCache::from_bytes(&bytes), cache);
+    // Garbage bytes load as a usable cache that gives the cold answer.
+    let mut m2 = Manifold::new();
+    let mut junk = PairCache::from_bytes(&[0xAB; 40]);
+    polyhedron_polyhedron(
+        &t,
+        &pa,
+        &o,
+        &pb,
+        ManifoldMode::MultiPoint,
+        &mut junk,
+        &mut m2,
+    );
+    assert_eq!(m.len(), m2.len());
+    for (x, y) in m.iter().zip(m2.iter()) {
+        assert!(
+            (x.overlap - y.overlap).abs() < 1e-15 && (x.position - y.position).length() < 1e-12
+        );
+    }
+}
+
+#[test]
+fn body_frame_places_user_shapes() {
+    let mut rng = Rng::new(21);
+    let pts: Vec<DVec3> = (0..9)
+        .map(|_| {
+            rng.unit_vector() * rng.range(0.5, 1.0) * DVec3::new(0.003, 0.002, 0.001)
+                + DVec3::new(0.01, -0.02, 0.005)
+        })
+        .collect();
+    let (p, frame) = ConvexPolyhedron::from_vertices(&pts, 2e-4).unwrap();
+    let user_pose = shapes::random_pose(&mut rng, 0.1);
+    let body = frame.body_pose(&user_pose);
+    // Each body vertex lands where the user's point lands under the user pose.
+    for v in p.vertices() {
+        let world = body.transform_point(*v);
+        assert!(
+            pts.iter()
+                .any(|u| (user_pose.transform_point(*u) - world).length() < 1e-12)
+        );
+    }
+    // The body pose position is the swept centroid.
+    assert!((body.position - user_pose.transform_point(frame.translation)).length() < 1e-15);
+}
