@@ -63,19 +63,26 @@ fn benches(c: &mut Criterion) {
             }
         }
     }
-    // Touching: centre distance chosen so that the pair overlaps.
-    let mut touching = Vec::new();
-    while touching.len() < 256 {
-        let dist = rng.range(0.6, 0.9) * (tet.bounding_radius() + oct.bounding_radius());
-        for (pa, pb) in trajectory(&mut rng, dist, 32) {
-            let d = shearcell_kernel::contact::polyhedron::core_distance(&tet, &pa, &oct, &pb)
-                .unwrap()
-                .distance;
-            if d > 0.0 && d < reach * 0.9 {
-                touching.push((pa, pb));
+    // Touching: DEM-like overlaps (pair overlap below 5 % of r_A + r_B, i.e. about 1 % of the
+    // particle size), and deep ones (10–100 % of r_A + r_B) for comparison.
+    let collect = |rng: &mut Rng, lo: f64, hi: f64| {
+        let mut v = Vec::new();
+        while v.len() < 256 {
+            let dist = rng.range(0.6, 0.95) * (tet.bounding_radius() + oct.bounding_radius());
+            for (pa, pb) in trajectory(rng, dist, 32) {
+                let d = shearcell_kernel::contact::polyhedron::core_distance(&tet, &pa, &oct, &pb)
+                    .unwrap()
+                    .distance;
+                if d > lo * reach && d < hi * reach {
+                    v.push((pa, pb));
+                }
             }
         }
-    }
+        v.truncate(256);
+        v
+    };
+    let touching = collect(&mut rng, 0.95, 1.0);
+    let deep = collect(&mut rng, 0.0, 0.9);
     let mut g = c.benchmark_group("polyhedron");
     // Each iteration runs the whole trajectory with one persistent cache per pair, as a DEM step
     // loop would; the reported time is per call.
@@ -98,19 +105,21 @@ fn benches(c: &mut Criterion) {
             black_box(m.len())
         })
     });
-    for mode in [ManifoldMode::MultiPoint, ManifoldMode::SinglePoint] {
-        g.bench_function(format!("touching_tetra_octa_{mode:?}"), |bch| {
-            let mut caches = vec![PairCache::default(); 8];
-            let mut m = Manifold::new();
-            let mut i = 0;
-            bch.iter(|| {
-                let (pa, pb) = &touching[i & 255];
-                let cache = &mut caches[(i >> 5) & 7];
-                i += 1;
-                polyhedron_polyhedron(&tet, pa, &oct, pb, mode, cache, &mut m);
-                black_box(m.len())
-            })
-        });
+    for (name, set) in [("touching", &touching), ("deep", &deep)] {
+        for mode in [ManifoldMode::MultiPoint, ManifoldMode::SinglePoint] {
+            g.bench_function(format!("{name}_tetra_octa_{mode:?}"), |bch| {
+                let mut caches = vec![PairCache::default(); 8];
+                let mut m = Manifold::new();
+                let mut i = 0;
+                bch.iter(|| {
+                    let (pa, pb) = &set[i & 255];
+                    let cache = &mut caches[(i >> 5) & 7];
+                    i += 1;
+                    polyhedron_polyhedron(&tet, pa, &oct, pb, mode, cache, &mut m);
+                    black_box(m.len())
+                })
+            });
+        }
     }
     // Face on face: a tetrahedron resting on an octahedron face, sliding slowly.
     let qo = DQuat::from_rotation_arc(oct.face_normal(0), DVec3::Z);

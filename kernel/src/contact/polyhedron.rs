@@ -1625,6 +1625,75 @@ fn build_manifold(
         let d = x - origin;
         DVec2::new(d.dot(t1), d.dot(t2))
     };
+    // Local overlap at each vertex: gap between the two face planes along n. The height of a
+    // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
+    let linear = |nf: DVec3, o: f64, cf: f64| {
+        (
+            (o - nf.dot(origin)) / cf,
+            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
+        )
+    };
+    let (ha0, ga) = linear(na, oa, ca);
+    let (hb0, gb) = linear(nb, ob, cb);
+    // Both contact faces in the contact plane, in their own loop order (computed once).
+    let mut la: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
+    let mut lb: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
+    for &v in a.face_vertices(fa) {
+        let _ = la.push(to2(av[v as usize]));
+    }
+    for &v in b.face_vertices(fb) {
+        let _ = lb.push(to2(bv[v as usize]));
+    }
+    // Crossing edges: the clipped polygon's two boundary edges at the crossing point X (the 2D
+    // origin) run along the two edges. The overlap is linear and largest at X, so if it reaches
+    // zero on both boundary edges before they leave the polygon, X is the only positive vertex
+    // (the full clipping would end in the single point too). The zero points are tested for
+    // being inside both faces (inclusive: they lie on an edge line of one of them).
+    if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
+        let gd = ga - gb; // gradient of the gap
+        let d0 = reach - (ha0 - hb0); // overlap at X
+        // A convex loop in either orientation contains x (within a relative tolerance).
+        let inside = |l: &[DVec2], x: DVec2| {
+            let m = l.len();
+            let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
+            (0..m).all(|k| {
+                let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
+                let e = v - u;
+                e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
+            })
+        };
+        let centre = |l: &[DVec2]| l.iter().copied().sum::<DVec2>() / l.len() as f64;
+        let seg = |l: &[DVec2], p: &ConvexPolyhedron, f: usize, e: u8| {
+            let k = p.face_edges(f).iter().position(|&x| x == e).unwrap_or(0);
+            (l[k], l[if k + 1 == l.len() { 0 } else { k + 1 }])
+        };
+        let (a0, a1) = seg(&la, a, fa, ea);
+        let (b0, b1) = seg(&lb, b, fb, eb);
+        // The zero of the overlap along one edge, going into the other body's face.
+        let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oc: DVec2| {
+            let u = (p1 - p0).normalize_or_zero();
+            let into = (o1 - o0).perp_dot(oc - o0);
+            let u = if (o1 - o0).perp_dot(u) * into >= 0.0 {
+                u
+            } else {
+                -u
+            };
+            let rate = gd.dot(u);
+            if rate > 0.0 && d0 > 0.0 {
+                Some(u * (d0 / rate))
+            } else {
+                None
+            }
+        };
+        let (ca2, cb2) = (centre(&la), centre(&lb));
+        if let (Some(za), Some(zb)) = (zero(a0, a1, b0, b1, cb2), zero(b0, b1, a0, a1, ca2)) {
+            let in_both = |x: DVec2| inside(&la, x) && inside(&lb, x);
+            if in_both(za) && in_both(zb) {
+                single(out);
+                return;
+            }
+        }
+    }
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
     let mut bufs: [ClipBuf; 2] = [heapless::Vec::new(), heapless::Vec::new()];
     {
@@ -1636,7 +1705,7 @@ fn build_manifold(
             // The reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
             let e = fe[(i + m - 1) % m];
             let _ = bufs[0].push(CVert {
-                s: to2(av[fv[i] as usize]),
+                s: la[i],
                 key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
                 on: e as u16,
             });
@@ -1660,8 +1729,8 @@ fn build_manifold(
                 break;
             }
             dst.clear();
-            let c0 = to2(bv[fv[k] as usize]);
-            let c1 = to2(bv[fv[if k + 1 == m { 0 } else { k + 1 }] as usize]);
+            let c0 = lb[k];
+            let c1 = lb[if k + 1 == m { 0 } else { k + 1 }];
             let eb = fe[k];
             let dir = c1 - c0;
             let side = |s: DVec2| dir.perp_dot(s - c0);
@@ -1697,16 +1766,7 @@ fn build_manifold(
         single(out);
         return;
     }
-    // Local overlap at each vertex: gap between the two face planes along n. The height of a
-    // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
-    let linear = |nf: DVec3, o: f64, cf: f64| {
-        (
-            (o - nf.dot(origin)) / cf,
-            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
-        )
-    };
-    let (ha0, ga) = linear(na, oa, ca);
-    let (hb0, gb) = linear(nb, ob, cb);
+    // Local overlap at each vertex.
     let mut p2: PolyBuf = heapless::Vec::new();
     let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
     for (k, v) in poly.iter().enumerate() {
