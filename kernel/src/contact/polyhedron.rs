@@ -820,11 +820,28 @@ fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Clo
             });
         }
     }
+    // Edge pairs: only those whose Gauss-map arcs cross (Gregorius 2013), i.e. that build a face
+    // of the Minkowski difference — the only edge×edge axes that can give the minimum; the others
+    // would cost a support query each for nothing.
     for (ea, eda) in a.edges().iter().enumerate() {
         let a0 = av[eda.vertices[0] as usize];
         let a1 = av[eda.vertices[1] as usize];
         let da = a1 - a0;
+        let (na0, na1) = (
+            a.face_normal(eda.faces[0] as usize),
+            a.face_normal(eda.faces[1] as usize),
+        );
+        let bxa = na1.cross(na0);
         for (eb, edb) in b.edges().iter().enumerate() {
+            // Arcs (na0, na1) and (−nb0, −nb1) on the unit sphere.
+            let nc = -(rel.rot * b.face_normal(edb.faces[0] as usize));
+            let nd = -(rel.rot * b.face_normal(edb.faces[1] as usize));
+            let (cba, dba) = (nc.dot(bxa), nd.dot(bxa));
+            let dxc = nd.cross(nc);
+            let (adc, bdc) = (na0.dot(dxc), na1.dot(dxc));
+            if !(cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0) {
+                continue;
+            }
             let b0 = bv[edb.vertices[0] as usize];
             let b1 = bv[edb.vertices[1] as usize];
             let db = b1 - b0;
