@@ -72,6 +72,38 @@ fn vertex_on_face() {
 }
 
 #[test]
+fn vertex_on_edge_and_vertex_on_vertex() {
+    let t = ConvexPolyhedron::tetrahedron(1.0, 0.1).unwrap();
+    let c = ConvexPolyhedron::cube(1.0, 0.1).unwrap();
+    let o = ConvexPolyhedron::octahedron(1.0, 0.1).unwrap();
+    let down = DQuat::from_rotation_arc(t.vertices()[0].normalize(), -DVec3::Z);
+    let gap = 0.13;
+    // Vertex down onto the top edge (along y) of a cube turned 45° about y.
+    let pb = pose(DVec3::ZERO, DQuat::from_rotation_y(FRAC_PI_4));
+    let pa = pose(DVec3::new(0.0, 0.3, SQRT_2 + gap + 1.0), down);
+    // Vertex down onto the top vertex of an octahedron.
+    let po = Pose::at(DVec3::ZERO);
+    let pv = pose(DVec3::new(0.0, 0.0, 1.0 + gap + 1.0), down);
+    for mode in MODES {
+        let m = manifold(&t, &pa, &c, &pb, mode);
+        assert_eq!(m.len(), 1, "{mode:?}: {m:?}");
+        assert_eq!(kind(m[0].feature), FeatureKind::VertexEdge as u8);
+        assert!((m[0].overlap - (0.2 - gap)).abs() < 1e-13);
+        assert!((m[0].normal - DVec3::Z).length() < 1e-12);
+        assert!((m[0].position - DVec3::new(0.0, 0.3, SQRT_2 + gap / 2.0)).length() < 1e-12);
+        let m = manifold(&t, &pv, &o, &po, mode);
+        assert_eq!(m.len(), 1, "{mode:?}: {m:?}");
+        assert_eq!(kind(m[0].feature), FeatureKind::VertexVertex as u8);
+        assert!((m[0].overlap - (0.2 - gap)).abs() < 1e-13);
+        assert!((m[0].normal - DVec3::Z).length() < 1e-12);
+        // Swapped roles: the normal flips, the kinds mirror.
+        let m = manifold(&c, &pb, &t, &pa, mode);
+        assert_eq!(kind(m[0].feature), FeatureKind::EdgeVertex as u8);
+        assert!((m[0].normal + DVec3::Z).length() < 1e-12);
+    }
+}
+
+#[test]
 fn edge_crossing_edge() {
     let c = ConvexPolyhedron::cube(1.0, 0.1).unwrap();
     let gap = 0.12;
@@ -581,4 +613,71 @@ fn sliding_and_spinning_a_resting_face_changes_the_force_smoothly() {
     assert!(jf <= 1e-12, "jump {jf}");
     // Rotation steps of 0.002 rad with a lever below the unit size.
     assert!(jt <= 0.002 * fmax, "torque jump {jt} (F {fmax})");
+}
+
+#[test]
+fn pair_cache_is_small_plain_data() {
+    assert!(std::mem::size_of::<PairCache>() <= 40);
+    let t = ConvexPolyhedron::paper_tetrahedron();
+    let o = ConvexPolyhedron::paper_octahedron();
+    let pa = Pose::at(DVec3::ZERO);
+    let pb = pose(DVec3::new(0.0052, 0.001, 0.0), DQuat::from_rotation_z(0.3));
+    let mut cache = PairCache::default();
+    assert_eq!(cache, PairCache::COLD);
+    let mut m = Manifold::new();
+    polyhedron_polyhedron(
+        &t,
+        &pa,
+        &o,
+        &pb,
+        ManifoldMode::MultiPoint,
+        &mut cache,
+        &mut m,
+    );
+    assert_ne!(cache, PairCache::COLD, "the call leaves warm-start data");
+    assert!(!m.is_empty(), "the pair touches");
+    let bytes = cache.to_bytes();
+    assert_eq!(PairCache::from_bytes(&bytes), cache);
+    // Garbage bytes load as a usable cache that gives the cold answer.
+    let mut m2 = Manifold::new();
+    let mut junk = PairCache::from_bytes(&[0xAB; 40]);
+    polyhedron_polyhedron(
+        &t,
+        &pa,
+        &o,
+        &pb,
+        ManifoldMode::MultiPoint,
+        &mut junk,
+        &mut m2,
+    );
+    assert_eq!(m.len(), m2.len());
+    for (x, y) in m.iter().zip(m2.iter()) {
+        assert!(
+            (x.overlap - y.overlap).abs() < 1e-15 && (x.position - y.position).length() < 1e-12
+        );
+    }
+}
+
+#[test]
+fn body_frame_places_user_shapes() {
+    let mut rng = Rng::new(21);
+    let pts: Vec<DVec3> = (0..9)
+        .map(|_| {
+            rng.unit_vector() * rng.range(0.5, 1.0) * DVec3::new(0.003, 0.002, 0.001)
+                + DVec3::new(0.01, -0.02, 0.005)
+        })
+        .collect();
+    let (p, frame) = ConvexPolyhedron::from_vertices(&pts, 2e-4).unwrap();
+    let user_pose = shapes::random_pose(&mut rng, 0.1);
+    let body = frame.body_pose(&user_pose);
+    // Each body vertex lands where the user's point lands under the user pose.
+    for v in p.vertices() {
+        let world = body.transform_point(*v);
+        assert!(
+            pts.iter()
+                .any(|u| (user_pose.transform_point(*u) - world).length() < 1e-12)
+        );
+    }
+    // The body pose position is the swept centroid.
+    assert!((body.position - user_pose.transform_point(frame.translation)).length() < 1e-15);
 }

@@ -99,6 +99,13 @@ pub struct PairCache {
 }
 
 const HAS_AXIS: u8 = 1;
+/// The last call found a contact: skip the rejection test, go straight to the warm GJK.
+const IN_CONTACT: u8 = 2;
+
+#[inline]
+fn is_unit(a: DVec3) -> bool {
+    (a.length_squared() - 1.0).abs() <= 1e-9
+}
 
 impl PairCache {
     /// A cold cache.
@@ -113,16 +120,18 @@ impl PairCache {
     /// The cached axis (A's body frame, from B towards A), if valid.
     #[inline]
     pub fn axis(&self) -> Option<DVec3> {
+        // Validated when stored or loaded: the flag suffices.
         if self.flags & HAS_AXIS == 0 {
-            return None;
-        }
-        let a = DVec3::from_array(self.axis);
-        let l2 = a.length_squared();
-        if (l2 - 1.0).abs() <= 1e-9 {
-            Some(a)
-        } else {
             None
+        } else {
+            Some(DVec3::from_array(self.axis))
         }
+    }
+
+    /// Whether the last call on this pair found a contact.
+    #[inline]
+    pub fn was_touching(&self) -> bool {
+        self.flags & IN_CONTACT != 0
     }
 
     /// The cache as bytes (for snapshots of pair state), native endianness.
@@ -153,16 +162,18 @@ impl PairCache {
             c.simplex[k] = [b[24 + 2 * k], b[25 + 2 * k]];
         }
         c.len = b[32];
-        c.flags = b[33];
+        c.flags = b[33] & (HAS_AXIS | IN_CONTACT);
+        if !is_unit(DVec3::from_array(c.axis)) {
+            c.flags &= !HAS_AXIS;
+        }
         c
     }
 
-    fn store(&mut self, axis: DVec3, simplex: &Simplex) {
-        if axis.is_finite() {
+    fn store(&mut self, axis: DVec3, simplex: &Simplex, touching: bool) {
+        self.flags = if touching { IN_CONTACT } else { 0 };
+        if is_unit(axis) {
             self.axis = axis.to_array();
             self.flags |= HAS_AXIS;
-        } else {
-            self.flags &= !HAS_AXIS;
         }
         self.len = simplex.n as u8;
         for k in 0..simplex.n {
@@ -253,7 +264,8 @@ impl Relative {
         self.pa = pose_a.position;
         self.rot = rot;
         self.t = t;
-        self.scale = a.core_radius() + b.core_radius() + t.length();
+        // A size for relative tolerances (the 1-norm: no square root needed).
+        self.scale = a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs();
         true
     }
     #[inline]
@@ -808,11 +820,28 @@ fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Clo
             });
         }
     }
+    // Edge pairs: only those whose Gauss-map arcs cross (Gregorius 2013), i.e. that build a face
+    // of the Minkowski difference — the only edge×edge axes that can give the minimum; the others
+    // would cost a support query each for nothing.
     for (ea, eda) in a.edges().iter().enumerate() {
         let a0 = av[eda.vertices[0] as usize];
         let a1 = av[eda.vertices[1] as usize];
         let da = a1 - a0;
+        let (na0, na1) = (
+            a.face_normal(eda.faces[0] as usize),
+            a.face_normal(eda.faces[1] as usize),
+        );
+        let bxa = na1.cross(na0);
         for (eb, edb) in b.edges().iter().enumerate() {
+            // Arcs (na0, na1) and (−nb0, −nb1) on the unit sphere.
+            let nc = -(rel.rot * b.face_normal(edb.faces[0] as usize));
+            let nd = -(rel.rot * b.face_normal(edb.faces[1] as usize));
+            let (cba, dba) = (nc.dot(bxa), nd.dot(bxa));
+            let dxc = nd.cross(nc);
+            let (adc, bdc) = (na0.dot(dxc), na1.dot(dxc));
+            if !(cba * dba < 0.0 && adc * bdc < 0.0 && cba * bdc > 0.0) {
+                continue;
+            }
             let b0 = bv[edb.vertices[0] as usize];
             let b1 = bv[edb.vertices[1] as usize];
             let db = b1 - b0;
@@ -1057,7 +1086,8 @@ pub fn polyhedron_polyhedron(
         return;
     }
     // Warm rejection along the cached axis: min_A − max_B ≥ r_A + r_B proves no contact.
-    if let Some(ax) = cache.axis() {
+    // (Skipped for a pair that touched at the last call: the warm GJK is the faster test there.)
+    if let (Some(ax), false) = (cache.axis(), cache.was_touching()) {
         let aw = pose_a.rotation * ax;
         let ab = pose_b.rotation.conjugate() * aw;
         let min_a = min_dot(a.vertices(), ax);
@@ -1077,11 +1107,11 @@ pub fn polyhedron_polyhedron(
             return;
         }
         Some(Query::Apart(v)) => {
-            cache.store(v.normalize_or_zero(), &s);
+            cache.store(v.normalize_or_zero(), &s, false);
             return;
         }
         Some(Query::Contact(c)) => {
-            cache.store(c.n, &s);
+            cache.store(c.n, &s, true);
             c
         }
     };
@@ -1133,7 +1163,7 @@ pub fn polyhedron_plane(
         feature: feature_key(FeatureKind::VertexPlane, i as u8, 0),
     };
     if mode == ManifoldMode::SinglePoint || positive == 1 {
-        let _ = out.push(point(imin, total));
+        push_finite(out, point(imin, total));
         return;
     }
     // Pressure weights: each lower face clipped to its positive-overlap part, vertex weights from
@@ -1181,12 +1211,15 @@ pub fn polyhedron_plane(
         }
     }
     if !cand.normalise(total) {
-        let _ = out.push(point(imin, total));
+        push_finite(out, point(imin, total));
         return;
     }
     cand.reduce();
     for c in &cand.c {
-        let _ = out.push(point(c.tag as usize, c.w));
+        push_finite(out, point(c.tag as usize, c.w));
+    }
+    if out.is_empty() {
+        push_finite(out, point(imin, total));
     }
     sort_by_feature(out);
 }
@@ -1194,6 +1227,19 @@ pub fn polyhedron_plane(
 // ---------------------------------------------------------------------------------------------
 // Manifold construction
 // ---------------------------------------------------------------------------------------------
+
+/// Appends `cp` unless it has a non-finite field (overflowing input such as a huge or
+/// non-unit plane normal) or a zero share (a weight that underflowed or was reduced to zero).
+#[inline]
+fn push_finite(out: &mut Manifold, cp: ContactPoint) {
+    if cp.position.is_finite()
+        && cp.normal.is_finite()
+        && cp.overlap.is_finite()
+        && cp.overlap > 0.0
+    {
+        let _ = out.push(cp);
+    }
+}
 
 fn sort_by_feature(out: &mut Manifold) {
     let s = out.as_mut_slice();
@@ -1279,6 +1325,24 @@ fn fan_shares(p: &[PV], shares: &mut ShareBuf) -> bool {
     true
 }
 
+/// The first index in `0..n` outside `skip` maximising `f`.
+#[inline]
+fn first_max<F: Fn(usize) -> f64>(n: usize, f: F, skip: &[usize]) -> usize {
+    let mut best = usize::MAX;
+    let mut bv = f64::NEG_INFINITY;
+    for i in 0..n {
+        if skip.contains(&i) {
+            continue;
+        }
+        let v = f(i);
+        if best == usize::MAX || v > bv {
+            best = i;
+            bv = v;
+        }
+    }
+    if best == usize::MAX { 0 } else { best }
+}
+
 /// A candidate manifold point: 2D position in the contact plane, weight, tag.
 #[derive(Clone, Copy)]
 struct Cand {
@@ -1343,24 +1407,12 @@ impl Candidates {
         }
         let c = &self.c;
         let y = |i: usize| c[i].y;
-        let first_max = |f: &dyn Fn(usize) -> f64, skip: &[usize]| -> usize {
-            let mut best: Option<(usize, f64)> = None;
-            for i in 0..n {
-                if skip.contains(&i) {
-                    continue;
-                }
-                let v = f(i);
-                if best.is_none_or(|(_, bv)| v > bv) {
-                    best = Some((i, v));
-                }
-            }
-            best.map_or(0, |(i, _)| i)
-        };
+
         // Ties go to the first candidate (the clipping order is deterministic).
-        let k1 = first_max(&|i| c[i].w, &[]);
-        let k2 = first_max(&|i| (y(i) - y(k1)).length_squared(), &[k1]);
+        let k1 = first_max(n, |i| c[i].w, &[]);
+        let k2 = first_max(n, |i| (y(i) - y(k1)).length_squared(), &[k1]);
         let e = y(k2) - y(k1);
-        let k3 = first_max(&|i| libm::fabs(e.perp_dot(y(i) - y(k1))), &[k1, k2]);
+        let k3 = first_max(n, |i| libm::fabs(e.perp_dot(y(i) - y(k1))), &[k1, k2]);
         // Orient (k1, k2, k3) counter-clockwise.
         let (k2, k3) = if e.perp_dot(y(k3) - y(k1)) >= 0.0 {
             (k2, k3)
@@ -1373,7 +1425,8 @@ impl Candidates {
             -(b - a).perp_dot(y(i) - a)
         };
         let k4 = first_max(
-            &|i| outside(i, 0).max(outside(i, 1)).max(outside(i, 2)).max(0.0),
+            n,
+            |i| outside(i, 0).max(outside(i, 1)).max(outside(i, 2)).max(0.0),
             &tri,
         );
         // Kept polygon in counter-clockwise order: insert k4 after the edge it lies beyond.
@@ -1555,11 +1608,16 @@ fn build_manifold(
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
     let av = a.vertices();
     let bv = rel.bverts();
-    let (_, ha) = argmin_dot(av, n);
-    let (_, hb) = argmax_dot(bv, n);
-    let near_a = av.iter().filter(|v| v.dot(n) - ha < total).count();
-    let near_b = bv.iter().filter(|v| hb - v.dot(n) < total).count();
-    if near_a <= 1 || near_b <= 1 {
+    let near = |vs: &[DVec3], sign: f64| {
+        let mut h = [0.0f64; MAX_VERTICES];
+        let mut lo = f64::INFINITY;
+        for (x, v) in h.iter_mut().zip(vs) {
+            *x = sign * v.dot(n);
+            lo = lo.min(*x);
+        }
+        h[..vs.len()].iter().filter(|&&x| x - lo < total).count()
+    };
+    if near(av, 1.0) <= 1 || near(bv, -1.0) <= 1 {
         single(out);
         return;
     }
@@ -1584,6 +1642,75 @@ fn build_manifold(
         let d = x - origin;
         DVec2::new(d.dot(t1), d.dot(t2))
     };
+    // Local overlap at each vertex: gap between the two face planes along n. The height of a
+    // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
+    let linear = |nf: DVec3, o: f64, cf: f64| {
+        (
+            (o - nf.dot(origin)) / cf,
+            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
+        )
+    };
+    let (ha0, ga) = linear(na, oa, ca);
+    let (hb0, gb) = linear(nb, ob, cb);
+    // Both contact faces in the contact plane, in their own loop order (computed once).
+    let mut la: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
+    let mut lb: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
+    for &v in a.face_vertices(fa) {
+        let _ = la.push(to2(av[v as usize]));
+    }
+    for &v in b.face_vertices(fb) {
+        let _ = lb.push(to2(bv[v as usize]));
+    }
+    // Crossing edges: the clipped polygon's two boundary edges at the crossing point X (the 2D
+    // origin) run along the two edges. The overlap is linear and largest at X, so if it reaches
+    // zero on both boundary edges before they leave the polygon, X is the only positive vertex
+    // (the full clipping would end in the single point too). The zero points are tested for
+    // being inside both faces (inclusive: they lie on an edge line of one of them).
+    if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
+        let gd = ga - gb; // gradient of the gap
+        let d0 = reach - (ha0 - hb0); // overlap at X
+        // A convex loop in either orientation contains x (within a relative tolerance).
+        let inside = |l: &[DVec2], x: DVec2| {
+            let m = l.len();
+            let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
+            (0..m).all(|k| {
+                let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
+                let e = v - u;
+                e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
+            })
+        };
+        let centre = |l: &[DVec2]| l.iter().copied().sum::<DVec2>() / l.len() as f64;
+        let seg = |l: &[DVec2], p: &ConvexPolyhedron, f: usize, e: u8| {
+            let k = p.face_edges(f).iter().position(|&x| x == e).unwrap_or(0);
+            (l[k], l[if k + 1 == l.len() { 0 } else { k + 1 }])
+        };
+        let (a0, a1) = seg(&la, a, fa, ea);
+        let (b0, b1) = seg(&lb, b, fb, eb);
+        // The zero of the overlap along one edge, going into the other body's face.
+        let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oc: DVec2| {
+            let u = (p1 - p0).normalize_or_zero();
+            let into = (o1 - o0).perp_dot(oc - o0);
+            let u = if (o1 - o0).perp_dot(u) * into >= 0.0 {
+                u
+            } else {
+                -u
+            };
+            let rate = gd.dot(u);
+            if rate > 0.0 && d0 > 0.0 {
+                Some(u * (d0 / rate))
+            } else {
+                None
+            }
+        };
+        let (ca2, cb2) = (centre(&la), centre(&lb));
+        if let (Some(za), Some(zb)) = (zero(a0, a1, b0, b1, cb2), zero(b0, b1, a0, a1, ca2)) {
+            let in_both = |x: DVec2| inside(&la, x) && inside(&lb, x);
+            if in_both(za) && in_both(zb) {
+                single(out);
+                return;
+            }
+        }
+    }
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
     let mut bufs: [ClipBuf; 2] = [heapless::Vec::new(), heapless::Vec::new()];
     {
@@ -1595,7 +1722,7 @@ fn build_manifold(
             // The reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
             let e = fe[(i + m - 1) % m];
             let _ = bufs[0].push(CVert {
-                s: to2(av[fv[i] as usize]),
+                s: la[i],
                 key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
                 on: e as u16,
             });
@@ -1619,8 +1746,8 @@ fn build_manifold(
                 break;
             }
             dst.clear();
-            let c0 = to2(bv[fv[k] as usize]);
-            let c1 = to2(bv[fv[if k + 1 == m { 0 } else { k + 1 }] as usize]);
+            let c0 = lb[k];
+            let c1 = lb[if k + 1 == m { 0 } else { k + 1 }];
             let eb = fe[k];
             let dir = c1 - c0;
             let side = |s: DVec2| dir.perp_dot(s - c0);
@@ -1656,22 +1783,23 @@ fn build_manifold(
         single(out);
         return;
     }
-    // Local overlap at each vertex: gap between the two face planes along n.
-    let height = |s: DVec2, nf: DVec3, o: f64, cf: f64| {
-        let x = origin + t1 * s.x + t2 * s.y;
-        (o - nf.dot(x)) / cf
-    };
+    // Local overlap at each vertex.
     let mut p2: PolyBuf = heapless::Vec::new();
     let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
     for (k, v) in poly.iter().enumerate() {
-        let ta = height(v.s, na, oa, ca);
-        let tb = height(v.s, nb, ob, cb);
+        let ta = ha0 + ga.dot(v.s);
+        let tb = hb0 + gb.dot(v.s);
         let _ = mids.push(0.5 * (ta + tb));
         let _ = p2.push(PV {
             p: v.s,
             delta: reach - (ta - tb),
             tag: k as u8,
         });
+    }
+    // Only one vertex with positive overlap: a point contact after all (e.g. crossing edges).
+    if p2.iter().filter(|v| v.delta > 0.0).count() <= 1 {
+        single(out);
+        return;
     }
     let mut part: PolyBuf = heapless::Vec::new();
     positive_part(&p2, &mut part);
@@ -1695,6 +1823,9 @@ fn build_manifold(
     }
     cand.reduce();
     let key_at_closest = pair_key(c.fa, c.fb);
+    // The contact frame in world coordinates, once.
+    let ow = rel.to_world(origin + n * (0.5 * (rb - ra)));
+    let (t1w, t2w) = (rel.dir_to_world(t1), rel.dir_to_world(t2));
     for k in &cand.c {
         let idx = k.tag as usize;
         let s = k.y;
@@ -1705,16 +1836,14 @@ fn build_manifold(
         } else {
             poly[idx].key
         };
-        let x = origin + t1 * s.x + t2 * s.y + n * (mids[idx] + 0.5 * (rb - ra));
+        let position = ow + t1w * s.x + t2w * s.y + nw * mids[idx];
         let cp = ContactPoint {
-            position: rel.to_world(x),
+            position,
             normal: nw,
             overlap: k.w,
             feature,
         };
-        if cp.position.is_finite() && cp.overlap.is_finite() && cp.normal.is_finite() {
-            let _ = out.push(cp);
-        }
+        push_finite(out, cp);
     }
     if out.is_empty() {
         single(out);
