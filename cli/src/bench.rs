@@ -221,12 +221,16 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         println!("| {} | {:.1} | {:.3} |", v.label, m, m / base);
     }
     for s in &samples {
+        let ((pp, ppt), (sp, spt)) = s.cell.shape_pair_counts();
         println!(
-            "sample {}: {} particles, dt {:.3e} s, {} pair contacts",
+            "sample {}: {} particles, dt {:.3e} s, {} pair contacts; neighbour entries: {} \
+             sphere-sphere, {pp} polyhedron-polyhedron ({ppt} touching), {sp} sphere-polyhedron \
+             ({spt} touching)",
             s.name,
             s.cell.len(),
             s.cell.time_step(),
-            s.cell.diagnostics().pair_contacts
+            s.cell.diagnostics().pair_contacts,
+            s.cell.sphere_pair_count(),
         );
     }
     Ok(())

@@ -1158,6 +1158,21 @@ impl<S: Storage> ShearCell<S> {
         self.n_sphere_pairs
     }
 
+    /// Entries in the polyhedron-pair neighbour list, and how many of them touch (by the last
+    /// step's manifold): (polyhedron–polyhedron, sphere–polyhedron) each as (entries, touching).
+    pub fn shape_pair_counts(&self) -> ((usize, usize), (usize, usize)) {
+        let mut pp = (0, 0);
+        let mut sp = (0, 0);
+        for p in &self.buf.shape_pairs[..self.n_shape_pairs] {
+            let both = self.buf.props[p.i as usize].shape != SPHERE
+                && self.buf.props[p.j as usize].shape != SPHERE;
+            let t = if both { &mut pp } else { &mut sp };
+            t.0 += 1;
+            t.1 += usize::from(p.points > 0);
+        }
+        (pp, sp)
+    }
+
     /// Neighbour-list skin, m.
     #[inline]
     pub fn skin(&self) -> f64 {
