@@ -211,7 +211,10 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     println!("sigma_bottom_pa={:.2}", mean(sig_bot, wall_samples));
     println!("tau_top_pa={:.2}", mean(tau_top, wall_samples));
     // Whole-process CPU (read-in included), as the peers' run.sh scripts count it.
-    println!("particle_steps_per_process_cpu_s={:.4e}", work / process_cpu_seconds());
+    println!(
+        "particle_steps_per_process_cpu_s={:.4e}",
+        work / process_cpu_seconds()
+    );
     println!("particle_steps_per_cpu_s={:.4e}", work / cpu);
     Ok(())
 }

@@ -1,0 +1,135 @@
+//! `shearcell run` and `shearcell peer-scene` from the command line: a short real run writes
+//! its files; bad options and values give one clear error line and a non-zero exit.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn shearcell(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_shearcell"))
+        .args(args)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shearcell-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn a_short_run_writes_series_figure_vtk_and_summary() {
+    let out = temp_dir("run");
+    let dir = out.to_str().unwrap();
+    let (code, stdout, stderr) = shearcell(&[
+        "run",
+        "--scenario",
+        "spheres-loose",
+        "--particles",
+        "60",
+        "--t-end",
+        "0.05",
+        "--quiet",
+        "--vtk-times",
+        "0.0,0.05",
+        "--threads",
+        "2",
+        "--out",
+        dir,
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("state_hash="));
+    let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    for col in [
+        "t",
+        "sigma_xz",
+        "angle_stress_deg",
+        "solid_fraction_region",
+        "wall_sigma_top",
+        "k0",
+    ] {
+        assert!(header.contains(&col), "{col}");
+    }
+    assert!(series.lines().count() > 3);
+    for f in [
+        "figure.svg",
+        "figure_full.svg",
+        "summary.txt",
+        "vtk/particles.pvd",
+        "vtk/spheres_0000.vtp",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // The same run on one thread gives the same bits.
+    let out1 = temp_dir("run1");
+    let (code, stdout1, _) = shearcell(&[
+        "run",
+        "--scenario",
+        "spheres-loose",
+        "--particles",
+        "60",
+        "--t-end",
+        "0.05",
+        "--quiet",
+        "--vtk-times",
+        "0.0",
+        "--threads",
+        "1",
+        "--out",
+        out1.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    let hash = |s: &str| {
+        s.lines()
+            .find(|l| l.starts_with("state_hash="))
+            .map(str::to_owned)
+    };
+    assert_eq!(hash(&stdout), hash(&stdout1));
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&out1);
+}
+
+#[test]
+fn bad_options_give_one_error_line_and_a_nonzero_exit() {
+    let out = temp_dir("bad");
+    let dir = out.to_str().unwrap();
+    let cases: &[&[&str]] = &[
+        &[
+            "run",
+            "--scenario",
+            "spheres-dense",
+            "--particles",
+            "-5",
+            "--out",
+            dir,
+        ],
+        &["run", "--scenario", "cubes", "--out", dir],
+        &["run", "--t-end", "nan", "--out", dir],
+        &["run", "--t-end", "-1", "--out", dir],
+        &["run", "--output-interval", "0", "--out", dir],
+        &["run", "--no-such-option"],
+        &["peer-scene", "--packing", "/nonexistent/packing.csv"],
+        &[
+            "peer-scene",
+            "--packing",
+            "/nonexistent/packing.csv",
+            "--dt",
+            "-1",
+        ],
+        &["bench", "--suite", "everything"],
+        &["frobnicate"],
+    ];
+    for args in cases {
+        let (code, _, stderr) = shearcell(args);
+        assert_ne!(code, 0, "{args:?}");
+        let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(lines.len(), 1, "{args:?}: {stderr}");
+        assert!(lines[0].starts_with("shearcell: "), "{args:?}: {stderr}");
+    }
+}
