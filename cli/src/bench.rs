@@ -124,9 +124,10 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "all" => vec!["shape", "features"],
         "shape" => vec!["shape"],
         "features" => vec!["features"],
+        "energy" => return energy_drift(args.steps.max(1_000_000)),
         other => {
             return Err(format!(
-                "unknown --suite '{other}' (shape, features or all)"
+                "unknown --suite '{other}' (shape, features, energy or all)"
             ));
         }
     };
@@ -233,5 +234,74 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             s.cell.sphere_pair_count(),
         );
     }
+    Ok(())
+}
+
+/// Energy drift of an undamped, frictionless closed assembly (a gas of 300 spheres in a closed
+/// box, at dt = t_c/25), per million steps.
+fn energy_drift(steps: usize) -> Result<(), String> {
+    use glam::DVec3;
+    use shearcell_kernel::law::NormalDamping;
+    use shearcell_kernel::math::Rng;
+    use shearcell_kernel::{CellDef, SphereDef};
+    let law = ContactLaw {
+        damping: NormalDamping::Restitution(1.0),
+        wall_damping: NormalDamping::Restitution(1.0),
+        friction: 0.0,
+        wall_friction: 0.0,
+        side_wall_friction: 0.0,
+        rolling_friction: 0.0,
+        ..ContactLaw::PAPER
+    };
+    let (l, r, n) = (0.03, 1.0e-3, 300usize);
+    let def = CellDef {
+        length_x: l,
+        length_y: l,
+        top_z: l,
+        law,
+        skin: 0.2 * r,
+        ..CellDef::default()
+    };
+    let mut cell = ShearCell::new(&def, Buffers::allocate(&Capacity::spheres(n)))
+        .map_err(|e| e.to_string())?;
+    let mut rng = Rng::new(5);
+    let mut placed: Vec<DVec3> = Vec::new();
+    while placed.len() < n {
+        let p = DVec3::new(rng.range(0.0, l), rng.range(r, l - r), rng.range(r, l - r));
+        if placed.iter().all(|q| {
+            let mut d = p - *q;
+            d.x -= l * (d.x / l).round();
+            d.length() > 2.05 * r
+        }) {
+            placed.push(p);
+            cell.add_sphere(&SphereDef {
+                position: p,
+                radius: r,
+                velocity: rng.unit_vector() * 0.3,
+                ..SphereDef::default()
+            })
+            .map_err(|e| e.to_string())?;
+        }
+    }
+    cell.set_time_step(0.04 * cell.contact_time())
+        .map_err(|e| e.to_string())?;
+    let energy = |c: &ShearCell<Heap>| c.kinetic_energy() + c.elastic_energy();
+    let e0 = energy(&cell);
+    let mut max_dev: f64 = 0.0;
+    let chunk = 10_000;
+    for _ in 0..steps.div_ceil(chunk) {
+        cell.step_n(chunk).map_err(|e| e.to_string())?;
+        max_dev = max_dev.max((energy(&cell) - e0).abs() / e0);
+    }
+    let drift = (energy(&cell) - e0) / e0;
+    println!(
+        "undamped frictionless gas, {n} spheres, dt = t_c/25, {} steps: relative energy drift {:.3e} \
+         ({:.3e} per 10^6 steps), largest deviation {:.3e}, {} neighbour builds",
+        cell.steps(),
+        drift,
+        drift * 1.0e6 / cell.steps() as f64,
+        max_dev,
+        cell.neighbour_builds()
+    );
     Ok(())
 }
