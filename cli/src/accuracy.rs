@@ -247,6 +247,18 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
         s.stiffness_factor = f;
         settings.push(s);
     }
+    for (k, f) in [(2.0, 2.0), (2.0, 3.0), (4.0, 3.0)] {
+        let mut s = Setting::base(
+            &format!("k_n x{k} + dt x{f}"),
+            "stiffness and time step",
+            default_dt,
+        );
+        s.stiffness_factor = k;
+        s.dt_fraction = default_dt * f;
+        if s.dt_fraction <= shearcell_kernel::cell::STABLE_FRACTION_OF_CONTACT_TIME {
+            settings.push(s);
+        }
+    }
     for skin in [0.05, 0.25] {
         let mut s = Setting::base(&format!("skin {skin} d"), "skin", default_dt);
         s.skin_fraction = skin;
