@@ -15,9 +15,12 @@ use arbitrary::{Result, Unstructured};
 use glam::{DQuat, DVec3};
 use oracle::WorldCore;
 use shearcell_kernel::contact::polyhedron::{
-    PairCache, core_distance, polyhedron_plane, polyhedron_polyhedron, sphere_polyhedron,
+    PairCache, SphereCache, core_distance, polyhedron_plane, polyhedron_polyhedron,
+    sphere_polyhedron, sphere_polyhedron_cached,
 };
-use shearcell_kernel::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode, Plane, Pose};
+use shearcell_kernel::contact::{
+    ContactPoint, MAX_MANIFOLD_POINTS, Manifold, ManifoldMode, Plane, Pose,
+};
 use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 
 /// A finite f64 in `[lo, hi]` from 16 bits.
@@ -326,6 +329,48 @@ fn try_sphere_polyhedron(u: &mut Unstructured) -> Result<bool> {
             }
         }
         None => assert!(reach - d <= tol, "missed contact: overlap {}", reach - d),
+    }
+    // Warm starts: a garbage cache, the cache it leaves, then that cache at a nearby centre
+    // (along a short path) all give the cold answer.
+    let same = |x: Option<ContactPoint>, y: Option<ContactPoint>, d: f64, what: &str| match (x, y) {
+        (None, None) => {}
+        (Some(x), Some(y)) => {
+            assert!((x.overlap - y.overlap).abs() <= tol, "{what}: overlap");
+            assert!(
+                (x.position - y.position).length() <= tol,
+                "{what}: position"
+            );
+            assert!(
+                (x.normal - y.normal).length() <= 1e-6 || d <= tol,
+                "{what}: normal"
+            );
+        }
+        _ => assert!(
+            (reach - d).abs() <= tol,
+            "{what}: warm and cold disagree on contact"
+        ),
+    };
+    let cold = sphere_polyhedron(c, radius, &p, &pose);
+    // Half of the garbage names a plausible feature (kind 0–3, any id), half is any value.
+    let g: u32 = u.arbitrary()?;
+    let mut cache = SphereCache::from_bits(if g & 1 == 0 { (g >> 1) & 0x3FF } else { g });
+    for what in ["garbage cache", "left cache"] {
+        same(
+            sphere_polyhedron_cached(c, radius, &p, &pose, &mut cache),
+            cold,
+            d,
+            what,
+        );
+    }
+    let step = direction(u)? * (p.bounding_radius() + radius) * unit_range(u, 0.0, 0.2)?;
+    for k in 1..=8 {
+        let ck = c + step * (k as f64 / 8.0);
+        same(
+            sphere_polyhedron_cached(ck, radius, &p, &pose, &mut cache),
+            sphere_polyhedron(ck, radius, &p, &pose),
+            oracle::point_signed_distance(ck, &core, &p, &pose),
+            "path",
+        );
     }
     Ok(true)
 }

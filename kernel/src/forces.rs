@@ -2,7 +2,7 @@
 //! (friction, rolling resistance) are chosen once per step through const generics, so the
 //! inner loops carry no branches on them.
 
-use crate::contact::polyhedron;
+use crate::contact::polyhedron::{self, SphereCache};
 use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode, Pose};
 use crate::law::{self, ContactLaw};
 use crate::neighbour::{
@@ -642,7 +642,16 @@ pub(crate) fn shape_pair_manifold(
                 position: xj,
                 rotation: qj,
             };
-            if let Some(c) = polyhedron::sphere_polyhedron(bi.position, bi.radius, pj, &pose_j) {
+            let mut cache = SphereCache::from_bits(pair.reserved);
+            let c = polyhedron::sphere_polyhedron_cached(
+                bi.position,
+                bi.radius,
+                pj,
+                &pose_j,
+                &mut cache,
+            );
+            pair.reserved = cache.bits();
+            if let Some(c) = c {
                 let _ = out.push(c);
             }
         }
@@ -652,7 +661,10 @@ pub(crate) fn shape_pair_manifold(
                 position: bi.position,
                 rotation: qi,
             };
-            if let Some(mut c) = polyhedron::sphere_polyhedron(xj, bj.radius, pi, &pose_i) {
+            let mut cache = SphereCache::from_bits(pair.reserved);
+            let c = polyhedron::sphere_polyhedron_cached(xj, bj.radius, pi, &pose_i, &mut cache);
+            pair.reserved = cache.bits();
+            if let Some(mut c) = c {
                 c.normal = -c.normal;
                 let _ = out.push(c);
             }

@@ -115,7 +115,8 @@ pub struct ShapePair {
     pub cache: PairCache,
     /// Points of the last manifold (0 when apart).
     pub points: u32,
-    /// Padding (kept zero).
+    /// Warm-start data of a sphere–polyhedron pair
+    /// ([`crate::contact::polyhedron::SphereCache::bits`]; zero when cold, unused otherwise).
     pub reserved: u32,
     /// Histories of those points.
     pub history: [PointHistory; MAX_MANIFOLD_POINTS],
@@ -474,6 +475,7 @@ pub(crate) fn build(
                 {
                     let o = &old.shape_pairs[k];
                     entry.cache = o.cache;
+                    entry.reserved = o.reserved;
                     entry.points = o.points;
                     entry.history = o.history;
                     entry.rolling.torque = o.rolling.torque;

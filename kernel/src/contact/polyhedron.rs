@@ -647,14 +647,13 @@ fn feature_of(poly: &ConvexPolyhedron, ids: &[u8]) -> Feat {
     }
 }
 
+/// The first face around `ids[0]` that holds every vertex of `ids`.
 fn face_with(poly: &ConvexPolyhedron, ids: &[u8]) -> Option<u8> {
+    let m = ids.iter().fold(0u32, |m, &v| m | (1u32 << v));
     poly.vertex_faces(ids[0] as usize)
         .iter()
         .copied()
-        .find(|&f| {
-            ids.iter()
-                .all(|v| poly.face_vertices(f as usize).contains(v))
-        })
+        .find(|&f| poly.face_vertex_mask(f as usize) & m == m)
 }
 
 fn pair_key(fa: Feat, fb: Feat) -> u32 {
@@ -959,18 +958,179 @@ pub fn sphere_polyhedron(
     poly: &ConvexPolyhedron,
     pose: &Pose,
 ) -> Option<ContactPoint> {
-    if !(radius >= 0.0 && radius.is_finite()) {
-        return None;
+    let mut cold = SphereCache::COLD;
+    sphere_polyhedron_cached(center, radius, poly, pose, &mut cold)
+}
+
+/// Warm-start data of one sphere–polyhedron pair: the core feature (face, edge or vertex) whose
+/// Voronoi region held the sphere centre at the last call, or the face whose plane separated
+/// them. Fits the spare `u32` of a pair entry ([`SphereCache::bits`], [`SphereCache::from_bits`]);
+/// zero is cold, and any value is safe (an invalid or outdated feature only costs the general
+/// search).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SphereCache(u32);
+
+const SC_FACE: u32 = 1;
+const SC_EDGE: u32 = 2;
+const SC_VERTEX: u32 = 3;
+
+impl SphereCache {
+    /// A cold cache.
+    pub const COLD: SphereCache = SphereCache(0);
+    /// The cache as a `u32` (for a pair entry and snapshots).
+    #[inline]
+    pub fn bits(self) -> u32 {
+        self.0
     }
-    let reach = radius + poly.rounding();
-    let d = center - pose.position;
-    let br = reach + poly.core_radius();
-    if !(d.length_squared() < br * br) {
-        return None;
+    /// A cache from [`Self::bits`] output; any value is accepted.
+    #[inline]
+    pub fn from_bits(bits: u32) -> SphereCache {
+        SphereCache(bits)
     }
-    let q = unit_quat(pose.rotation)?;
-    let c = q.conjugate() * d;
+    #[inline]
+    fn set(&mut self, kind: u32, id: usize) {
+        self.0 = (kind << 8) | id as u32;
+    }
+}
+
+/// What the cached feature decides on its own.
+enum Warm {
+    /// Proven apart: the centre is beyond a face plane, or in the feature's Voronoi region
+    /// farther than the reach.
+    Apart,
+    /// The centre is in the feature's Voronoi region: its closest core point and key.
+    Closest(DVec3, u32),
+}
+
+/// Whether `c` projects into face `f` (inclusive), the prism test of the general search.
+#[inline]
+fn face_contains(poly: &ConvexPolyhedron, f: usize, c: DVec3) -> bool {
     let verts = poly.vertices();
+    let n = poly.face_normal(f);
+    let fv = poly.face_vertices(f);
+    let m = fv.len();
+    (0..m).all(|k| {
+        let p0 = verts[fv[k] as usize];
+        let p1 = verts[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
+        (p1 - p0).cross(c - p0).dot(n) >= 0.0
+    })
+}
+
+/// Closest point of edge `e` to `c` and its key, exactly as the general search computes it.
+#[inline]
+fn edge_closest(poly: &ConvexPolyhedron, e: usize, c: DVec3) -> (DVec3, f64, u32) {
+    let verts = poly.vertices();
+    let ed = poly.edges()[e];
+    let p0 = verts[ed.vertices[0] as usize];
+    let p1 = verts[ed.vertices[1] as usize];
+    let ab = p1 - p0;
+    let t = ratio((c - p0).dot(ab), ab.dot(ab));
+    let x = p0 + ab * t;
+    let key = if t <= 0.0 {
+        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[0])
+    } else if t >= 1.0 {
+        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[1])
+    } else {
+        feature_key(FeatureKind::SphereEdge, 0, e as u8)
+    };
+    (x, (c - x).length_squared(), key)
+}
+
+/// The nearest point over `edges` (first on ties), as the general search picks it.
+#[inline]
+fn nearest_on_edges(
+    poly: &ConvexPolyhedron,
+    edges: impl Iterator<Item = usize>,
+    c: DVec3,
+) -> (DVec3, u32) {
+    let mut best = (
+        poly.vertices()[0],
+        feature_key(FeatureKind::SphereVertex, 0, 0),
+    );
+    let mut bd = f64::INFINITY;
+    for e in edges {
+        let (x, dd, key) = edge_closest(poly, e, c);
+        if dd < bd {
+            bd = dd;
+            best = (x, key);
+        }
+    }
+    best
+}
+
+/// Tests the cached feature: `None` when it decides nothing (cold, invalid, or the centre left
+/// its Voronoi region). The regions are exact, so a decision equals the general search's.
+#[inline]
+fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache) -> Option<Warm> {
+    let id = (cache.0 & 0xFF) as usize;
+    let verts = poly.vertices();
+    let found = match cache.0 >> 8 {
+        SC_FACE if id < poly.face_count() => {
+            // Any face plane farther than the reach separates the bodies.
+            let n = poly.face_normal(id);
+            let s = n.dot(c) - poly.face_offset(id);
+            if !(s < reach) {
+                return Some(Warm::Apart);
+            }
+            if !(s > 0.0 && face_contains(poly, id, c)) {
+                return None;
+            }
+            (c - n * s, feature_key(FeatureKind::SphereFace, 0, id as u8))
+        }
+        SC_EDGE if id < poly.edges().len() => {
+            // Edge region: the projection falls inside the edge and the centre is outside the
+            // side planes of both faces at the edge (its normal cone).
+            let ed = poly.edges()[id];
+            let p0 = verts[ed.vertices[0] as usize];
+            let p1 = verts[ed.vertices[1] as usize];
+            let ab = p1 - p0;
+            let num = (c - p0).dot(ab);
+            if !(num > 0.0 && num < ab.dot(ab)) {
+                return None;
+            }
+            let n0 = poly.face_normal(ed.faces[0] as usize);
+            let n1 = poly.face_normal(ed.faces[1] as usize);
+            // faces[0] runs p0 → p1 in its loop, faces[1] runs p1 → p0.
+            if !(ab.cross(c - p0).dot(n0) < 0.0 && (-ab).cross(c - p1).dot(n1) < 0.0) {
+                return None;
+            }
+            let (x, _, key) = edge_closest(poly, id, c);
+            (x, key)
+        }
+        SC_VERTEX if id < verts.len() => {
+            // Vertex region: the centre is behind the vertex along every edge leaving it.
+            let v = verts[id];
+            let d = c - v;
+            let edges = poly.edges();
+            for &e in poly.vertex_edges(id) {
+                let ev = edges[e as usize].vertices;
+                let w = verts[(if ev[0] as usize == id { ev[1] } else { ev[0] }) as usize];
+                if !(d.dot(w - v) <= 0.0) {
+                    return None;
+                }
+            }
+            // The general search's nearest point is on one of these edges (vertex edges are in
+            // increasing edge order, as the search visits them).
+            nearest_on_edges(poly, poly.vertex_edges(id).iter().map(|&e| e as usize), c)
+        }
+        _ => return None,
+    };
+    if !((c - found.0).length() < reach) {
+        return Some(Warm::Apart);
+    }
+    Some(Warm::Closest(found.0, found.1))
+}
+
+/// The general sphere–core search (body frame): `(closest core point, key, distance, normal)`,
+/// or `None` when a face plane separates them beyond the reach. Leaves the deciding feature in
+/// `cache`.
+fn sphere_general(
+    poly: &ConvexPolyhedron,
+    c: DVec3,
+    reach: f64,
+    tiny: f64,
+    cache: &mut SphereCache,
+) -> Option<(DVec3, u32, f64, DVec3)> {
     // Largest face-plane distance: a separating axis and, inside, the penetration face.
     let mut smax = f64::NEG_INFINITY;
     let mut fmax = 0usize;
@@ -982,70 +1142,91 @@ pub fn sphere_polyhedron(
         }
     }
     if !(smax < reach) {
+        cache.set(SC_FACE, fmax);
         return None;
     }
-    let (closest, feature, dist, normal);
     if smax <= 0.0 {
         // Centre inside the core: out through the nearest face.
+        *cache = SphereCache::COLD;
         let n = poly.face_normal(fmax);
-        closest = c - n * smax;
-        feature = feature_key(FeatureKind::SphereFace, 0, fmax as u8);
-        dist = smax;
-        normal = n;
-    } else {
-        let mut found: Option<(DVec3, u32)> = None;
-        for f in 0..poly.face_count() {
-            let n = poly.face_normal(f);
-            let s = n.dot(c) - poly.face_offset(f);
-            if s <= 0.0 {
-                continue;
-            }
-            let fv = poly.face_vertices(f);
-            let inside = (0..fv.len()).all(|k| {
-                let p0 = verts[fv[k] as usize];
-                let p1 = verts[fv[(k + 1) % fv.len()] as usize];
-                (p1 - p0).cross(c - p0).dot(n) >= 0.0
-            });
-            if inside {
-                found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
-                break;
-            }
-        }
-        let (pt, key) = found.unwrap_or_else(|| {
-            let mut best = (verts[0], feature_key(FeatureKind::SphereVertex, 0, 0));
-            let mut bd = f64::INFINITY;
-            for (e, ed) in poly.edges().iter().enumerate() {
-                let p0 = verts[ed.vertices[0] as usize];
-                let p1 = verts[ed.vertices[1] as usize];
-                let ab = p1 - p0;
-                let t = ratio((c - p0).dot(ab), ab.dot(ab));
-                let x = p0 + ab * t;
-                let dd = (c - x).length_squared();
-                if dd < bd {
-                    bd = dd;
-                    let key = if t <= 0.0 {
-                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[0])
-                    } else if t >= 1.0 {
-                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[1])
-                    } else {
-                        feature_key(FeatureKind::SphereEdge, 0, e as u8)
-                    };
-                    best = (x, key);
-                }
-            }
-            best
-        });
-        let delta = c - pt;
-        let l = delta.length();
-        closest = pt;
-        feature = key;
-        dist = l;
-        normal = if l > TOUCH_REL * (poly.core_radius() + radius + c.length()) {
-            delta / l
-        } else {
-            poly.face_normal(fmax)
-        };
+        return Some((
+            c - n * smax,
+            feature_key(FeatureKind::SphereFace, 0, fmax as u8),
+            smax,
+            n,
+        ));
     }
+    let mut found: Option<(DVec3, u32)> = None;
+    for f in 0..poly.face_count() {
+        let n = poly.face_normal(f);
+        let s = n.dot(c) - poly.face_offset(f);
+        if s <= 0.0 {
+            continue;
+        }
+        if face_contains(poly, f, c) {
+            found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
+            cache.set(SC_FACE, f);
+            break;
+        }
+    }
+    let (pt, key) = found.unwrap_or_else(|| {
+        let best = nearest_on_edges(poly, 0..poly.edges().len(), c);
+        let (kind, _, id) = decode_feature(best.1);
+        if kind == FeatureKind::SphereEdge as u8 {
+            cache.set(SC_EDGE, id as usize);
+        } else {
+            cache.set(SC_VERTEX, id as usize);
+        }
+        best
+    });
+    let delta = c - pt;
+    let l = delta.length();
+    let normal = if l > tiny {
+        delta / l
+    } else {
+        poly.face_normal(fmax)
+    };
+    Some((pt, key, l, normal))
+}
+
+/// [`sphere_polyhedron`] warm-started from the pair's [`SphereCache`] (updated): the cached
+/// feature's Voronoi region is tested first, so a pair that stays near the same face, edge or
+/// vertex (or behind the same separating face) costs one rotation and a few dot products.
+/// Gives the same contact as the cold call (up to the choice between equally close features on
+/// a region boundary).
+pub fn sphere_polyhedron_cached(
+    center: DVec3,
+    radius: f64,
+    poly: &ConvexPolyhedron,
+    pose: &Pose,
+    cache: &mut SphereCache,
+) -> Option<ContactPoint> {
+    if !(radius >= 0.0 && radius.is_finite()) {
+        return None;
+    }
+    let reach = radius + poly.rounding();
+    let d = center - pose.position;
+    let br = reach + poly.core_radius();
+    if !(d.length_squared() < br * br) {
+        return None;
+    }
+    let q = unit_quat(pose.rotation)?;
+    let c = q.conjugate() * d;
+    // Below this distance from the core the direction to the centre is not trusted.
+    let tiny = TOUCH_REL * (poly.core_radius() + radius + c.length());
+    let warm = match sphere_warm(poly, c, reach, *cache) {
+        Some(Warm::Apart) => return None,
+        Some(Warm::Closest(pt, key)) => {
+            let delta = c - pt;
+            let l = delta.length();
+            (l > tiny).then(|| (pt, key, l, delta / l))
+        }
+        None => None,
+    };
+    let (closest, feature, dist, normal) = match warm {
+        Some(w) => w,
+        None => sphere_general(poly, c, reach, tiny, cache)?,
+    };
     if !(dist < reach) {
         return None;
     }
@@ -1559,7 +1740,8 @@ fn faces_of(poly: &ConvexPolyhedron, f: Feat) -> (&[u8], [u8; 2], usize) {
 }
 
 /// Of the faces at feature `f`, the one maximising `score`.
-fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: &dyn Fn(usize) -> f64) -> Option<usize> {
+#[inline]
+fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: impl Fn(usize) -> f64) -> Option<usize> {
     let (list, pair, k) = faces_of(poly, f);
     let mut best = None;
     let mut bs = f64::NEG_INFINITY;
@@ -1608,22 +1790,29 @@ fn build_manifold(
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
     let av = a.vertices();
     let bv = rel.bverts();
-    let near = |vs: &[DVec3], sign: f64| {
-        let mut h = [0.0f64; MAX_VERTICES];
-        let mut lo = f64::INFINITY;
-        for (x, v) in h.iter_mut().zip(vs) {
-            *x = sign * v.dot(n);
-            lo = lo.min(*x);
+    // Whether at least two vertices of `vs` are within `total` of the extreme along sign·n.
+    let two_near = |vs: &[DVec3], sign: f64| {
+        let lo = vs
+            .iter()
+            .fold(f64::INFINITY, |lo, v| lo.min(sign * v.dot(n)));
+        let mut k = 0;
+        for v in vs {
+            if sign * v.dot(n) - lo < total {
+                k += 1;
+                if k == 2 {
+                    return true;
+                }
+            }
         }
-        h[..vs.len()].iter().filter(|&&x| x - lo < total).count()
+        false
     };
-    if near(av, 1.0) <= 1 || near(bv, -1.0) <= 1 {
+    if !two_near(av, 1.0) || !two_near(bv, -1.0) {
         single(out);
         return;
     }
     // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
-    let fa = pick_face(a, c.fa, &|f| -a.face_normal(f).dot(n));
-    let fb = pick_face(b, c.fb, &|g| rel.bface(b, g).0.dot(n));
+    let fa = pick_face(a, c.fa, |f| -a.face_normal(f).dot(n));
+    let fb = pick_face(b, c.fb, |g| rel.bface(b, g).0.dot(n));
     let (Some(fa), Some(fb)) = (fa, fb) else {
         single(out);
         return;

@@ -95,12 +95,30 @@ pub struct ConvexPolyhedron {
     vert_start: [u8; MAX_VERTICES + 1],
     vert_faces: [u8; MAX_INC],
     vert_edges: [u8; MAX_INC],
+    /// Derived lookup tables of the contact code (topology only).
+    tables: Tables,
     core_radius: f64,
     volume: f64,
     core_volume: f64,
     core_area: f64,
     mean_curvature: f64,
     inertia_unit: DVec3,
+}
+
+/// Topology lookups for the contact code, derived from the face loops and edges.
+#[derive(Clone, Debug)]
+struct Tables {
+    /// `edge_of[a][b]`: the edge joining vertices `a` and `b`, or `u8::MAX`.
+    edge_of: [[u8; MAX_VERTICES]; MAX_VERTICES],
+    /// Bit `v` set when vertex `v` is on the face.
+    face_mask: [u32; MAX_FACES],
+}
+
+impl Tables {
+    const EMPTY: Tables = Tables {
+        edge_of: [[u8::MAX; MAX_VERTICES]; MAX_VERTICES],
+        face_mask: [0; MAX_FACES],
+    };
 }
 
 /// Zeroth, first and second moments of a body: `∫dV`, `∫x dV`, `∫x xᵀ dV`.
@@ -392,11 +410,34 @@ impl ConvexPolyhedron {
         }
     }
     /// Edge index joining vertices `a` and `b`, if any.
+    #[inline]
     pub fn edge_between(&self, a: usize, b: usize) -> Option<usize> {
-        self.vertex_edges(a).iter().map(|&e| e as usize).find(|&e| {
-            let ev = self.edges[e].vertices;
-            (ev[0] as usize == b) || (ev[1] as usize == b)
-        })
+        match self.tables.edge_of.get(a).and_then(|row| row.get(b)) {
+            Some(&e) if e != u8::MAX => Some(e as usize),
+            _ => None,
+        }
+    }
+    /// Bit mask of the vertices of face `f` (bit `v` for vertex `v`).
+    #[inline]
+    pub fn face_vertex_mask(&self, f: usize) -> u32 {
+        self.tables.face_mask[f]
+    }
+
+    /// Fills the topology lookups from the face loops and edges.
+    fn build_tables(&mut self) {
+        let mut t = Tables::EMPTY;
+        for (e, ed) in self.edges().iter().enumerate() {
+            let [a, b] = ed.vertices;
+            t.edge_of[a as usize][b as usize] = e as u8;
+            t.edge_of[b as usize][a as usize] = e as u8;
+        }
+        for (f, m) in t.face_mask.iter_mut().enumerate().take(self.nf as usize) {
+            *m = self
+                .face_vertices(f)
+                .iter()
+                .fold(0u32, |m, &v| m | (1u32 << v));
+        }
+        self.tables = t;
     }
 
     /// Exact moments of the swept body in its current coordinates.
@@ -528,8 +569,10 @@ impl ConvexPolyhedron {
         }
     }
 
-    /// Recomputes the derived data (offsets, radius, mass properties) in the final frame.
+    /// Recomputes the derived data (offsets, radius, mass properties, lookups) in the final
+    /// frame.
     fn finish(&mut self) {
+        self.build_tables();
         for f in 0..self.nf as usize {
             let n = self.normals[f];
             let mut o = f64::NEG_INFINITY;
@@ -751,6 +794,7 @@ impl Hull {
             vert_start: [0; MAX_VERTICES + 1],
             vert_faces: [0; MAX_INC],
             vert_edges: [0; MAX_INC],
+            tables: Tables::EMPTY,
             core_radius: 0.0,
             volume: 0.0,
             core_volume: 0.0,
