@@ -202,75 +202,69 @@ pub struct CoreDistance {
 // Relative frame
 // ---------------------------------------------------------------------------------------------
 
-/// B expressed in A's body frame.
-struct Relative {
+/// B expressed in A's body frame (B's vertices live in a buffer of the caller: see
+/// [`with_relative`]).
+struct Relative<'v> {
     qa: DQuat,
     pa: DVec3,
     rot: DMat3,
     t: DVec3,
-    bv: heapless::Vec<DVec3, MAX_VERTICES>,
+    bv: &'v [DVec3],
     scale: f64,
 }
 
 #[inline]
 fn unit_quat(q: DQuat) -> Option<DQuat> {
     let l2 = q.length_squared();
+    if (l2 - 1.0).abs() <= 1e-15 {
+        return Some(q);
+    }
     if !(l2.is_finite() && l2 > 1e-200) {
         return None;
     }
-    if (l2 - 1.0).abs() <= 1e-15 {
-        Some(q)
-    } else {
-        Some(q * (1.0 / libm::sqrt(l2)))
-    }
+    Some(q * (1.0 / libm::sqrt(l2)))
 }
 
-impl Relative {
-    fn empty() -> Relative {
-        Relative {
-            qa: DQuat::IDENTITY,
-            pa: DVec3::ZERO,
-            rot: DMat3::IDENTITY,
-            t: DVec3::ZERO,
-            bv: heapless::Vec::new(),
-            scale: 0.0,
-        }
+/// Runs `f` with B in A's frame; `None` for non-finite poses. (B's vertices go to a local
+/// buffer that is never moved or zeroed.)
+#[inline(always)]
+fn with_relative<R>(
+    a: &ConvexPolyhedron,
+    pose_a: &Pose,
+    b: &ConvexPolyhedron,
+    pose_b: &Pose,
+    f: impl FnOnce(&Relative<'_>) -> R,
+) -> Option<R> {
+    if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
+        return None;
     }
-    /// Fills `self` with B in A's frame; false for non-finite poses. (In place: the vertex
-    /// buffer is too large to move around on the hot path.)
-    fn init(
-        &mut self,
-        a: &ConvexPolyhedron,
-        pose_a: &Pose,
-        b: &ConvexPolyhedron,
-        pose_b: &Pose,
-    ) -> bool {
-        if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
-            return false;
-        }
-        let (Some(qa), Some(qb)) = (unit_quat(pose_a.rotation), unit_quat(pose_b.rotation)) else {
-            return false;
-        };
-        let rot = DMat3::from_quat(qa.conjugate() * qb);
-        let t = qa.conjugate() * (pose_b.position - pose_a.position);
-        if !t.is_finite() {
-            return false;
-        }
-        self.bv.clear();
-        for v in b.vertices() {
-            let _ = self.bv.push(rot * *v + t);
-        }
-        self.qa = qa;
-        self.pa = pose_a.position;
-        self.rot = rot;
-        self.t = t;
+    let qa = unit_quat(pose_a.rotation)?;
+    let qb = unit_quat(pose_b.rotation)?;
+    let rot = DMat3::from_quat(qa.conjugate() * qb);
+    let t = qa.conjugate() * (pose_b.position - pose_a.position);
+    if !t.is_finite() {
+        return None;
+    }
+    let mut bv: heapless::Vec<DVec3, MAX_VERTICES> = heapless::Vec::new();
+    for v in b.vertices() {
+        let _ = bv.push(rot * *v + t);
+    }
+    let rel = Relative {
+        qa,
+        pa: pose_a.position,
+        rot,
+        t,
+        bv: &bv,
         // A size for relative tolerances (the 1-norm: no square root needed).
-        self.scale = a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs();
-        true
-    }
+        scale: a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs(),
+    };
+    Some(f(&rel))
+}
+
+impl Relative<'_> {
     #[inline]
     fn bverts(&self) -> &[DVec3] {
-        &self.bv
+        self.bv
     }
     #[inline]
     fn to_world(&self, x: DVec3) -> DVec3 {
@@ -288,16 +282,30 @@ impl Relative {
     }
 }
 
-/// Smallest `v · d` over `vs` (no index: the branch-free rejection path).
+/// Smallest `v · d` over `vs` (no index: the rejection path; NaN products are skipped).
 #[inline]
 fn min_dot(vs: &[DVec3], d: DVec3) -> f64 {
-    vs.iter().fold(f64::INFINITY, |m, v| m.min(v.dot(d)))
+    let mut m = f64::INFINITY;
+    for v in vs {
+        let x = v.dot(d);
+        if x < m {
+            m = x;
+        }
+    }
+    m
 }
 
-/// Largest `v · d` over `vs`.
+/// Largest `v · d` over `vs` (NaN products are skipped).
 #[inline]
 fn max_dot(vs: &[DVec3], d: DVec3) -> f64 {
-    vs.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.dot(d)))
+    let mut m = f64::NEG_INFINITY;
+    for v in vs {
+        let x = v.dot(d);
+        if x > m {
+            m = x;
+        }
+    }
+    m
 }
 
 #[inline]
@@ -523,7 +531,7 @@ enum Gjk {
 
 fn gjk(
     a: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     cache: Option<&PairCache>,
     reject: f64,
     s: &mut Simplex,
@@ -686,7 +694,7 @@ struct Closest {
 fn from_simplex(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     v: DVec3,
     s: &Simplex,
 ) -> Option<Closest> {
@@ -778,7 +786,7 @@ fn segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3,
 
 /// Separating-axis test: the minimum-translation axis of intersecting (or barely separated)
 /// cores, with the deepest features. Signed distance = −depth.
-fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Closest> {
+fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative<'_>) -> Option<Closest> {
     let av = a.vertices();
     let bv = rel.bverts();
     let mut best_depth = f64::INFINITY;
@@ -892,7 +900,7 @@ enum Query {
 fn query(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     cache: Option<&PairCache>,
     reject: f64,
     s: &mut Simplex,
@@ -923,31 +931,29 @@ pub fn core_distance(
     b: &ConvexPolyhedron,
     pose_b: &Pose,
 ) -> Option<CoreDistance> {
-    let mut rel = Relative::empty();
-    if !rel.init(a, pose_a, b, pose_b) {
-        return None;
-    }
-    let mut s = Simplex::default();
-    let c = match query(a, b, &rel, None, f64::INFINITY, &mut s)? {
-        Query::Contact(c) => c,
-        Query::Apart(..) => return None,
-    };
-    let out = CoreDistance {
-        distance: c.d,
-        point_a: rel.to_world(c.p),
-        point_b: rel.to_world(c.q),
-        normal: rel.dir_to_world(c.n),
-        feature: pair_key(c.fa, c.fb),
-    };
-    if out.distance.is_finite()
-        && out.point_a.is_finite()
-        && out.point_b.is_finite()
-        && out.normal.is_finite()
-    {
-        Some(out)
-    } else {
-        None
-    }
+    with_relative(a, pose_a, b, pose_b, |rel| {
+        let mut s = Simplex::default();
+        let c = match query(a, b, rel, None, f64::INFINITY, &mut s)? {
+            Query::Contact(c) => c,
+            Query::Apart(..) => return None,
+        };
+        let out = CoreDistance {
+            distance: c.d,
+            point_a: rel.to_world(c.p),
+            point_b: rel.to_world(c.q),
+            normal: rel.dir_to_world(c.n),
+            feature: pair_key(c.fa, c.fb),
+        };
+        if out.distance.is_finite()
+            && out.point_a.is_finite()
+            && out.point_b.is_finite()
+            && out.normal.is_finite()
+        {
+            Some(out)
+        } else {
+            None
+        }
+    })?
 }
 
 /// Contact of sphere A (`center`, `radius`, world frame) with rounded polyhedron B at `pose`.
@@ -1277,26 +1283,24 @@ pub fn polyhedron_polyhedron(
             return;
         }
     }
-    let mut rel = Relative::empty();
-    if !rel.init(a, pose_a, b, pose_b) {
-        return;
-    }
-    let mut s = Simplex::default();
-    let c = match query(a, b, &rel, Some(cache), reach, &mut s) {
-        None => {
-            *cache = PairCache::COLD;
-            return;
-        }
-        Some(Query::Apart(v)) => {
-            cache.store(v.normalize_or_zero(), &s, false);
-            return;
-        }
-        Some(Query::Contact(c)) => {
-            cache.store(c.n, &s, true);
-            c
-        }
-    };
-    build_manifold(a, b, &rel, &c, reach, mode, out);
+    with_relative(a, pose_a, b, pose_b, |rel| {
+        let mut s = Simplex::default();
+        let c = match query(a, b, rel, Some(cache), reach, &mut s) {
+            None => {
+                *cache = PairCache::COLD;
+                return;
+            }
+            Some(Query::Apart(v)) => {
+                cache.store(v.normalize_or_zero(), &s, false);
+                return;
+            }
+            Some(Query::Contact(c)) => {
+                cache.store(c.n, &s, true);
+                c
+            }
+        };
+        build_manifold(a, b, rel, &c, reach, mode, out);
+    });
 }
 
 /// Contact manifold of rounded polyhedron A with the plane (body B; the normal of every point
@@ -1731,34 +1735,85 @@ fn common_vertex(poly: &ConvexPolyhedron, e1: usize, e2: usize) -> u8 {
     }
 }
 
-fn faces_of(poly: &ConvexPolyhedron, f: Feat) -> (&[u8], [u8; 2], usize) {
-    match f {
-        Feat::V(v) => (poly.vertex_faces(v as usize), [0; 2], 0),
-        Feat::E(e) => (&[], poly.edges()[e as usize].faces, 2),
-        Feat::F(x) => (&[], [x, 0], 1),
-    }
-}
-
-/// Of the faces at feature `f`, the one maximising `score`.
-#[inline]
+/// Of the faces at feature `f`, the one maximising `score` (the first on ties).
+#[inline(always)]
 fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: impl Fn(usize) -> f64) -> Option<usize> {
-    let (list, pair, k) = faces_of(poly, f);
     let mut best = None;
     let mut bs = f64::NEG_INFINITY;
-    for g in list.iter().copied().chain(pair[..k].iter().copied()) {
+    let mut visit = |g: u8| {
         let s = score(g as usize);
         if s > bs {
             bs = s;
             best = Some(g as usize);
         }
+    };
+    match f {
+        Feat::V(v) => {
+            for &g in poly.vertex_faces(v as usize) {
+                visit(g);
+            }
+        }
+        Feat::E(e) => {
+            let [g0, g1] = poly.edges()[e as usize].faces;
+            visit(g0);
+            visit(g1);
+        }
+        Feat::F(x) => visit(x),
     }
     best
+}
+
+/// Whether at least two vertices of `vs` are within `total` of the extreme along `sign · n`
+/// (otherwise the contact is a point contact).
+#[inline(always)]
+fn two_near(vs: &[DVec3], n: DVec3, sign: f64, total: f64) -> bool {
+    let lo = vs
+        .iter()
+        .fold(f64::INFINITY, |lo, v| lo.min(sign * v.dot(n)));
+    let mut k = 0;
+    for v in vs {
+        if sign * v.dot(n) - lo < total {
+            k += 1;
+            if k == 2 {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// The single-point contact at the closest pair.
+#[inline(never)]
+fn push_single(rel: &Relative<'_>, c: &Closest, ra: f64, rb: f64, total: f64, out: &mut Manifold) {
+    let n = c.n;
+    let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
+    let cp = ContactPoint {
+        position: rel.to_world(pos),
+        normal: rel.dir_to_world(n),
+        overlap: total,
+        feature: pair_key(c.fa, c.fb),
+    };
+    if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+        let _ = out.push(cp);
+    }
+}
+
+/// Whether convex loop `l` (either orientation `orient` = ±1) contains `x` (within a relative
+/// tolerance).
+#[inline(always)]
+fn loop_contains(l: &[DVec2], orient: f64, x: DVec2) -> bool {
+    let m = l.len();
+    (0..m).all(|k| {
+        let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
+        let e = v - u;
+        e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
+    })
 }
 
 fn build_manifold(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     c: &Closest,
     reach: f64,
     mode: ManifoldMode,
@@ -1766,63 +1821,45 @@ fn build_manifold(
 ) {
     let (ra, rb) = (a.rounding(), b.rounding());
     let total = reach - c.d;
-    let n = c.n;
-    let nw = rel.dir_to_world(n);
-    let single = |out: &mut Manifold| {
-        let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
-        let cp = ContactPoint {
-            position: rel.to_world(pos),
-            normal: nw,
-            overlap: total,
-            feature: pair_key(c.fa, c.fb),
-        };
-        if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
-            let _ = out.push(cp);
-        }
-    };
     if !(total > 0.0) {
         return;
     }
-    if mode == ManifoldMode::SinglePoint {
-        single(out);
-        return;
-    }
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
+    if mode == ManifoldMode::SinglePoint
+        || !two_near(a.vertices(), c.n, 1.0, total)
+        || !two_near(rel.bverts(), c.n, -1.0, total)
+        || !region_manifold(a, b, rel, c, reach, total, out)
+    {
+        push_single(rel, c, ra, rb, total, out);
+    }
+}
+
+/// The multi-point manifold of the contact region; false when the region is a single point
+/// (the caller then pushes the single closest-pair contact).
+fn region_manifold(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    c: &Closest,
+    reach: f64,
+    total: f64,
+    out: &mut Manifold,
+) -> bool {
+    let (ra, rb) = (a.rounding(), b.rounding());
+    let n = c.n;
     let av = a.vertices();
     let bv = rel.bverts();
-    // Whether at least two vertices of `vs` are within `total` of the extreme along sign·n.
-    let two_near = |vs: &[DVec3], sign: f64| {
-        let lo = vs
-            .iter()
-            .fold(f64::INFINITY, |lo, v| lo.min(sign * v.dot(n)));
-        let mut k = 0;
-        for v in vs {
-            if sign * v.dot(n) - lo < total {
-                k += 1;
-                if k == 2 {
-                    return true;
-                }
-            }
-        }
-        false
-    };
-    if !two_near(av, 1.0) || !two_near(bv, -1.0) {
-        single(out);
-        return;
-    }
     // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
     let fa = pick_face(a, c.fa, |f| -a.face_normal(f).dot(n));
     let fb = pick_face(b, c.fb, |g| rel.bface(b, g).0.dot(n));
     let (Some(fa), Some(fb)) = (fa, fb) else {
-        single(out);
-        return;
+        return false;
     };
     let (na, oa) = (a.face_normal(fa), a.face_offset(fa));
     let (nb, ob) = rel.bface(b, fb);
     let (ca, cb) = (na.dot(n), nb.dot(n));
     if !(ca < -COS_MIN && cb > COS_MIN) {
-        single(out);
-        return;
+        return false;
     }
     let origin = 0.5 * (c.p + c.q);
     let t1 = n.any_orthonormal_vector();
@@ -1842,12 +1879,14 @@ fn build_manifold(
     let (ha0, ga) = linear(na, oa, ca);
     let (hb0, gb) = linear(nb, ob, cb);
     // Both contact faces in the contact plane, in their own loop order (computed once).
+    let (fva, fea) = (a.face_vertices(fa), a.face_edges(fa));
+    let (fvb, feb) = (b.face_vertices(fb), b.face_edges(fb));
     let mut la: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
     let mut lb: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
-    for &v in a.face_vertices(fa) {
+    for &v in fva {
         let _ = la.push(to2(av[v as usize]));
     }
-    for &v in b.face_vertices(fb) {
+    for &v in fvb {
         let _ = lb.push(to2(bv[v as usize]));
     }
     // Crossing edges: the clipped polygon's two boundary edges at the crossing point X (the 2D
@@ -1858,23 +1897,14 @@ fn build_manifold(
     if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
         let gd = ga - gb; // gradient of the gap
         let d0 = reach - (ha0 - hb0); // overlap at X
-        // A convex loop in either orientation contains x (within a relative tolerance).
-        let inside = |l: &[DVec2], x: DVec2| {
-            let m = l.len();
-            let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
-            (0..m).all(|k| {
-                let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
-                let e = v - u;
-                e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
-            })
-        };
+        let orient = |l: &[DVec2]| (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
         let centre = |l: &[DVec2]| l.iter().copied().sum::<DVec2>() / l.len() as f64;
-        let seg = |l: &[DVec2], p: &ConvexPolyhedron, f: usize, e: u8| {
-            let k = p.face_edges(f).iter().position(|&x| x == e).unwrap_or(0);
+        let seg = |l: &[DVec2], fe: &[u8], e: u8| {
+            let k = fe.iter().position(|&x| x == e).unwrap_or(0);
             (l[k], l[if k + 1 == l.len() { 0 } else { k + 1 }])
         };
-        let (a0, a1) = seg(&la, a, fa, ea);
-        let (b0, b1) = seg(&lb, b, fb, eb);
+        let (a0, a1) = seg(&la, fea, ea);
+        let (b0, b1) = seg(&lb, feb, eb);
         // The zero of the overlap along one edge, going into the other body's face.
         let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oc: DVec2| {
             let u = (p1 - p0).normalize_or_zero();
@@ -1893,58 +1923,50 @@ fn build_manifold(
         };
         let (ca2, cb2) = (centre(&la), centre(&lb));
         if let (Some(za), Some(zb)) = (zero(a0, a1, b0, b1, cb2), zero(b0, b1, a0, a1, ca2)) {
-            let in_both = |x: DVec2| inside(&la, x) && inside(&lb, x);
+            let (oa2, ob2) = (orient(&la), orient(&lb));
+            let in_both = |x: DVec2| loop_contains(&la, oa2, x) && loop_contains(&lb, ob2, x);
             if in_both(za) && in_both(zb) {
-                single(out);
-                return;
+                return false;
             }
         }
     }
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
-    let mut bufs: [ClipBuf; 2] = [heapless::Vec::new(), heapless::Vec::new()];
+    let mut buf0: ClipBuf = heapless::Vec::new();
+    let mut buf1: ClipBuf = heapless::Vec::new();
     {
-        let fv = a.face_vertices(fa);
-        let fe = a.face_edges(fa);
-        let m = fv.len();
+        let m = fva.len();
         for k in 0..m {
             let i = m - 1 - k;
             // The reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
-            let e = fe[(i + m - 1) % m];
-            let _ = bufs[0].push(CVert {
+            let e = fea[if i == 0 { m - 1 } else { i - 1 }];
+            let _ = buf0.push(CVert {
                 s: la[i],
-                key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
+                key: feature_key(FeatureKind::VertexFace, fva[i], fb as u8),
                 on: e as u16,
             });
         }
     }
     // Clip by each edge of B's face (counter-clockwise about n), Sutherland–Hodgman.
-    let mut cur = 0;
+    let (mut src, mut dst) = (&mut buf0, &mut buf1);
     {
-        let fv = b.face_vertices(fb);
-        let fe = b.face_edges(fb);
-        let m = fv.len();
+        let m = fvb.len();
         for k in 0..m {
-            let (src, dst) = if cur == 0 {
-                let (x, y) = bufs.split_at_mut(1);
-                (&x[0], &mut y[0])
-            } else {
-                let (x, y) = bufs.split_at_mut(1);
-                (&y[0], &mut x[0])
-            };
             if src.is_empty() {
                 break;
             }
             dst.clear();
             let c0 = lb[k];
             let c1 = lb[if k + 1 == m { 0 } else { k + 1 }];
-            let eb = fe[k];
+            let eb = feb[k];
             let dir = c1 - c0;
             let side = |s: DVec2| dir.perp_dot(s - c0);
             let np = src.len();
+            let mut sn = side(src[0].s);
             for i in 0..np {
                 let cv = src[i];
                 let nx = src[if i + 1 == np { 0 } else { i + 1 }];
-                let (sc, sn) = (side(cv.s), side(nx.s));
+                let sc = sn;
+                sn = side(nx.s);
                 if sc >= 0.0 {
                     let _ = dst.push(cv);
                 }
@@ -1964,31 +1986,32 @@ fn build_manifold(
                     });
                 }
             }
-            cur = 1 - cur;
+            core::mem::swap(&mut src, &mut dst);
         }
     }
-    let poly = &bufs[cur];
+    let poly: &ClipBuf = src;
     if poly.is_empty() {
-        single(out);
-        return;
+        return false;
     }
     // Local overlap at each vertex.
     let mut p2: PolyBuf = heapless::Vec::new();
     let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
+    let mut positive = 0;
     for (k, v) in poly.iter().enumerate() {
         let ta = ha0 + ga.dot(v.s);
         let tb = hb0 + gb.dot(v.s);
+        let delta = reach - (ta - tb);
+        positive += (delta > 0.0) as usize;
         let _ = mids.push(0.5 * (ta + tb));
         let _ = p2.push(PV {
             p: v.s,
-            delta: reach - (ta - tb),
+            delta,
             tag: k as u8,
         });
     }
     // Only one vertex with positive overlap: a point contact after all (e.g. crossing edges).
-    if p2.iter().filter(|v| v.delta > 0.0).count() <= 1 {
-        single(out);
-        return;
+    if positive <= 1 {
+        return false;
     }
     let mut part: PolyBuf = heapless::Vec::new();
     positive_part(&p2, &mut part);
@@ -2007,12 +2030,12 @@ fn build_manifold(
     let tol = 1e-8 * (rel.scale + reach);
     cand.merge_coincident(tol);
     if cand.c.len() <= 1 || !cand.normalise(total) {
-        single(out);
-        return;
+        return false;
     }
     cand.reduce();
     let key_at_closest = pair_key(c.fa, c.fb);
     // The contact frame in world coordinates, once.
+    let nw = rel.dir_to_world(n);
     let ow = rel.to_world(origin + n * (0.5 * (rb - ra)));
     let (t1w, t2w) = (rel.dir_to_world(t1), rel.dir_to_world(t2));
     for k in &cand.c {
@@ -2035,7 +2058,8 @@ fn build_manifold(
         push_finite(out, cp);
     }
     if out.is_empty() {
-        single(out);
+        return false;
     }
     sort_by_feature(out);
+    true
 }
