@@ -1004,8 +1004,9 @@ enum Warm {
     /// Proven apart: the centre is beyond a face plane, or in the feature's Voronoi region
     /// farther than the reach.
     Apart,
-    /// The centre is in the feature's Voronoi region: its closest core point and key.
-    Closest(DVec3, u32),
+    /// The centre is in the feature's Voronoi region: its closest core point, key, the
+    /// offset `c − point` and its length.
+    Closest(DVec3, u32, DVec3, f64),
 }
 
 /// Whether `c` projects into face `f` (inclusive), the prism test of the general search.
@@ -1121,10 +1122,12 @@ fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache
         }
         _ => return None,
     };
-    if !((c - found.0).length() < reach) {
+    let delta = c - found.0;
+    let l = delta.length();
+    if !(l < reach) {
         return Some(Warm::Apart);
     }
-    Some(Warm::Closest(found.0, found.1))
+    Some(Warm::Closest(found.0, found.1, delta, l))
 }
 
 /// The general sphere–core search (body frame): `(closest core point, key, distance, normal)`,
@@ -1133,8 +1136,8 @@ fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache
 fn sphere_general(
     poly: &ConvexPolyhedron,
     c: DVec3,
+    radius: f64,
     reach: f64,
-    tiny: f64,
     cache: &mut SphereCache,
 ) -> Option<(DVec3, u32, f64, DVec3)> {
     // Largest face-plane distance: a separating axis and, inside, the penetration face.
@@ -1187,12 +1190,18 @@ fn sphere_general(
     });
     let delta = c - pt;
     let l = delta.length();
-    let normal = if l > tiny {
+    let normal = if l > touch_tolerance(poly, radius, c) {
         delta / l
     } else {
         poly.face_normal(fmax)
     };
     Some((pt, key, l, normal))
+}
+
+/// Below this distance from the core the direction to the sphere centre `c` is not trusted.
+#[inline]
+fn touch_tolerance(poly: &ConvexPolyhedron, radius: f64, c: DVec3) -> f64 {
+    TOUCH_REL * (poly.core_radius() + radius + c.length())
 }
 
 /// [`sphere_polyhedron`] warm-started from the pair's [`SphereCache`] (updated): the cached
@@ -1207,7 +1216,7 @@ pub fn sphere_polyhedron_cached(
     pose: &Pose,
     cache: &mut SphereCache,
 ) -> Option<ContactPoint> {
-    if !(radius >= 0.0 && radius.is_finite()) {
+    if !(0.0..f64::INFINITY).contains(&radius) {
         return None;
     }
     let reach = radius + poly.rounding();
@@ -1218,20 +1227,19 @@ pub fn sphere_polyhedron_cached(
     }
     let q = unit_quat(pose.rotation)?;
     let c = q.conjugate() * d;
-    // Below this distance from the core the direction to the centre is not trusted.
-    let tiny = TOUCH_REL * (poly.core_radius() + radius + c.length());
     let warm = match sphere_warm(poly, c, reach, *cache) {
         Some(Warm::Apart) => return None,
-        Some(Warm::Closest(pt, key)) => {
-            let delta = c - pt;
-            let l = delta.length();
-            (l > tiny).then(|| (pt, key, l, delta / l))
+        Some(Warm::Closest(pt, key, delta, l)) => {
+            // |c| < 2 br, so the first test (monotone rounding) implies the exact one.
+            let trusted = l > TOUCH_REL * (poly.core_radius() + radius + 2.0 * br)
+                || l > touch_tolerance(poly, radius, c);
+            trusted.then(|| (pt, key, l, delta / l))
         }
         None => None,
     };
     let (closest, feature, dist, normal) = match warm {
         Some(w) => w,
-        None => sphere_general(poly, c, reach, tiny, cache)?,
+        None => sphere_general(poly, c, radius, reach, cache)?,
     };
     if !(dist < reach) {
         return None;
@@ -1767,19 +1775,21 @@ fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: impl Fn(usize) -> f64) -> 
 /// (otherwise the contact is a point contact).
 #[inline(always)]
 fn two_near(vs: &[DVec3], n: DVec3, sign: f64, total: f64) -> bool {
-    let lo = vs
-        .iter()
-        .fold(f64::INFINITY, |lo, v| lo.min(sign * v.dot(n)));
-    let mut k = 0;
+    // The smallest two heights (NaN heights are skipped): the second is within `total` of
+    // the first exactly when two vertices are.
+    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
     for v in vs {
-        if sign * v.dot(n) - lo < total {
-            k += 1;
-            if k == 2 {
-                return true;
+        let x = sign * v.dot(n);
+        if x < lo2 {
+            if x < lo {
+                lo2 = lo;
+                lo = x;
+            } else {
+                lo2 = x;
             }
         }
     }
-    false
+    lo2 - lo < total
 }
 
 /// The single-point contact at the closest pair.
