@@ -86,8 +86,9 @@ pub fn decode_feature(key: u32) -> (u8, u8, u8) {
 
 /// Warm-start data of one polyhedron pair, kept by the caller in its persistent pair entry and
 /// passed at every step (for the same A and B order). `PairCache::default()` (all zero) is cold.
-/// Holds the last separating/closest direction in A's body frame and the last GJK simplex
-/// (vertex index pairs). Any content is safe: invalid data is ignored.
+/// Holds the last separating/closest direction in A's body frame, the last GJK simplex
+/// (vertex index pairs) and the last closest feature pair. Any content is safe: invalid data
+/// is ignored.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
 pub struct PairCache {
@@ -95,12 +96,38 @@ pub struct PairCache {
     simplex: [[u8; 2]; 4],
     len: u8,
     flags: u8,
-    _pad: [u8; 6],
+    /// Closest features of the last contact: (kind, id) of A's, then of B's.
+    features: [u8; 4],
+    _pad: [u8; 2],
 }
 
 const HAS_AXIS: u8 = 1;
-/// The last call found a contact: skip the rejection test, go straight to the warm GJK.
+/// The last call found a contact: skip the rejection test, go straight to the warm features.
 const IN_CONTACT: u8 = 2;
+/// `features` holds the closest feature pair of the last contact found by GJK.
+const HAS_FEATURES: u8 = 4;
+
+/// A feature as two cache bytes.
+#[inline]
+fn feat_bytes(f: Feat) -> [u8; 2] {
+    match f {
+        Feat::V(i) => [1, i],
+        Feat::E(i) => [2, i],
+        Feat::F(i) => [3, i],
+    }
+}
+
+/// A feature of `poly` from two cache bytes, if they name one.
+#[inline]
+fn feat_from_bytes(poly: &ConvexPolyhedron, k: u8, id: u8) -> Option<Feat> {
+    let i = id as usize;
+    match k {
+        1 if i < poly.vertices().len() => Some(Feat::V(id)),
+        2 if i < poly.edges().len() => Some(Feat::E(id)),
+        3 if i < poly.face_count() => Some(Feat::F(id)),
+        _ => None,
+    }
+}
 
 #[inline]
 fn is_unit(a: DVec3) -> bool {
@@ -114,7 +141,8 @@ impl PairCache {
         simplex: [[0; 2]; 4],
         len: 0,
         flags: 0,
-        _pad: [0; 6],
+        features: [0; 4],
+        _pad: [0; 2],
     };
 
     /// The cached axis (A's body frame, from B towards A), if valid.
@@ -146,6 +174,7 @@ impl PairCache {
         }
         b[32] = self.len;
         b[33] = self.flags;
+        b[34..38].copy_from_slice(&self.features);
         b
     }
 
@@ -162,7 +191,8 @@ impl PairCache {
             c.simplex[k] = [b[24 + 2 * k], b[25 + 2 * k]];
         }
         c.len = b[32];
-        c.flags = b[33] & (HAS_AXIS | IN_CONTACT);
+        c.flags = b[33] & (HAS_AXIS | IN_CONTACT | HAS_FEATURES);
+        c.features.copy_from_slice(&b[34..38]);
         if !is_unit(DVec3::from_array(c.axis)) {
             c.flags &= !HAS_AXIS;
         }
@@ -179,6 +209,36 @@ impl PairCache {
         for k in 0..simplex.n {
             self.simplex[k] = [simplex.v[k].ia, simplex.v[k].ib];
         }
+    }
+
+    /// Records the closest features of a contact (after [`Self::store`]).
+    fn store_features(&mut self, fa: Feat, fb: Feat) {
+        let [ka, ia] = feat_bytes(fa);
+        let [kb, ib] = feat_bytes(fb);
+        self.features = [ka, ia, kb, ib];
+        self.flags |= HAS_FEATURES;
+    }
+
+    /// Updates the axis and contact flag, keeping the simplex and features.
+    fn store_axis(&mut self, axis: DVec3, touching: bool) {
+        self.flags &= HAS_FEATURES;
+        if touching {
+            self.flags |= IN_CONTACT;
+        }
+        if is_unit(axis) {
+            self.axis = axis.to_array();
+            self.flags |= HAS_AXIS;
+        }
+    }
+
+    /// The closest features of the last contact, if the pair touched at the last call.
+    #[inline]
+    fn contact_features(&self, a: &ConvexPolyhedron, b: &ConvexPolyhedron) -> Option<(Feat, Feat)> {
+        if self.flags & (IN_CONTACT | HAS_FEATURES) != IN_CONTACT | HAS_FEATURES {
+            return None;
+        }
+        let [ka, ia, kb, ib] = self.features;
+        Some((feat_from_bytes(a, ka, ia)?, feat_from_bytes(b, kb, ib)?))
     }
 }
 
@@ -375,12 +435,15 @@ fn ratio(num: f64, den: f64) -> f64 {
 }
 
 impl Simplex {
+    #[inline]
     fn keep(&mut self, idx: &[usize], lambda: &[f64]) {
-        let old = self.v;
-        for (k, &i) in idx.iter().enumerate() {
-            self.v[k] = old[i];
-            self.lambda[k] = lambda[k];
+        if idx.iter().enumerate().any(|(k, &i)| i != k) {
+            let old = self.v;
+            for (k, &i) in idx.iter().enumerate() {
+                self.v[k] = old[i];
+            }
         }
+        self.lambda[..idx.len()].copy_from_slice(lambda);
         self.n = idx.len();
     }
 
@@ -919,6 +982,153 @@ fn query(
     }
 }
 
+/// Outcome of the warm feature test.
+enum Warmed {
+    /// The cached features are the closest pair and the bodies touch; with the near-set test.
+    Contact(Closest, bool),
+    /// The cached features are the closest pair and the bodies are apart (axis in A's frame).
+    Apart(DVec3),
+}
+
+/// Whether `x` (on the plane of face `f` of `poly`, vertices `vs` in the same frame, normal
+/// `nf`) lies in the face (inclusive).
+#[inline]
+fn in_face(poly: &ConvexPolyhedron, f: usize, vs: &[DVec3], nf: DVec3, x: DVec3) -> bool {
+    let fv = poly.face_vertices(f);
+    let m = fv.len();
+    (0..m).all(|k| {
+        let p0 = vs[fv[k] as usize];
+        let p1 = vs[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
+        (p1 - p0).cross(x - p0).dot(nf) >= 0.0
+    })
+}
+
+/// The closest points of the cached feature pair `(fa, fb)` (A's frame), accepted when they
+/// are interior to their features and pass GJK's own optimality test: the supporting planes of
+/// both cores along the normal are within the duality-gap tolerance of the two points (for
+/// convex cores this makes them the closest pair). `None`: the features changed (or touch,
+/// or are parallel): the caller runs GJK. The same pass gives the near-set test.
+fn feature_warm(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    fa: Feat,
+    fb: Feat,
+    reach: f64,
+) -> Option<Warmed> {
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let edge = |poly: &ConvexPolyhedron, vs: &[DVec3], e: u8| {
+        let ev = poly.edges()[e as usize].vertices;
+        (vs[ev[0] as usize], vs[ev[1] as usize])
+    };
+    // Point `x` against segment `p0 p1`: the interior closest point.
+    let on_segment = |x: DVec3, p0: DVec3, p1: DVec3| {
+        let ab = p1 - p0;
+        let num = (x - p0).dot(ab);
+        let den = ab.dot(ab);
+        (num > 0.0 && num < den).then(|| p0 + ab * (num / den))
+    };
+    let (p, q) = match (fa, fb) {
+        (Feat::V(i), Feat::F(g)) => {
+            let p = av[i as usize];
+            let (nb, ob) = rel.bface(b, g as usize);
+            let s = nb.dot(p) - ob;
+            let q = p - nb * s;
+            if !(s > 0.0 && in_face(b, g as usize, bv, nb, q)) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::F(f), Feat::V(j)) => {
+            let q = bv[j as usize];
+            let na = a.face_normal(f as usize);
+            let s = na.dot(q) - a.face_offset(f as usize);
+            let p = q - na * s;
+            if !(s > 0.0 && in_face(a, f as usize, av, na, p)) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::E(e), Feat::E(h)) => {
+            let (a0, a1) = edge(a, av, e);
+            let (b0, b1) = edge(b, bv, h);
+            let (p, q, s, t) = segment_segment(a0, a1, b0, b1);
+            if !(s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::V(i), Feat::E(h)) => {
+            let p = av[i as usize];
+            let (b0, b1) = edge(b, bv, h);
+            (p, on_segment(p, b0, b1)?)
+        }
+        (Feat::E(e), Feat::V(j)) => {
+            let q = bv[j as usize];
+            let (a0, a1) = edge(a, av, e);
+            (on_segment(q, a0, a1)?, q)
+        }
+        (Feat::V(i), Feat::V(j)) => (av[i as usize], bv[j as usize]),
+        _ => return None,
+    };
+    let v = p - q;
+    let d = v.length();
+    if !(d > TOUCH_REL * rel.scale && d.is_finite()) {
+        return None;
+    }
+    let n = v / d;
+    // Heights along n: the lowest two of A, the highest two of B.
+    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
+    for x in av {
+        let h = x.dot(n);
+        if h < lo2 {
+            if h < lo {
+                lo2 = lo;
+                lo = h;
+            } else {
+                lo2 = h;
+            }
+        }
+    }
+    let (mut hi, mut hi2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for y in bv {
+        let h = y.dot(n);
+        if h > hi2 {
+            if h > hi {
+                hi2 = hi;
+                hi = h;
+            } else {
+                hi2 = h;
+            }
+        }
+    }
+    // GJK's termination test: the duality gap (the cores' supporting planes along n versus the
+    // two points) within the relative tolerance.
+    let gap = (n.dot(p) - lo) + (hi - n.dot(q));
+    if !(gap <= GJK_REL * d) {
+        return None;
+    }
+    if d >= reach {
+        return Some(Warmed::Apart(n));
+    }
+    // Consistent points, as from the simplex: midway, d apart along n.
+    let mid = 0.5 * (p + q);
+    let total = reach - d;
+    let near = lo2 - lo < total && hi - hi2 < total;
+    Some(Warmed::Contact(
+        Closest {
+            d,
+            n,
+            p: mid + n * (0.5 * d),
+            q: mid - n * (0.5 * d),
+            fa,
+            fb,
+        },
+        near,
+    ))
+}
+
 // ---------------------------------------------------------------------------------------------
 // Public API
 // ---------------------------------------------------------------------------------------------
@@ -1292,6 +1502,22 @@ pub fn polyhedron_polyhedron(
         }
     }
     with_relative(a, pose_a, b, pose_b, |rel| {
+        // A pair in contact at the last call: its closest features, verified exactly, usually
+        // still are the closest ones.
+        if let Some((fa, fb)) = cache.contact_features(a, b) {
+            match feature_warm(a, b, rel, fa, fb, reach) {
+                Some(Warmed::Contact(c, near)) => {
+                    cache.store_axis(c.n, true);
+                    build_manifold(a, b, rel, &c, reach, mode, Some(near), out);
+                    return;
+                }
+                Some(Warmed::Apart(n)) => {
+                    cache.store_axis(n, false);
+                    return;
+                }
+                None => {}
+            }
+        }
         let mut s = Simplex::default();
         let c = match query(a, b, rel, Some(cache), reach, &mut s) {
             None => {
@@ -1304,10 +1530,11 @@ pub fn polyhedron_polyhedron(
             }
             Some(Query::Contact(c)) => {
                 cache.store(c.n, &s, true);
+                cache.store_features(c.fa, c.fb);
                 c
             }
         };
-        build_manifold(a, b, rel, &c, reach, mode, out);
+        build_manifold(a, b, rel, &c, reach, mode, None, out);
     });
 }
 
@@ -1820,6 +2047,9 @@ fn loop_contains(l: &[DVec2], orient: f64, x: DVec2) -> bool {
     })
 }
 
+/// The manifold of the contact `c`; `near` is the near-set test when the caller has done it
+/// (whether both bodies have two vertices within the overlap of their extreme along n).
+#[allow(clippy::too_many_arguments)]
 fn build_manifold(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
@@ -1827,6 +2057,7 @@ fn build_manifold(
     c: &Closest,
     reach: f64,
     mode: ManifoldMode,
+    near: Option<bool>,
     out: &mut Manifold,
 ) {
     let (ra, rb) = (a.rounding(), b.rounding());
@@ -1835,9 +2066,13 @@ fn build_manifold(
         return;
     }
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
+    let near = || {
+        near.unwrap_or_else(|| {
+            two_near(a.vertices(), c.n, 1.0, total) && two_near(rel.bverts(), c.n, -1.0, total)
+        })
+    };
     if mode == ManifoldMode::SinglePoint
-        || !two_near(a.vertices(), c.n, 1.0, total)
-        || !two_near(rel.bverts(), c.n, -1.0, total)
+        || !near()
         || !region_manifold(a, b, rel, c, reach, total, out)
     {
         push_single(rel, c, ra, rb, total, out);
