@@ -2024,27 +2024,16 @@ fn two_near(vs: &[DVec3], n: DVec3, sign: f64, total: f64) -> bool {
 fn push_single(rel: &Relative<'_>, c: &Closest, ra: f64, rb: f64, total: f64, out: &mut Manifold) {
     let n = c.n;
     let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
+    let qm = DMat3::from_quat(rel.qa);
     let cp = ContactPoint {
-        position: rel.to_world(pos),
-        normal: rel.dir_to_world(n),
+        position: rel.pa + qm * pos,
+        normal: qm * n,
         overlap: total,
         feature: pair_key(c.fa, c.fb),
     };
     if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
         let _ = out.push(cp);
     }
-}
-
-/// Whether convex loop `l` (either orientation `orient` = ±1) contains `x` (within a relative
-/// tolerance).
-#[inline(always)]
-fn loop_contains(l: &[DVec2], orient: f64, x: DVec2) -> bool {
-    let m = l.len();
-    (0..m).all(|k| {
-        let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
-        let e = v - u;
-        e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
-    })
 }
 
 /// The manifold of the contact `c`; `near` is the near-set test when the caller has done it
@@ -2079,6 +2068,72 @@ fn build_manifold(
     }
 }
 
+/// The crossing-edge shortcut of [`region_manifold`]: whether the zeros of the overlap
+/// `d0 − gd · s` along both crossing edges lie in both projected faces (`la` with A's edge
+/// `ea` in its loop `fea`, `lb` likewise).
+#[allow(clippy::too_many_arguments)]
+fn crossing_is_single(
+    la: &[DVec2],
+    fea: &[u8],
+    ea: u8,
+    lb: &[DVec2],
+    feb: &[u8],
+    eb: u8,
+    gd: DVec2,
+    d0: f64,
+) -> bool {
+    if !(d0 > 0.0) || la.len() < 3 || lb.len() < 3 {
+        return false;
+    }
+    let (ma, mb) = (la.len(), lb.len());
+    let ka = fea.iter().position(|&x| x == ea).unwrap_or(0);
+    let kb = feb.iter().position(|&x| x == eb).unwrap_or(0);
+    let next = |k: usize, m: usize| if k + 1 == m { 0 } else { k + 1 };
+    let (a0, a1) = (la[ka], la[next(ka, ma)]);
+    let (b0, b1) = (lb[kb], lb[next(kb, mb)]);
+    // Any vertex off an edge is on its face's side (convex face).
+    let (ia, ib) = (la[next(next(ka, ma), ma)], lb[next(next(kb, mb), mb)]);
+    // The zero along edge p0 p1, going into the face whose edge is o0 o1 (inner point oi).
+    let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oi: DVec2| {
+        let u = (p1 - p0).normalize_or_zero();
+        let e = o1 - o0;
+        let u = if e.perp_dot(u) * e.perp_dot(oi - o0) >= 0.0 {
+            u
+        } else {
+            -u
+        };
+        let rate = gd.dot(u);
+        (rate > 0.0).then(|| u * (d0 / rate))
+    };
+    // Within the edge p0 p1 (inclusive, relative tolerance), for a point on its line.
+    let within = |x: DVec2, p0: DVec2, p1: DVec2| {
+        let e = p1 - p0;
+        let t = (x - p0).dot(e);
+        let tol = 1e-12 * e.length_squared();
+        t >= -tol && t <= e.length_squared() + tol
+    };
+    // Inside the sides of loop `l` other than side `skip` (either orientation).
+    let inside_others = |l: &[DVec2], skip: usize, x: DVec2| {
+        let m = l.len();
+        let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
+        (0..m).filter(|&k| k != skip).all(|k| {
+            let (u, v) = (l[k], l[next(k, m)]);
+            let e = v - u;
+            e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
+        })
+    };
+    let Some(za) = zero(a0, a1, b0, b1, ib) else {
+        return false;
+    };
+    let Some(zb) = zero(b0, b1, a0, a1, ia) else {
+        return false;
+    };
+    within(za, a0, a1)
+        && inside_others(lb, kb, za)
+        && within(zb, b0, b1)
+        && inside_others(la, ka, zb)
+}
+
 /// The multi-point manifold of the contact region; false when the region is a single point
 /// (the caller then pushes the single closest-pair contact).
 fn region_manifold(
@@ -2094,9 +2149,11 @@ fn region_manifold(
     let n = c.n;
     let av = a.vertices();
     let bv = rel.bverts();
-    // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
+    // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n
+    // (B's scored in B's frame: one rotation of n instead of one per candidate face).
+    let nbb = rel.rot.transpose() * n;
     let fa = pick_face(a, c.fa, |f| -a.face_normal(f).dot(n));
-    let fb = pick_face(b, c.fb, |g| rel.bface(b, g).0.dot(n));
+    let fb = pick_face(b, c.fb, |g| b.face_normal(g).dot(nbb));
     let (Some(fa), Some(fb)) = (fa, fb) else {
         return false;
     };
@@ -2116,9 +2173,10 @@ fn region_manifold(
     // Local overlap at each vertex: gap between the two face planes along n. The height of a
     // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
     let linear = |nf: DVec3, o: f64, cf: f64| {
+        let r = 1.0 / cf;
         (
-            (o - nf.dot(origin)) / cf,
-            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
+            (o - nf.dot(origin)) * r,
+            DVec2::new(-nf.dot(t1) * r, -nf.dot(t2) * r),
         )
     };
     let (ha0, ga) = linear(na, oa, ca);
@@ -2135,46 +2193,80 @@ fn region_manifold(
         let _ = lb.push(to2(bv[v as usize]));
     }
     // Crossing edges: the clipped polygon's two boundary edges at the crossing point X (the 2D
-    // origin) run along the two edges. The overlap is linear and largest at X, so if it reaches
-    // zero on both boundary edges before they leave the polygon, X is the only positive vertex
-    // (the full clipping would end in the single point too). The zero points are tested for
-    // being inside both faces (inclusive: they lie on an edge line of one of them).
+    // origin) run along the two edges, and the polygon lies in the wedge they span. The overlap
+    // is linear and largest at X, so if it reaches zero on both boundary edges (at za, zb)
+    // before they leave the polygon, its positive part is the triangle X za zb and X is the
+    // only positive vertex (the full clipping would end in the single point too). A zero point
+    // on one edge is in the polygon when it is within that edge (its own face's other sides
+    // cut the edge line at the edge's ends) and inside the other face's other sides.
     if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
-        let gd = ga - gb; // gradient of the gap
-        let d0 = reach - (ha0 - hb0); // overlap at X
-        let orient = |l: &[DVec2]| (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
-        let centre = |l: &[DVec2]| l.iter().copied().sum::<DVec2>() / l.len() as f64;
-        let seg = |l: &[DVec2], fe: &[u8], e: u8| {
-            let k = fe.iter().position(|&x| x == e).unwrap_or(0);
-            (l[k], l[if k + 1 == l.len() { 0 } else { k + 1 }])
-        };
-        let (a0, a1) = seg(&la, fea, ea);
-        let (b0, b1) = seg(&lb, feb, eb);
-        // The zero of the overlap along one edge, going into the other body's face.
-        let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oc: DVec2| {
-            let u = (p1 - p0).normalize_or_zero();
-            let into = (o1 - o0).perp_dot(oc - o0);
-            let u = if (o1 - o0).perp_dot(u) * into >= 0.0 {
-                u
-            } else {
-                -u
-            };
-            let rate = gd.dot(u);
-            if rate > 0.0 && d0 > 0.0 {
-                Some(u * (d0 / rate))
-            } else {
-                None
-            }
-        };
-        let (ca2, cb2) = (centre(&la), centre(&lb));
-        if let (Some(za), Some(zb)) = (zero(a0, a1, b0, b1, cb2), zero(b0, b1, a0, a1, ca2)) {
-            let (oa2, ob2) = (orient(&la), orient(&lb));
-            let in_both = |x: DVec2| loop_contains(&la, oa2, x) && loop_contains(&lb, ob2, x);
-            if in_both(za) && in_both(zb) {
-                return false;
-            }
+        if crossing_is_single(&la, fea, ea, &lb, feb, eb, ga - gb, reach - (ha0 - hb0)) {
+            return false;
         }
     }
+    let faces = ClipFaces {
+        fa,
+        fb,
+        la: &la,
+        lb: &lb,
+        fva,
+        fea,
+        fvb,
+        feb,
+        heights: [ha0, hb0],
+        slopes: [ga, gb],
+        frame: [origin, t1, t2],
+    };
+    clipped_manifold(b, rel, c, &faces, [ra, rb], reach, total, out)
+}
+
+/// The two contact faces of a region contact, projected onto the contact plane.
+struct ClipFaces<'f> {
+    fa: usize,
+    fb: usize,
+    la: &'f [DVec2],
+    lb: &'f [DVec2],
+    fva: &'f [u8],
+    fea: &'f [u8],
+    fvb: &'f [u8],
+    feb: &'f [u8],
+    /// Heights of A's and B's face planes above the contact plane at its origin...
+    heights: [f64; 2],
+    /// ... and their gradients: height = h0 + g · s.
+    slopes: [DVec2; 2],
+    /// Origin and axes of the contact plane (A's frame).
+    frame: [DVec3; 3],
+}
+
+/// Clips the two contact faces against each other and shares the overlap among the vertices
+/// of the positive-overlap region (see `docs/polyhedra.md`); false when the region is a
+/// single point.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn clipped_manifold(
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    c: &Closest,
+    faces: &ClipFaces<'_>,
+    [ra, rb]: [f64; 2],
+    reach: f64,
+    total: f64,
+    out: &mut Manifold,
+) -> bool {
+    let ClipFaces {
+        fa,
+        fb,
+        la,
+        lb,
+        fva,
+        fea,
+        fvb,
+        feb,
+        heights: [ha0, hb0],
+        slopes: [ga, gb],
+        frame: [origin, t1, t2],
+    } = *faces;
+    let n = c.n;
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
     let mut buf0: ClipBuf = heapless::Vec::new();
     let mut buf1: ClipBuf = heapless::Vec::new();
@@ -2279,10 +2371,11 @@ fn region_manifold(
     }
     cand.reduce();
     let key_at_closest = pair_key(c.fa, c.fb);
-    // The contact frame in world coordinates, once.
-    let nw = rel.dir_to_world(n);
-    let ow = rel.to_world(origin + n * (0.5 * (rb - ra)));
-    let (t1w, t2w) = (rel.dir_to_world(t1), rel.dir_to_world(t2));
+    // The contact frame in world coordinates, once (one rotation matrix for the four vectors).
+    let qm = DMat3::from_quat(rel.qa);
+    let nw = qm * n;
+    let ow = rel.pa + qm * (origin + n * (0.5 * (rb - ra)));
+    let (t1w, t2w) = (qm * t1, qm * t2);
     for k in &cand.c {
         let idx = k.tag as usize;
         let s = k.y;
