@@ -86,8 +86,9 @@ pub fn decode_feature(key: u32) -> (u8, u8, u8) {
 
 /// Warm-start data of one polyhedron pair, kept by the caller in its persistent pair entry and
 /// passed at every step (for the same A and B order). `PairCache::default()` (all zero) is cold.
-/// Holds the last separating/closest direction in A's body frame and the last GJK simplex
-/// (vertex index pairs). Any content is safe: invalid data is ignored.
+/// Holds the last separating/closest direction in A's body frame, the last GJK simplex
+/// (vertex index pairs) and the last closest feature pair. Any content is safe: invalid data
+/// is ignored.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
 pub struct PairCache {
@@ -95,12 +96,38 @@ pub struct PairCache {
     simplex: [[u8; 2]; 4],
     len: u8,
     flags: u8,
-    _pad: [u8; 6],
+    /// Closest features of the last contact: (kind, id) of A's, then of B's.
+    features: [u8; 4],
+    _pad: [u8; 2],
 }
 
 const HAS_AXIS: u8 = 1;
-/// The last call found a contact: skip the rejection test, go straight to the warm GJK.
+/// The last call found a contact: skip the rejection test, go straight to the warm features.
 const IN_CONTACT: u8 = 2;
+/// `features` holds the closest feature pair of the last contact found by GJK.
+const HAS_FEATURES: u8 = 4;
+
+/// A feature as two cache bytes.
+#[inline]
+fn feat_bytes(f: Feat) -> [u8; 2] {
+    match f {
+        Feat::V(i) => [1, i],
+        Feat::E(i) => [2, i],
+        Feat::F(i) => [3, i],
+    }
+}
+
+/// A feature of `poly` from two cache bytes, if they name one.
+#[inline]
+fn feat_from_bytes(poly: &ConvexPolyhedron, k: u8, id: u8) -> Option<Feat> {
+    let i = id as usize;
+    match k {
+        1 if i < poly.vertices().len() => Some(Feat::V(id)),
+        2 if i < poly.edges().len() => Some(Feat::E(id)),
+        3 if i < poly.face_count() => Some(Feat::F(id)),
+        _ => None,
+    }
+}
 
 #[inline]
 fn is_unit(a: DVec3) -> bool {
@@ -114,7 +141,8 @@ impl PairCache {
         simplex: [[0; 2]; 4],
         len: 0,
         flags: 0,
-        _pad: [0; 6],
+        features: [0; 4],
+        _pad: [0; 2],
     };
 
     /// The cached axis (A's body frame, from B towards A), if valid.
@@ -146,6 +174,7 @@ impl PairCache {
         }
         b[32] = self.len;
         b[33] = self.flags;
+        b[34..38].copy_from_slice(&self.features);
         b
     }
 
@@ -162,7 +191,8 @@ impl PairCache {
             c.simplex[k] = [b[24 + 2 * k], b[25 + 2 * k]];
         }
         c.len = b[32];
-        c.flags = b[33] & (HAS_AXIS | IN_CONTACT);
+        c.flags = b[33] & (HAS_AXIS | IN_CONTACT | HAS_FEATURES);
+        c.features.copy_from_slice(&b[34..38]);
         if !is_unit(DVec3::from_array(c.axis)) {
             c.flags &= !HAS_AXIS;
         }
@@ -179,6 +209,36 @@ impl PairCache {
         for k in 0..simplex.n {
             self.simplex[k] = [simplex.v[k].ia, simplex.v[k].ib];
         }
+    }
+
+    /// Records the closest features of a contact (after [`Self::store`]).
+    fn store_features(&mut self, fa: Feat, fb: Feat) {
+        let [ka, ia] = feat_bytes(fa);
+        let [kb, ib] = feat_bytes(fb);
+        self.features = [ka, ia, kb, ib];
+        self.flags |= HAS_FEATURES;
+    }
+
+    /// Updates the axis and contact flag, keeping the simplex and features.
+    fn store_axis(&mut self, axis: DVec3, touching: bool) {
+        self.flags &= HAS_FEATURES;
+        if touching {
+            self.flags |= IN_CONTACT;
+        }
+        if is_unit(axis) {
+            self.axis = axis.to_array();
+            self.flags |= HAS_AXIS;
+        }
+    }
+
+    /// The closest features of the last contact, if the pair touched at the last call.
+    #[inline]
+    fn contact_features(&self, a: &ConvexPolyhedron, b: &ConvexPolyhedron) -> Option<(Feat, Feat)> {
+        if self.flags & (IN_CONTACT | HAS_FEATURES) != IN_CONTACT | HAS_FEATURES {
+            return None;
+        }
+        let [ka, ia, kb, ib] = self.features;
+        Some((feat_from_bytes(a, ka, ia)?, feat_from_bytes(b, kb, ib)?))
     }
 }
 
@@ -202,75 +262,69 @@ pub struct CoreDistance {
 // Relative frame
 // ---------------------------------------------------------------------------------------------
 
-/// B expressed in A's body frame.
-struct Relative {
+/// B expressed in A's body frame (B's vertices live in a buffer of the caller: see
+/// [`with_relative`]).
+struct Relative<'v> {
     qa: DQuat,
     pa: DVec3,
     rot: DMat3,
     t: DVec3,
-    bv: heapless::Vec<DVec3, MAX_VERTICES>,
+    bv: &'v [DVec3],
     scale: f64,
 }
 
 #[inline]
 fn unit_quat(q: DQuat) -> Option<DQuat> {
     let l2 = q.length_squared();
+    if (l2 - 1.0).abs() <= 1e-15 {
+        return Some(q);
+    }
     if !(l2.is_finite() && l2 > 1e-200) {
         return None;
     }
-    if (l2 - 1.0).abs() <= 1e-15 {
-        Some(q)
-    } else {
-        Some(q * (1.0 / libm::sqrt(l2)))
-    }
+    Some(q * (1.0 / libm::sqrt(l2)))
 }
 
-impl Relative {
-    fn empty() -> Relative {
-        Relative {
-            qa: DQuat::IDENTITY,
-            pa: DVec3::ZERO,
-            rot: DMat3::IDENTITY,
-            t: DVec3::ZERO,
-            bv: heapless::Vec::new(),
-            scale: 0.0,
-        }
+/// Runs `f` with B in A's frame; `None` for non-finite poses. (B's vertices go to a local
+/// buffer that is never moved or zeroed.)
+#[inline(always)]
+fn with_relative<R>(
+    a: &ConvexPolyhedron,
+    pose_a: &Pose,
+    b: &ConvexPolyhedron,
+    pose_b: &Pose,
+    f: impl FnOnce(&Relative<'_>) -> R,
+) -> Option<R> {
+    if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
+        return None;
     }
-    /// Fills `self` with B in A's frame; false for non-finite poses. (In place: the vertex
-    /// buffer is too large to move around on the hot path.)
-    fn init(
-        &mut self,
-        a: &ConvexPolyhedron,
-        pose_a: &Pose,
-        b: &ConvexPolyhedron,
-        pose_b: &Pose,
-    ) -> bool {
-        if !(pose_a.position.is_finite() && pose_b.position.is_finite()) {
-            return false;
-        }
-        let (Some(qa), Some(qb)) = (unit_quat(pose_a.rotation), unit_quat(pose_b.rotation)) else {
-            return false;
-        };
-        let rot = DMat3::from_quat(qa.conjugate() * qb);
-        let t = qa.conjugate() * (pose_b.position - pose_a.position);
-        if !t.is_finite() {
-            return false;
-        }
-        self.bv.clear();
-        for v in b.vertices() {
-            let _ = self.bv.push(rot * *v + t);
-        }
-        self.qa = qa;
-        self.pa = pose_a.position;
-        self.rot = rot;
-        self.t = t;
+    let qa = unit_quat(pose_a.rotation)?;
+    let qb = unit_quat(pose_b.rotation)?;
+    let rot = DMat3::from_quat(qa.conjugate() * qb);
+    let t = qa.conjugate() * (pose_b.position - pose_a.position);
+    if !t.is_finite() {
+        return None;
+    }
+    let mut bv: heapless::Vec<DVec3, MAX_VERTICES> = heapless::Vec::new();
+    for v in b.vertices() {
+        let _ = bv.push(rot * *v + t);
+    }
+    let rel = Relative {
+        qa,
+        pa: pose_a.position,
+        rot,
+        t,
+        bv: &bv,
         // A size for relative tolerances (the 1-norm: no square root needed).
-        self.scale = a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs();
-        true
-    }
+        scale: a.core_radius() + b.core_radius() + t.x.abs() + t.y.abs() + t.z.abs(),
+    };
+    Some(f(&rel))
+}
+
+impl Relative<'_> {
     #[inline]
     fn bverts(&self) -> &[DVec3] {
-        &self.bv
+        self.bv
     }
     #[inline]
     fn to_world(&self, x: DVec3) -> DVec3 {
@@ -288,16 +342,30 @@ impl Relative {
     }
 }
 
-/// Smallest `v · d` over `vs` (no index: the branch-free rejection path).
+/// Smallest `v · d` over `vs` (no index: the rejection path; NaN products are skipped).
 #[inline]
 fn min_dot(vs: &[DVec3], d: DVec3) -> f64 {
-    vs.iter().fold(f64::INFINITY, |m, v| m.min(v.dot(d)))
+    let mut m = f64::INFINITY;
+    for v in vs {
+        let x = v.dot(d);
+        if x < m {
+            m = x;
+        }
+    }
+    m
 }
 
-/// Largest `v · d` over `vs`.
+/// Largest `v · d` over `vs` (NaN products are skipped).
 #[inline]
 fn max_dot(vs: &[DVec3], d: DVec3) -> f64 {
-    vs.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.dot(d)))
+    let mut m = f64::NEG_INFINITY;
+    for v in vs {
+        let x = v.dot(d);
+        if x > m {
+            m = x;
+        }
+    }
+    m
 }
 
 #[inline]
@@ -367,12 +435,15 @@ fn ratio(num: f64, den: f64) -> f64 {
 }
 
 impl Simplex {
+    #[inline]
     fn keep(&mut self, idx: &[usize], lambda: &[f64]) {
-        let old = self.v;
-        for (k, &i) in idx.iter().enumerate() {
-            self.v[k] = old[i];
-            self.lambda[k] = lambda[k];
+        if idx.iter().enumerate().any(|(k, &i)| i != k) {
+            let old = self.v;
+            for (k, &i) in idx.iter().enumerate() {
+                self.v[k] = old[i];
+            }
         }
+        self.lambda[..idx.len()].copy_from_slice(lambda);
         self.n = idx.len();
     }
 
@@ -523,7 +594,7 @@ enum Gjk {
 
 fn gjk(
     a: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     cache: Option<&PairCache>,
     reject: f64,
     s: &mut Simplex,
@@ -647,14 +718,13 @@ fn feature_of(poly: &ConvexPolyhedron, ids: &[u8]) -> Feat {
     }
 }
 
+/// The first face around `ids[0]` that holds every vertex of `ids`.
 fn face_with(poly: &ConvexPolyhedron, ids: &[u8]) -> Option<u8> {
+    let m = ids.iter().fold(0u32, |m, &v| m | (1u32 << v));
     poly.vertex_faces(ids[0] as usize)
         .iter()
         .copied()
-        .find(|&f| {
-            ids.iter()
-                .all(|v| poly.face_vertices(f as usize).contains(v))
-        })
+        .find(|&f| poly.face_vertex_mask(f as usize) & m == m)
 }
 
 fn pair_key(fa: Feat, fb: Feat) -> u32 {
@@ -687,7 +757,7 @@ struct Closest {
 fn from_simplex(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     v: DVec3,
     s: &Simplex,
 ) -> Option<Closest> {
@@ -779,7 +849,7 @@ fn segment_segment(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> (DVec3, DVec3,
 
 /// Separating-axis test: the minimum-translation axis of intersecting (or barely separated)
 /// cores, with the deepest features. Signed distance = −depth.
-fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative) -> Option<Closest> {
+fn sat(a: &ConvexPolyhedron, b: &ConvexPolyhedron, rel: &Relative<'_>) -> Option<Closest> {
     let av = a.vertices();
     let bv = rel.bverts();
     let mut best_depth = f64::INFINITY;
@@ -893,7 +963,7 @@ enum Query {
 fn query(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     cache: Option<&PairCache>,
     reject: f64,
     s: &mut Simplex,
@@ -912,6 +982,153 @@ fn query(
     }
 }
 
+/// Outcome of the warm feature test.
+enum Warmed {
+    /// The cached features are the closest pair and the bodies touch; with the near-set test.
+    Contact(Closest, bool),
+    /// The cached features are the closest pair and the bodies are apart (axis in A's frame).
+    Apart(DVec3),
+}
+
+/// Whether `x` (on the plane of face `f` of `poly`, vertices `vs` in the same frame, normal
+/// `nf`) lies in the face (inclusive).
+#[inline]
+fn in_face(poly: &ConvexPolyhedron, f: usize, vs: &[DVec3], nf: DVec3, x: DVec3) -> bool {
+    let fv = poly.face_vertices(f);
+    let m = fv.len();
+    (0..m).all(|k| {
+        let p0 = vs[fv[k] as usize];
+        let p1 = vs[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
+        (p1 - p0).cross(x - p0).dot(nf) >= 0.0
+    })
+}
+
+/// The closest points of the cached feature pair `(fa, fb)` (A's frame), accepted when they
+/// are interior to their features and pass GJK's own optimality test: the supporting planes of
+/// both cores along the normal are within the duality-gap tolerance of the two points (for
+/// convex cores this makes them the closest pair). `None`: the features changed (or touch,
+/// or are parallel): the caller runs GJK. The same pass gives the near-set test.
+fn feature_warm(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    fa: Feat,
+    fb: Feat,
+    reach: f64,
+) -> Option<Warmed> {
+    let av = a.vertices();
+    let bv = rel.bverts();
+    let edge = |poly: &ConvexPolyhedron, vs: &[DVec3], e: u8| {
+        let ev = poly.edges()[e as usize].vertices;
+        (vs[ev[0] as usize], vs[ev[1] as usize])
+    };
+    // Point `x` against segment `p0 p1`: the interior closest point.
+    let on_segment = |x: DVec3, p0: DVec3, p1: DVec3| {
+        let ab = p1 - p0;
+        let num = (x - p0).dot(ab);
+        let den = ab.dot(ab);
+        (num > 0.0 && num < den).then(|| p0 + ab * (num / den))
+    };
+    let (p, q) = match (fa, fb) {
+        (Feat::V(i), Feat::F(g)) => {
+            let p = av[i as usize];
+            let (nb, ob) = rel.bface(b, g as usize);
+            let s = nb.dot(p) - ob;
+            let q = p - nb * s;
+            if !(s > 0.0 && in_face(b, g as usize, bv, nb, q)) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::F(f), Feat::V(j)) => {
+            let q = bv[j as usize];
+            let na = a.face_normal(f as usize);
+            let s = na.dot(q) - a.face_offset(f as usize);
+            let p = q - na * s;
+            if !(s > 0.0 && in_face(a, f as usize, av, na, p)) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::E(e), Feat::E(h)) => {
+            let (a0, a1) = edge(a, av, e);
+            let (b0, b1) = edge(b, bv, h);
+            let (p, q, s, t) = segment_segment(a0, a1, b0, b1);
+            if !(s > 0.0 && s < 1.0 && t > 0.0 && t < 1.0) {
+                return None;
+            }
+            (p, q)
+        }
+        (Feat::V(i), Feat::E(h)) => {
+            let p = av[i as usize];
+            let (b0, b1) = edge(b, bv, h);
+            (p, on_segment(p, b0, b1)?)
+        }
+        (Feat::E(e), Feat::V(j)) => {
+            let q = bv[j as usize];
+            let (a0, a1) = edge(a, av, e);
+            (on_segment(q, a0, a1)?, q)
+        }
+        (Feat::V(i), Feat::V(j)) => (av[i as usize], bv[j as usize]),
+        _ => return None,
+    };
+    let v = p - q;
+    let d = v.length();
+    if !(d > TOUCH_REL * rel.scale && d.is_finite()) {
+        return None;
+    }
+    let n = v / d;
+    // Heights along n: the lowest two of A, the highest two of B.
+    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
+    for x in av {
+        let h = x.dot(n);
+        if h < lo2 {
+            if h < lo {
+                lo2 = lo;
+                lo = h;
+            } else {
+                lo2 = h;
+            }
+        }
+    }
+    let (mut hi, mut hi2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for y in bv {
+        let h = y.dot(n);
+        if h > hi2 {
+            if h > hi {
+                hi2 = hi;
+                hi = h;
+            } else {
+                hi2 = h;
+            }
+        }
+    }
+    // GJK's termination test: the duality gap (the cores' supporting planes along n versus the
+    // two points) within the relative tolerance.
+    let gap = (n.dot(p) - lo) + (hi - n.dot(q));
+    if !(gap <= GJK_REL * d) {
+        return None;
+    }
+    if d >= reach {
+        return Some(Warmed::Apart(n));
+    }
+    // Consistent points, as from the simplex: midway, d apart along n.
+    let mid = 0.5 * (p + q);
+    let total = reach - d;
+    let near = lo2 - lo < total && hi - hi2 < total;
+    Some(Warmed::Contact(
+        Closest {
+            d,
+            n,
+            p: mid + n * (0.5 * d),
+            q: mid - n * (0.5 * d),
+            fa,
+            fb,
+        },
+        near,
+    ))
+}
+
 // ---------------------------------------------------------------------------------------------
 // Public API
 // ---------------------------------------------------------------------------------------------
@@ -924,31 +1141,29 @@ pub fn core_distance(
     b: &ConvexPolyhedron,
     pose_b: &Pose,
 ) -> Option<CoreDistance> {
-    let mut rel = Relative::empty();
-    if !rel.init(a, pose_a, b, pose_b) {
-        return None;
-    }
-    let mut s = Simplex::default();
-    let c = match query(a, b, &rel, None, f64::INFINITY, &mut s)? {
-        Query::Contact(c) => c,
-        Query::Apart(..) => return None,
-    };
-    let out = CoreDistance {
-        distance: c.d,
-        point_a: rel.to_world(c.p),
-        point_b: rel.to_world(c.q),
-        normal: rel.dir_to_world(c.n),
-        feature: pair_key(c.fa, c.fb),
-    };
-    if out.distance.is_finite()
-        && out.point_a.is_finite()
-        && out.point_b.is_finite()
-        && out.normal.is_finite()
-    {
-        Some(out)
-    } else {
-        None
-    }
+    with_relative(a, pose_a, b, pose_b, |rel| {
+        let mut s = Simplex::default();
+        let c = match query(a, b, rel, None, f64::INFINITY, &mut s)? {
+            Query::Contact(c) => c,
+            Query::Apart(..) => return None,
+        };
+        let out = CoreDistance {
+            distance: c.d,
+            point_a: rel.to_world(c.p),
+            point_b: rel.to_world(c.q),
+            normal: rel.dir_to_world(c.n),
+            feature: pair_key(c.fa, c.fb),
+        };
+        if out.distance.is_finite()
+            && out.point_a.is_finite()
+            && out.point_b.is_finite()
+            && out.normal.is_finite()
+        {
+            Some(out)
+        } else {
+            None
+        }
+    })?
 }
 
 /// Contact of sphere A (`center`, `radius`, world frame) with rounded polyhedron B at `pose`.
@@ -959,18 +1174,182 @@ pub fn sphere_polyhedron(
     poly: &ConvexPolyhedron,
     pose: &Pose,
 ) -> Option<ContactPoint> {
-    if !(radius >= 0.0 && radius.is_finite()) {
-        return None;
+    let mut cold = SphereCache::COLD;
+    sphere_polyhedron_cached(center, radius, poly, pose, &mut cold)
+}
+
+/// Warm-start data of one sphere–polyhedron pair: the core feature (face, edge or vertex) whose
+/// Voronoi region held the sphere centre at the last call, or the face whose plane separated
+/// them. Fits the spare `u32` of a pair entry ([`SphereCache::bits`], [`SphereCache::from_bits`]);
+/// zero is cold, and any value is safe (an invalid or outdated feature only costs the general
+/// search).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SphereCache(u32);
+
+const SC_FACE: u32 = 1;
+const SC_EDGE: u32 = 2;
+const SC_VERTEX: u32 = 3;
+
+impl SphereCache {
+    /// A cold cache.
+    pub const COLD: SphereCache = SphereCache(0);
+    /// The cache as a `u32` (for a pair entry and snapshots).
+    #[inline]
+    pub fn bits(self) -> u32 {
+        self.0
     }
-    let reach = radius + poly.rounding();
-    let d = center - pose.position;
-    let br = reach + poly.core_radius();
-    if !(d.length_squared() < br * br) {
-        return None;
+    /// A cache from [`Self::bits`] output; any value is accepted.
+    #[inline]
+    pub fn from_bits(bits: u32) -> SphereCache {
+        SphereCache(bits)
     }
-    let q = unit_quat(pose.rotation)?;
-    let c = q.conjugate() * d;
+    #[inline]
+    fn set(&mut self, kind: u32, id: usize) {
+        self.0 = (kind << 8) | id as u32;
+    }
+}
+
+/// What the cached feature decides on its own.
+enum Warm {
+    /// Proven apart: the centre is beyond a face plane, or in the feature's Voronoi region
+    /// farther than the reach.
+    Apart,
+    /// The centre is in the feature's Voronoi region: its closest core point, key, the
+    /// offset `c − point` and its length.
+    Closest(DVec3, u32, DVec3, f64),
+}
+
+/// Whether `c` projects into face `f` (inclusive), the prism test of the general search.
+#[inline]
+fn face_contains(poly: &ConvexPolyhedron, f: usize, c: DVec3) -> bool {
     let verts = poly.vertices();
+    let n = poly.face_normal(f);
+    let fv = poly.face_vertices(f);
+    let m = fv.len();
+    (0..m).all(|k| {
+        let p0 = verts[fv[k] as usize];
+        let p1 = verts[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
+        (p1 - p0).cross(c - p0).dot(n) >= 0.0
+    })
+}
+
+/// Closest point of edge `e` to `c` and its key, exactly as the general search computes it.
+#[inline]
+fn edge_closest(poly: &ConvexPolyhedron, e: usize, c: DVec3) -> (DVec3, f64, u32) {
+    let verts = poly.vertices();
+    let ed = poly.edges()[e];
+    let p0 = verts[ed.vertices[0] as usize];
+    let p1 = verts[ed.vertices[1] as usize];
+    let ab = p1 - p0;
+    let t = ratio((c - p0).dot(ab), ab.dot(ab));
+    let x = p0 + ab * t;
+    let key = if t <= 0.0 {
+        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[0])
+    } else if t >= 1.0 {
+        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[1])
+    } else {
+        feature_key(FeatureKind::SphereEdge, 0, e as u8)
+    };
+    (x, (c - x).length_squared(), key)
+}
+
+/// The nearest point over `edges` (first on ties), as the general search picks it.
+#[inline]
+fn nearest_on_edges(
+    poly: &ConvexPolyhedron,
+    edges: impl Iterator<Item = usize>,
+    c: DVec3,
+) -> (DVec3, u32) {
+    let mut best = (
+        poly.vertices()[0],
+        feature_key(FeatureKind::SphereVertex, 0, 0),
+    );
+    let mut bd = f64::INFINITY;
+    for e in edges {
+        let (x, dd, key) = edge_closest(poly, e, c);
+        if dd < bd {
+            bd = dd;
+            best = (x, key);
+        }
+    }
+    best
+}
+
+/// Tests the cached feature: `None` when it decides nothing (cold, invalid, or the centre left
+/// its Voronoi region). The regions are exact, so a decision equals the general search's.
+#[inline]
+fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache) -> Option<Warm> {
+    let id = (cache.0 & 0xFF) as usize;
+    let verts = poly.vertices();
+    let found = match cache.0 >> 8 {
+        SC_FACE if id < poly.face_count() => {
+            // Any face plane farther than the reach separates the bodies.
+            let n = poly.face_normal(id);
+            let s = n.dot(c) - poly.face_offset(id);
+            if !(s < reach) {
+                return Some(Warm::Apart);
+            }
+            if !(s > 0.0 && face_contains(poly, id, c)) {
+                return None;
+            }
+            (c - n * s, feature_key(FeatureKind::SphereFace, 0, id as u8))
+        }
+        SC_EDGE if id < poly.edges().len() => {
+            // Edge region: the projection falls inside the edge and the centre is outside the
+            // side planes of both faces at the edge (its normal cone).
+            let ed = poly.edges()[id];
+            let p0 = verts[ed.vertices[0] as usize];
+            let p1 = verts[ed.vertices[1] as usize];
+            let ab = p1 - p0;
+            let num = (c - p0).dot(ab);
+            if !(num > 0.0 && num < ab.dot(ab)) {
+                return None;
+            }
+            let n0 = poly.face_normal(ed.faces[0] as usize);
+            let n1 = poly.face_normal(ed.faces[1] as usize);
+            // faces[0] runs p0 → p1 in its loop, faces[1] runs p1 → p0.
+            if !(ab.cross(c - p0).dot(n0) < 0.0 && (-ab).cross(c - p1).dot(n1) < 0.0) {
+                return None;
+            }
+            let (x, _, key) = edge_closest(poly, id, c);
+            (x, key)
+        }
+        SC_VERTEX if id < verts.len() => {
+            // Vertex region: the centre is behind the vertex along every edge leaving it.
+            let v = verts[id];
+            let d = c - v;
+            let edges = poly.edges();
+            for &e in poly.vertex_edges(id) {
+                let ev = edges[e as usize].vertices;
+                let w = verts[(if ev[0] as usize == id { ev[1] } else { ev[0] }) as usize];
+                if !(d.dot(w - v) <= 0.0) {
+                    return None;
+                }
+            }
+            // The general search's nearest point is on one of these edges (vertex edges are in
+            // increasing edge order, as the search visits them).
+            nearest_on_edges(poly, poly.vertex_edges(id).iter().map(|&e| e as usize), c)
+        }
+        _ => return None,
+    };
+    let delta = c - found.0;
+    let l = delta.length();
+    if !(l < reach) {
+        return Some(Warm::Apart);
+    }
+    Some(Warm::Closest(found.0, found.1, delta, l))
+}
+
+/// The general sphere–core search (body frame): `(closest core point, key, distance, normal)`,
+/// or `None` when a face plane separates them beyond the reach. Leaves the deciding feature in
+/// `cache`.
+fn sphere_general(
+    poly: &ConvexPolyhedron,
+    c: DVec3,
+    radius: f64,
+    reach: f64,
+    cache: &mut SphereCache,
+) -> Option<(DVec3, u32, f64, DVec3)> {
     // Largest face-plane distance: a separating axis and, inside, the penetration face.
     let mut smax = f64::NEG_INFINITY;
     let mut fmax = 0usize;
@@ -982,70 +1361,96 @@ pub fn sphere_polyhedron(
         }
     }
     if !(smax < reach) {
+        cache.set(SC_FACE, fmax);
         return None;
     }
-    let (closest, feature, dist, normal);
     if smax <= 0.0 {
         // Centre inside the core: out through the nearest face.
+        *cache = SphereCache::COLD;
         let n = poly.face_normal(fmax);
-        closest = c - n * smax;
-        feature = feature_key(FeatureKind::SphereFace, 0, fmax as u8);
-        dist = smax;
-        normal = n;
-    } else {
-        let mut found: Option<(DVec3, u32)> = None;
-        for f in 0..poly.face_count() {
-            let n = poly.face_normal(f);
-            let s = n.dot(c) - poly.face_offset(f);
-            if s <= 0.0 {
-                continue;
-            }
-            let fv = poly.face_vertices(f);
-            let inside = (0..fv.len()).all(|k| {
-                let p0 = verts[fv[k] as usize];
-                let p1 = verts[fv[(k + 1) % fv.len()] as usize];
-                (p1 - p0).cross(c - p0).dot(n) >= 0.0
-            });
-            if inside {
-                found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
-                break;
-            }
-        }
-        let (pt, key) = found.unwrap_or_else(|| {
-            let mut best = (verts[0], feature_key(FeatureKind::SphereVertex, 0, 0));
-            let mut bd = f64::INFINITY;
-            for (e, ed) in poly.edges().iter().enumerate() {
-                let p0 = verts[ed.vertices[0] as usize];
-                let p1 = verts[ed.vertices[1] as usize];
-                let ab = p1 - p0;
-                let t = ratio((c - p0).dot(ab), ab.dot(ab));
-                let x = p0 + ab * t;
-                let dd = (c - x).length_squared();
-                if dd < bd {
-                    bd = dd;
-                    let key = if t <= 0.0 {
-                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[0])
-                    } else if t >= 1.0 {
-                        feature_key(FeatureKind::SphereVertex, 0, ed.vertices[1])
-                    } else {
-                        feature_key(FeatureKind::SphereEdge, 0, e as u8)
-                    };
-                    best = (x, key);
-                }
-            }
-            best
-        });
-        let delta = c - pt;
-        let l = delta.length();
-        closest = pt;
-        feature = key;
-        dist = l;
-        normal = if l > TOUCH_REL * (poly.core_radius() + radius + c.length()) {
-            delta / l
-        } else {
-            poly.face_normal(fmax)
-        };
+        return Some((
+            c - n * smax,
+            feature_key(FeatureKind::SphereFace, 0, fmax as u8),
+            smax,
+            n,
+        ));
     }
+    let mut found: Option<(DVec3, u32)> = None;
+    for f in 0..poly.face_count() {
+        let n = poly.face_normal(f);
+        let s = n.dot(c) - poly.face_offset(f);
+        if s <= 0.0 {
+            continue;
+        }
+        if face_contains(poly, f, c) {
+            found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
+            cache.set(SC_FACE, f);
+            break;
+        }
+    }
+    let (pt, key) = found.unwrap_or_else(|| {
+        let best = nearest_on_edges(poly, 0..poly.edges().len(), c);
+        let (kind, _, id) = decode_feature(best.1);
+        if kind == FeatureKind::SphereEdge as u8 {
+            cache.set(SC_EDGE, id as usize);
+        } else {
+            cache.set(SC_VERTEX, id as usize);
+        }
+        best
+    });
+    let delta = c - pt;
+    let l = delta.length();
+    let normal = if l > touch_tolerance(poly, radius, c) {
+        delta / l
+    } else {
+        poly.face_normal(fmax)
+    };
+    Some((pt, key, l, normal))
+}
+
+/// Below this distance from the core the direction to the sphere centre `c` is not trusted.
+#[inline]
+fn touch_tolerance(poly: &ConvexPolyhedron, radius: f64, c: DVec3) -> f64 {
+    TOUCH_REL * (poly.core_radius() + radius + c.length())
+}
+
+/// [`sphere_polyhedron`] warm-started from the pair's [`SphereCache`] (updated): the cached
+/// feature's Voronoi region is tested first, so a pair that stays near the same face, edge or
+/// vertex (or behind the same separating face) costs one rotation and a few dot products.
+/// Gives the same contact as the cold call (up to the choice between equally close features on
+/// a region boundary).
+pub fn sphere_polyhedron_cached(
+    center: DVec3,
+    radius: f64,
+    poly: &ConvexPolyhedron,
+    pose: &Pose,
+    cache: &mut SphereCache,
+) -> Option<ContactPoint> {
+    if !(0.0..f64::INFINITY).contains(&radius) {
+        return None;
+    }
+    let reach = radius + poly.rounding();
+    let d = center - pose.position;
+    let br = reach + poly.core_radius();
+    if !(d.length_squared() < br * br) {
+        return None;
+    }
+    let q = unit_quat(pose.rotation)?;
+    let c = q.conjugate() * d;
+    let warm = match sphere_warm(poly, c, reach, *cache) {
+        Some(Warm::Apart) => return None,
+        Some(Warm::Closest(pt, key, delta, l)) => {
+            // |c| < 2 br, so the first test (monotone rounding) implies the exact one.
+            let trusted = l > TOUCH_REL * (poly.core_radius() + radius + 2.0 * br)
+                || l > touch_tolerance(poly, radius, c);
+            trusted.then(|| (pt, key, l, delta / l))
+        }
+        None => None,
+    };
+    let (closest, feature, dist, normal) = match warm {
+        Some(w) => w,
+        None => sphere_general(poly, c, radius, reach, cache)?,
+    };
     if !(dist < reach) {
         return None;
     }
@@ -1096,26 +1501,41 @@ pub fn polyhedron_polyhedron(
             return;
         }
     }
-    let mut rel = Relative::empty();
-    if !rel.init(a, pose_a, b, pose_b) {
-        return;
-    }
-    let mut s = Simplex::default();
-    let c = match query(a, b, &rel, Some(cache), reach, &mut s) {
-        None => {
-            *cache = PairCache::COLD;
-            return;
+    with_relative(a, pose_a, b, pose_b, |rel| {
+        // A pair in contact at the last call: its closest features, verified exactly, usually
+        // still are the closest ones.
+        if let Some((fa, fb)) = cache.contact_features(a, b) {
+            match feature_warm(a, b, rel, fa, fb, reach) {
+                Some(Warmed::Contact(c, near)) => {
+                    cache.store_axis(c.n, true);
+                    build_manifold(a, b, rel, &c, reach, mode, Some(near), out);
+                    return;
+                }
+                Some(Warmed::Apart(n)) => {
+                    cache.store_axis(n, false);
+                    return;
+                }
+                None => {}
+            }
         }
-        Some(Query::Apart(v)) => {
-            cache.store(v.normalize_or_zero(), &s, false);
-            return;
-        }
-        Some(Query::Contact(c)) => {
-            cache.store(c.n, &s, true);
-            c
-        }
-    };
-    build_manifold(a, b, &rel, &c, reach, mode, out);
+        let mut s = Simplex::default();
+        let c = match query(a, b, rel, Some(cache), reach, &mut s) {
+            None => {
+                *cache = PairCache::COLD;
+                return;
+            }
+            Some(Query::Apart(v)) => {
+                cache.store(v.normalize_or_zero(), &s, false);
+                return;
+            }
+            Some(Query::Contact(c)) => {
+                cache.store(c.n, &s, true);
+                cache.store_features(c.fa, c.fb);
+                c
+            }
+        };
+        build_manifold(a, b, rel, &c, reach, mode, None, out);
+    });
 }
 
 /// Contact manifold of rounded polyhedron A with the plane (body B; the normal of every point
@@ -1550,90 +1970,198 @@ fn common_vertex(poly: &ConvexPolyhedron, e1: usize, e2: usize) -> u8 {
     }
 }
 
-fn faces_of(poly: &ConvexPolyhedron, f: Feat) -> (&[u8], [u8; 2], usize) {
-    match f {
-        Feat::V(v) => (poly.vertex_faces(v as usize), [0; 2], 0),
-        Feat::E(e) => (&[], poly.edges()[e as usize].faces, 2),
-        Feat::F(x) => (&[], [x, 0], 1),
-    }
-}
-
-/// Of the faces at feature `f`, the one maximising `score`.
-fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: &dyn Fn(usize) -> f64) -> Option<usize> {
-    let (list, pair, k) = faces_of(poly, f);
+/// Of the faces at feature `f`, the one maximising `score` (the first on ties).
+#[inline(always)]
+fn pick_face(poly: &ConvexPolyhedron, f: Feat, score: impl Fn(usize) -> f64) -> Option<usize> {
     let mut best = None;
     let mut bs = f64::NEG_INFINITY;
-    for g in list.iter().copied().chain(pair[..k].iter().copied()) {
+    let mut visit = |g: u8| {
         let s = score(g as usize);
         if s > bs {
             bs = s;
             best = Some(g as usize);
         }
+    };
+    match f {
+        Feat::V(v) => {
+            for &g in poly.vertex_faces(v as usize) {
+                visit(g);
+            }
+        }
+        Feat::E(e) => {
+            let [g0, g1] = poly.edges()[e as usize].faces;
+            visit(g0);
+            visit(g1);
+        }
+        Feat::F(x) => visit(x),
     }
     best
 }
 
+/// Whether at least two vertices of `vs` are within `total` of the extreme along `sign · n`
+/// (otherwise the contact is a point contact).
+#[inline(always)]
+fn two_near(vs: &[DVec3], n: DVec3, sign: f64, total: f64) -> bool {
+    // The smallest two heights (NaN heights are skipped): the second is within `total` of
+    // the first exactly when two vertices are.
+    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
+    for v in vs {
+        let x = sign * v.dot(n);
+        if x < lo2 {
+            if x < lo {
+                lo2 = lo;
+                lo = x;
+            } else {
+                lo2 = x;
+            }
+        }
+    }
+    lo2 - lo < total
+}
+
+/// The single-point contact at the closest pair.
+#[inline(never)]
+fn push_single(rel: &Relative<'_>, c: &Closest, ra: f64, rb: f64, total: f64, out: &mut Manifold) {
+    let n = c.n;
+    let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
+    let qm = DMat3::from_quat(rel.qa);
+    let cp = ContactPoint {
+        position: rel.pa + qm * pos,
+        normal: qm * n,
+        overlap: total,
+        feature: pair_key(c.fa, c.fb),
+    };
+    if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+        let _ = out.push(cp);
+    }
+}
+
+/// The manifold of the contact `c`; `near` is the near-set test when the caller has done it
+/// (whether both bodies have two vertices within the overlap of their extreme along n).
+#[allow(clippy::too_many_arguments)]
 fn build_manifold(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
-    rel: &Relative,
+    rel: &Relative<'_>,
     c: &Closest,
     reach: f64,
     mode: ManifoldMode,
+    near: Option<bool>,
     out: &mut Manifold,
 ) {
     let (ra, rb) = (a.rounding(), b.rounding());
     let total = reach - c.d;
-    let n = c.n;
-    let nw = rel.dir_to_world(n);
-    let single = |out: &mut Manifold| {
-        let pos = 0.5 * (c.p - n * ra + c.q + n * rb);
-        let cp = ContactPoint {
-            position: rel.to_world(pos),
-            normal: nw,
-            overlap: total,
-            feature: pair_key(c.fa, c.fb),
-        };
-        if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
-            let _ = out.push(cp);
-        }
-    };
     if !(total > 0.0) {
         return;
     }
-    if mode == ManifoldMode::SinglePoint {
-        single(out);
-        return;
-    }
     // Near sets: vertices that could carry positive overlap. One vertex: a point contact.
+    let near = || {
+        near.unwrap_or_else(|| {
+            two_near(a.vertices(), c.n, 1.0, total) && two_near(rel.bverts(), c.n, -1.0, total)
+        })
+    };
+    if mode == ManifoldMode::SinglePoint
+        || !near()
+        || !region_manifold(a, b, rel, c, reach, total, out)
+    {
+        push_single(rel, c, ra, rb, total, out);
+    }
+}
+
+/// The crossing-edge shortcut of [`region_manifold`]: whether the zeros of the overlap
+/// `d0 − gd · s` along both crossing edges lie in both projected faces (`la` with A's edge
+/// `ea` in its loop `fea`, `lb` likewise).
+#[allow(clippy::too_many_arguments)]
+fn crossing_is_single(
+    la: &[DVec2],
+    fea: &[u8],
+    ea: u8,
+    lb: &[DVec2],
+    feb: &[u8],
+    eb: u8,
+    gd: DVec2,
+    d0: f64,
+) -> bool {
+    if !(d0 > 0.0) || la.len() < 3 || lb.len() < 3 {
+        return false;
+    }
+    let (ma, mb) = (la.len(), lb.len());
+    let ka = fea.iter().position(|&x| x == ea).unwrap_or(0);
+    let kb = feb.iter().position(|&x| x == eb).unwrap_or(0);
+    let next = |k: usize, m: usize| if k + 1 == m { 0 } else { k + 1 };
+    let (a0, a1) = (la[ka], la[next(ka, ma)]);
+    let (b0, b1) = (lb[kb], lb[next(kb, mb)]);
+    // Any vertex off an edge is on its face's side (convex face).
+    let (ia, ib) = (la[next(next(ka, ma), ma)], lb[next(next(kb, mb), mb)]);
+    // The zero along edge p0 p1, going into the face whose edge is o0 o1 (inner point oi).
+    let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oi: DVec2| {
+        let u = (p1 - p0).normalize_or_zero();
+        let e = o1 - o0;
+        let u = if e.perp_dot(u) * e.perp_dot(oi - o0) >= 0.0 {
+            u
+        } else {
+            -u
+        };
+        let rate = gd.dot(u);
+        (rate > 0.0).then(|| u * (d0 / rate))
+    };
+    // Within the edge p0 p1 (inclusive, relative tolerance), for a point on its line.
+    let within = |x: DVec2, p0: DVec2, p1: DVec2| {
+        let e = p1 - p0;
+        let t = (x - p0).dot(e);
+        let tol = 1e-12 * e.length_squared();
+        t >= -tol && t <= e.length_squared() + tol
+    };
+    // Inside the sides of loop `l` other than side `skip` (either orientation).
+    let inside_others = |l: &[DVec2], skip: usize, x: DVec2| {
+        let m = l.len();
+        let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
+        (0..m).filter(|&k| k != skip).all(|k| {
+            let (u, v) = (l[k], l[next(k, m)]);
+            let e = v - u;
+            e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
+        })
+    };
+    let Some(za) = zero(a0, a1, b0, b1, ib) else {
+        return false;
+    };
+    let Some(zb) = zero(b0, b1, a0, a1, ia) else {
+        return false;
+    };
+    within(za, a0, a1)
+        && inside_others(lb, kb, za)
+        && within(zb, b0, b1)
+        && inside_others(la, ka, zb)
+}
+
+/// The multi-point manifold of the contact region; false when the region is a single point
+/// (the caller then pushes the single closest-pair contact).
+fn region_manifold(
+    a: &ConvexPolyhedron,
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    c: &Closest,
+    reach: f64,
+    total: f64,
+    out: &mut Manifold,
+) -> bool {
+    let (ra, rb) = (a.rounding(), b.rounding());
+    let n = c.n;
     let av = a.vertices();
     let bv = rel.bverts();
-    let near = |vs: &[DVec3], sign: f64| {
-        let mut h = [0.0f64; MAX_VERTICES];
-        let mut lo = f64::INFINITY;
-        for (x, v) in h.iter_mut().zip(vs) {
-            *x = sign * v.dot(n);
-            lo = lo.min(*x);
-        }
-        h[..vs.len()].iter().filter(|&&x| x - lo < total).count()
-    };
-    if near(av, 1.0) <= 1 || near(bv, -1.0) <= 1 {
-        single(out);
-        return;
-    }
-    // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n.
-    let fa = pick_face(a, c.fa, &|f| -a.face_normal(f).dot(n));
-    let fb = pick_face(b, c.fb, &|g| rel.bface(b, g).0.dot(n));
+    // Contact faces: of the faces at each closest feature, the most (anti-)aligned with n
+    // (B's scored in B's frame: one rotation of n instead of one per candidate face).
+    let nbb = rel.rot.transpose() * n;
+    let fa = pick_face(a, c.fa, |f| -a.face_normal(f).dot(n));
+    let fb = pick_face(b, c.fb, |g| b.face_normal(g).dot(nbb));
     let (Some(fa), Some(fb)) = (fa, fb) else {
-        single(out);
-        return;
+        return false;
     };
     let (na, oa) = (a.face_normal(fa), a.face_offset(fa));
     let (nb, ob) = rel.bface(b, fb);
     let (ca, cb) = (na.dot(n), nb.dot(n));
     if !(ca < -COS_MIN && cb > COS_MIN) {
-        single(out);
-        return;
+        return false;
     }
     let origin = 0.5 * (c.p + c.q);
     let t1 = n.any_orthonormal_vector();
@@ -1645,117 +2173,137 @@ fn build_manifold(
     // Local overlap at each vertex: gap between the two face planes along n. The height of a
     // plane `nf·x = o` above the contact plane at 2D point s is linear: h0 + g·s.
     let linear = |nf: DVec3, o: f64, cf: f64| {
+        let r = 1.0 / cf;
         (
-            (o - nf.dot(origin)) / cf,
-            DVec2::new(-nf.dot(t1) / cf, -nf.dot(t2) / cf),
+            (o - nf.dot(origin)) * r,
+            DVec2::new(-nf.dot(t1) * r, -nf.dot(t2) * r),
         )
     };
     let (ha0, ga) = linear(na, oa, ca);
     let (hb0, gb) = linear(nb, ob, cb);
     // Both contact faces in the contact plane, in their own loop order (computed once).
+    let (fva, fea) = (a.face_vertices(fa), a.face_edges(fa));
+    let (fvb, feb) = (b.face_vertices(fb), b.face_edges(fb));
     let mut la: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
     let mut lb: heapless::Vec<DVec2, MAX_VERTICES> = heapless::Vec::new();
-    for &v in a.face_vertices(fa) {
+    for &v in fva {
         let _ = la.push(to2(av[v as usize]));
     }
-    for &v in b.face_vertices(fb) {
+    for &v in fvb {
         let _ = lb.push(to2(bv[v as usize]));
     }
     // Crossing edges: the clipped polygon's two boundary edges at the crossing point X (the 2D
-    // origin) run along the two edges. The overlap is linear and largest at X, so if it reaches
-    // zero on both boundary edges before they leave the polygon, X is the only positive vertex
-    // (the full clipping would end in the single point too). The zero points are tested for
-    // being inside both faces (inclusive: they lie on an edge line of one of them).
+    // origin) run along the two edges, and the polygon lies in the wedge they span. The overlap
+    // is linear and largest at X, so if it reaches zero on both boundary edges (at za, zb)
+    // before they leave the polygon, its positive part is the triangle X za zb and X is the
+    // only positive vertex (the full clipping would end in the single point too). A zero point
+    // on one edge is in the polygon when it is within that edge (its own face's other sides
+    // cut the edge line at the edge's ends) and inside the other face's other sides.
     if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
-        let gd = ga - gb; // gradient of the gap
-        let d0 = reach - (ha0 - hb0); // overlap at X
-        // A convex loop in either orientation contains x (within a relative tolerance).
-        let inside = |l: &[DVec2], x: DVec2| {
-            let m = l.len();
-            let orient = (l[1] - l[0]).perp_dot(l[2] - l[0]).signum();
-            (0..m).all(|k| {
-                let (u, v) = (l[k], l[if k + 1 == m { 0 } else { k + 1 }]);
-                let e = v - u;
-                e.perp_dot(x - u) * orient >= -1e-12 * e.length_squared()
-            })
-        };
-        let centre = |l: &[DVec2]| l.iter().copied().sum::<DVec2>() / l.len() as f64;
-        let seg = |l: &[DVec2], p: &ConvexPolyhedron, f: usize, e: u8| {
-            let k = p.face_edges(f).iter().position(|&x| x == e).unwrap_or(0);
-            (l[k], l[if k + 1 == l.len() { 0 } else { k + 1 }])
-        };
-        let (a0, a1) = seg(&la, a, fa, ea);
-        let (b0, b1) = seg(&lb, b, fb, eb);
-        // The zero of the overlap along one edge, going into the other body's face.
-        let zero = |p0: DVec2, p1: DVec2, o0: DVec2, o1: DVec2, oc: DVec2| {
-            let u = (p1 - p0).normalize_or_zero();
-            let into = (o1 - o0).perp_dot(oc - o0);
-            let u = if (o1 - o0).perp_dot(u) * into >= 0.0 {
-                u
-            } else {
-                -u
-            };
-            let rate = gd.dot(u);
-            if rate > 0.0 && d0 > 0.0 {
-                Some(u * (d0 / rate))
-            } else {
-                None
-            }
-        };
-        let (ca2, cb2) = (centre(&la), centre(&lb));
-        if let (Some(za), Some(zb)) = (zero(a0, a1, b0, b1, cb2), zero(b0, b1, a0, a1, ca2)) {
-            let in_both = |x: DVec2| inside(&la, x) && inside(&lb, x);
-            if in_both(za) && in_both(zb) {
-                single(out);
-                return;
-            }
+        if crossing_is_single(&la, fea, ea, &lb, feb, eb, ga - gb, reach - (ha0 - hb0)) {
+            return false;
         }
     }
+    let faces = ClipFaces {
+        fa,
+        fb,
+        la: &la,
+        lb: &lb,
+        fva,
+        fea,
+        fvb,
+        feb,
+        heights: [ha0, hb0],
+        slopes: [ga, gb],
+        frame: [origin, t1, t2],
+    };
+    clipped_manifold(b, rel, c, &faces, [ra, rb], reach, total, out)
+}
+
+/// The two contact faces of a region contact, projected onto the contact plane.
+struct ClipFaces<'f> {
+    fa: usize,
+    fb: usize,
+    la: &'f [DVec2],
+    lb: &'f [DVec2],
+    fva: &'f [u8],
+    fea: &'f [u8],
+    fvb: &'f [u8],
+    feb: &'f [u8],
+    /// Heights of A's and B's face planes above the contact plane at its origin...
+    heights: [f64; 2],
+    /// ... and their gradients: height = h0 + g · s.
+    slopes: [DVec2; 2],
+    /// Origin and axes of the contact plane (A's frame).
+    frame: [DVec3; 3],
+}
+
+/// Clips the two contact faces against each other and shares the overlap among the vertices
+/// of the positive-overlap region (see `docs/polyhedra.md`); false when the region is a
+/// single point.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn clipped_manifold(
+    b: &ConvexPolyhedron,
+    rel: &Relative<'_>,
+    c: &Closest,
+    faces: &ClipFaces<'_>,
+    [ra, rb]: [f64; 2],
+    reach: f64,
+    total: f64,
+    out: &mut Manifold,
+) -> bool {
+    let ClipFaces {
+        fa,
+        fb,
+        la,
+        lb,
+        fva,
+        fea,
+        fvb,
+        feb,
+        heights: [ha0, hb0],
+        slopes: [ga, gb],
+        frame: [origin, t1, t2],
+    } = *faces;
+    let n = c.n;
     // Subject: A's face, reversed so that it runs counter-clockwise about n.
-    let mut bufs: [ClipBuf; 2] = [heapless::Vec::new(), heapless::Vec::new()];
+    let mut buf0: ClipBuf = heapless::Vec::new();
+    let mut buf1: ClipBuf = heapless::Vec::new();
     {
-        let fv = a.face_vertices(fa);
-        let fe = a.face_edges(fa);
-        let m = fv.len();
+        let m = fva.len();
         for k in 0..m {
             let i = m - 1 - k;
             // The reversed edge from fv[i] to fv[i-1] is A edge fe[i-1].
-            let e = fe[(i + m - 1) % m];
-            let _ = bufs[0].push(CVert {
+            let e = fea[if i == 0 { m - 1 } else { i - 1 }];
+            let _ = buf0.push(CVert {
                 s: la[i],
-                key: feature_key(FeatureKind::VertexFace, fv[i], fb as u8),
+                key: feature_key(FeatureKind::VertexFace, fva[i], fb as u8),
                 on: e as u16,
             });
         }
     }
     // Clip by each edge of B's face (counter-clockwise about n), Sutherland–Hodgman.
-    let mut cur = 0;
+    let (mut src, mut dst) = (&mut buf0, &mut buf1);
     {
-        let fv = b.face_vertices(fb);
-        let fe = b.face_edges(fb);
-        let m = fv.len();
+        let m = fvb.len();
         for k in 0..m {
-            let (src, dst) = if cur == 0 {
-                let (x, y) = bufs.split_at_mut(1);
-                (&x[0], &mut y[0])
-            } else {
-                let (x, y) = bufs.split_at_mut(1);
-                (&y[0], &mut x[0])
-            };
             if src.is_empty() {
                 break;
             }
             dst.clear();
             let c0 = lb[k];
             let c1 = lb[if k + 1 == m { 0 } else { k + 1 }];
-            let eb = fe[k];
+            let eb = feb[k];
             let dir = c1 - c0;
             let side = |s: DVec2| dir.perp_dot(s - c0);
             let np = src.len();
+            let mut sn = side(src[0].s);
             for i in 0..np {
                 let cv = src[i];
                 let nx = src[if i + 1 == np { 0 } else { i + 1 }];
-                let (sc, sn) = (side(cv.s), side(nx.s));
+                let sc = sn;
+                sn = side(nx.s);
                 if sc >= 0.0 {
                     let _ = dst.push(cv);
                 }
@@ -1775,31 +2323,32 @@ fn build_manifold(
                     });
                 }
             }
-            cur = 1 - cur;
+            core::mem::swap(&mut src, &mut dst);
         }
     }
-    let poly = &bufs[cur];
+    let poly: &ClipBuf = src;
     if poly.is_empty() {
-        single(out);
-        return;
+        return false;
     }
     // Local overlap at each vertex.
     let mut p2: PolyBuf = heapless::Vec::new();
     let mut mids: heapless::Vec<f64, POLY_CAP> = heapless::Vec::new();
+    let mut positive = 0;
     for (k, v) in poly.iter().enumerate() {
         let ta = ha0 + ga.dot(v.s);
         let tb = hb0 + gb.dot(v.s);
+        let delta = reach - (ta - tb);
+        positive += (delta > 0.0) as usize;
         let _ = mids.push(0.5 * (ta + tb));
         let _ = p2.push(PV {
             p: v.s,
-            delta: reach - (ta - tb),
+            delta,
             tag: k as u8,
         });
     }
     // Only one vertex with positive overlap: a point contact after all (e.g. crossing edges).
-    if p2.iter().filter(|v| v.delta > 0.0).count() <= 1 {
-        single(out);
-        return;
+    if positive <= 1 {
+        return false;
     }
     let mut part: PolyBuf = heapless::Vec::new();
     positive_part(&p2, &mut part);
@@ -1818,14 +2367,15 @@ fn build_manifold(
     let tol = 1e-8 * (rel.scale + reach);
     cand.merge_coincident(tol);
     if cand.c.len() <= 1 || !cand.normalise(total) {
-        single(out);
-        return;
+        return false;
     }
     cand.reduce();
     let key_at_closest = pair_key(c.fa, c.fb);
-    // The contact frame in world coordinates, once.
-    let ow = rel.to_world(origin + n * (0.5 * (rb - ra)));
-    let (t1w, t2w) = (rel.dir_to_world(t1), rel.dir_to_world(t2));
+    // The contact frame in world coordinates, once (one rotation matrix for the four vectors).
+    let qm = DMat3::from_quat(rel.qa);
+    let nw = qm * n;
+    let ow = rel.pa + qm * (origin + n * (0.5 * (rb - ra)));
+    let (t1w, t2w) = (qm * t1, qm * t2);
     for k in &cand.c {
         let idx = k.tag as usize;
         let s = k.y;
@@ -1846,7 +2396,8 @@ fn build_manifold(
         push_finite(out, cp);
     }
     if out.is_empty() {
-        single(out);
+        return false;
     }
     sort_by_feature(out);
+    true
 }
