@@ -1,0 +1,284 @@
+// shearcell.hpp: a small C++11 RAII wrapper over the shearcell C ABI (include/shearcell.h).
+//
+// - shearcell::Cell owns one handle: move-only, destroyed in its destructor.
+// - Every failed call throws shearcell::Error, which carries the ShearcellStatus and the
+//   handle's last-error message (or the creation message).
+// - A moved-from Cell holds no handle; calling it throws Error with
+//   SHEARCELL_STATUS_NULL_POINTER (the C ABI refuses the NULL handle).
+//
+// Header-only; link the program with libshearcell.a -lm -lpthread -ldl (or
+// `pkg-config --libs --static shearcell`).
+#ifndef SHEARCELL_HPP
+#define SHEARCELL_HPP
+
+#include "shearcell.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace shearcell {
+
+// A failed call: its status and a readable message.
+class Error : public std::runtime_error {
+public:
+    Error(ShearcellStatus status, const std::string &message)
+        : std::runtime_error(message), status_(status) {}
+    ShearcellStatus status() const noexcept { return status_; }
+
+private:
+    ShearcellStatus status_;
+};
+
+// Static text of a status ("SHEARCELL_STATUS_...: ...").
+inline std::string status_string(ShearcellStatus status) {
+    return shearcell_status_string(status);
+}
+
+namespace detail {
+inline void check(ShearcellStatus status, const char *what) {
+    if (status != SHEARCELL_STATUS_OK) {
+        throw Error(status, std::string(what) + ": " + shearcell_status_string(status));
+    }
+}
+} // namespace detail
+
+inline ShearcellCellDef cell_def_default() {
+    ShearcellCellDef def;
+    detail::check(shearcell_cell_def_default(&def), "shearcell_cell_def_default");
+    return def;
+}
+
+inline ShearcellSphereDef sphere_def_default() {
+    ShearcellSphereDef def;
+    detail::check(shearcell_sphere_def_default(&def), "shearcell_sphere_def_default");
+    return def;
+}
+
+inline ShearcellCapacity capacity_spheres(std::size_t particles) {
+    ShearcellCapacity capacity;
+    detail::check(shearcell_capacity_spheres(particles, &capacity), "shearcell_capacity_spheres");
+    return capacity;
+}
+
+inline ShearcellSampleDef sample_def_default(ShearcellScenario scenario) {
+    ShearcellSampleDef def;
+    detail::check(shearcell_sample_def_default(scenario, &def), "shearcell_sample_def_default");
+    return def;
+}
+
+inline ShearcellProtocol protocol_default(const ShearcellSampleDef &sample) {
+    ShearcellProtocol protocol;
+    detail::check(shearcell_protocol_default(&sample, &protocol), "shearcell_protocol_default");
+    return protocol;
+}
+
+// One shear cell. Not copyable; movable. One thread at a time per Cell.
+class Cell {
+public:
+    // An empty cell of the given definition and capacity.
+    static Cell create(const ShearcellCellDef &def, const ShearcellCapacity &capacity) {
+        ShearcellCell *handle = nullptr;
+        ShearcellMessage message;
+        ShearcellStatus status = shearcell_cell_create(&def, &capacity, &handle, &message);
+        if (status != SHEARCELL_STATUS_OK) {
+            throw Error(status, message.text);
+        }
+        return Cell(handle);
+    }
+
+    // One of the paper's samples with its protocol (nullptr: the scenario's own).
+    static Cell create_scenario(const ShearcellSampleDef &sample,
+                                const ShearcellProtocol *protocol = nullptr) {
+        ShearcellCell *handle = nullptr;
+        ShearcellMessage message;
+        ShearcellStatus status = shearcell_cell_create_scenario(&sample, protocol, &handle, &message);
+        if (status != SHEARCELL_STATUS_OK) {
+            throw Error(status, message.text);
+        }
+        return Cell(handle);
+    }
+
+    Cell(Cell &&other) noexcept : handle_(other.handle_) { other.handle_ = nullptr; }
+    Cell &operator=(Cell &&other) noexcept {
+        if (this != &other) {
+            reset();
+            handle_ = other.handle_;
+            other.handle_ = nullptr;
+        }
+        return *this;
+    }
+    Cell(const Cell &) = delete;
+    Cell &operator=(const Cell &) = delete;
+    ~Cell() { reset(); }
+
+    // Whether this object owns a handle.
+    explicit operator bool() const noexcept { return handle_ != nullptr; }
+    // The raw handle, for calls the wrapper does not cover (still owned by this object).
+    ShearcellCell *get() const noexcept { return handle_; }
+
+    std::size_t add_sphere(const ShearcellSphereDef &def) {
+        std::size_t index = 0;
+        check(shearcell_cell_add_sphere(handle_, &def, &index), "shearcell_cell_add_sphere");
+        return index;
+    }
+
+    void step(std::size_t count) {
+        check(shearcell_cell_step(handle_, count, nullptr), "shearcell_cell_step");
+    }
+    void protocol_step(std::size_t count) {
+        check(shearcell_cell_protocol_step(handle_, count, nullptr), "shearcell_cell_protocol_step");
+    }
+
+    void set_wall_velocity(ShearcellWall wall, double vx, double vy, double vz) {
+        const double v[3] = {vx, vy, vz};
+        check(shearcell_cell_set_wall_velocity(handle_, wall, v), "shearcell_cell_set_wall_velocity");
+    }
+    void set_wall_load(ShearcellWall wall, double mass, double load) {
+        check(shearcell_cell_set_wall_load(handle_, wall, mass, load), "shearcell_cell_set_wall_load");
+    }
+    void set_wall_kinematic(ShearcellWall wall) {
+        check(shearcell_cell_set_wall_kinematic(handle_, wall), "shearcell_cell_set_wall_kinematic");
+    }
+    ShearcellWallState wall_state(ShearcellWall wall) const {
+        ShearcellWallState state;
+        check(shearcell_cell_wall_state(handle_, wall, &state), "shearcell_cell_wall_state");
+        return state;
+    }
+
+    ShearcellContactLaw law() const {
+        ShearcellContactLaw law;
+        check(shearcell_cell_law(handle_, &law), "shearcell_cell_law");
+        return law;
+    }
+    void set_law(const ShearcellContactLaw &law) {
+        check(shearcell_cell_set_law(handle_, &law), "shearcell_cell_set_law");
+    }
+    void set_friction(double particle, double wall, double side_wall) {
+        check(shearcell_cell_set_friction(handle_, particle, wall, side_wall),
+              "shearcell_cell_set_friction");
+    }
+
+    double time_step() const {
+        double dt = 0.0;
+        check(shearcell_cell_time_step(handle_, &dt), "shearcell_cell_time_step");
+        return dt;
+    }
+    double stable_time_step() const {
+        double dt = 0.0;
+        check(shearcell_cell_stable_time_step(handle_, &dt), "shearcell_cell_stable_time_step");
+        return dt;
+    }
+    void set_time_step(double dt) {
+        check(shearcell_cell_set_time_step(handle_, dt), "shearcell_cell_set_time_step");
+    }
+
+    ShearcellCellInfo info() const {
+        ShearcellCellInfo info;
+        check(shearcell_cell_info(handle_, &info), "shearcell_cell_info");
+        return info;
+    }
+    ShearcellProtocolState protocol_state() const {
+        ShearcellProtocolState state;
+        check(shearcell_cell_protocol_state(handle_, &state), "shearcell_cell_protocol_state");
+        return state;
+    }
+
+    ShearcellMeasurement measure_central(double fraction = 0.8) const {
+        ShearcellMeasurement m;
+        check(shearcell_cell_measure_central(handle_, fraction, &m), "shearcell_cell_measure_central");
+        return m;
+    }
+    ShearcellMeasurement measure_cell() const {
+        ShearcellMeasurement m;
+        check(shearcell_cell_measure_cell(handle_, &m), "shearcell_cell_measure_cell");
+        return m;
+    }
+
+    // Particle centres, 3 doubles per particle, x wrapped.
+    std::vector<double> positions() const {
+        std::size_t count = 0;
+        check(shearcell_cell_particle_count(handle_, &count), "shearcell_cell_particle_count");
+        std::vector<double> out(3 * count + 3);
+        check(shearcell_cell_positions(handle_, out.data(), &count), "shearcell_cell_positions");
+        out.resize(3 * count);
+        return out;
+    }
+
+    // RVE increment: dh row-major (tension positive), then the whole-sample measurement.
+    ShearcellMeasurement apply_strain_increment(const double dh[9], std::size_t steps, bool affine) {
+        ShearcellMeasurement m;
+        check(shearcell_cell_apply_strain_increment(handle_, dh, steps, affine ? 1u : 0u, &m),
+              "shearcell_cell_apply_strain_increment");
+        return m;
+    }
+
+    std::vector<std::uint8_t> snapshot() const {
+        std::size_t size = 0;
+        check(shearcell_cell_snapshot_size(handle_, &size), "shearcell_cell_snapshot_size");
+        std::vector<std::uint8_t> bytes(size);
+        std::size_t written = 0;
+        check(shearcell_cell_write_snapshot(handle_, bytes.data(), bytes.size(), &written),
+              "shearcell_cell_write_snapshot");
+        bytes.resize(written);
+        return bytes;
+    }
+    void restore(const std::vector<std::uint8_t> &bytes) {
+        check(shearcell_cell_restore_snapshot(handle_, bytes.data(), bytes.size()),
+              "shearcell_cell_restore_snapshot");
+    }
+    std::uint64_t state_hash() const {
+        std::uint64_t hash = 0;
+        check(shearcell_cell_state_hash(handle_, &hash), "shearcell_cell_state_hash");
+        return hash;
+    }
+
+    // The message of the last failed call on this handle ("" if none or no handle).
+    std::string last_error() const {
+        if (handle_ == nullptr) {
+            return std::string();
+        }
+        std::size_t needed = 0;
+        char probe[1];
+        shearcell_cell_last_error(handle_, probe, sizeof probe, &needed);
+        std::vector<char> text(needed > 0 ? needed : 1);
+        std::size_t written = 0;
+        if (shearcell_cell_last_error(handle_, text.data(), text.size(), &written) != SHEARCELL_STATUS_OK) {
+            return std::string();
+        }
+        return std::string(text.data());
+    }
+
+private:
+    explicit Cell(ShearcellCell *handle) : handle_(handle) {}
+
+    void reset() noexcept {
+        if (handle_ != nullptr) {
+            shearcell_cell_destroy(handle_);
+            handle_ = nullptr;
+        }
+    }
+
+    void check(ShearcellStatus status, const char *what) const {
+        if (status != SHEARCELL_STATUS_OK) {
+            // BUSY cannot record a message and POISONED keeps the panic's: use the status.
+            std::string detail;
+            if (status != SHEARCELL_STATUS_BUSY && status != SHEARCELL_STATUS_POISONED) {
+                detail = last_error();
+            }
+            if (detail.empty()) {
+                detail = std::string(what) + ": " + shearcell_status_string(status);
+            }
+            throw Error(status, detail);
+        }
+    }
+
+    ShearcellCell *handle_ = nullptr;
+};
+
+} // namespace shearcell
+
+#endif // SHEARCELL_HPP
