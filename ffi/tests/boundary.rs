@@ -194,6 +194,10 @@ fn state(h: &Handle) -> String {
             S::Ok
         );
     }
+    if cfg!(miri) {
+        // Formatting every float is slow under Miri: the hash and the protocol stage there.
+        return format!("{hash:x} {} {} {active}", proto.stage, proto.k0.to_bits());
+    }
     format!("{hash:x} {info:?} {proto:?} {grad:?} {active}")
 }
 
@@ -1999,7 +2003,11 @@ fn a_protocol_rollback_replays_the_same_bits_and_stage() {
         shearcell_cell_restore_snapshot(hand.ptr(), snap.as_ptr(), snap.len())
     });
     // A snapshot without a protocol restores anywhere it fits and leaves no protocol.
-    let plain = stepped_lattice();
+    let plain = lattice([4, 1, 1], None);
+    assert_eq!(
+        unsafe { shearcell_cell_step(plain.ptr(), 2, null_mut()) },
+        S::Ok
+    );
     let plain_snap = snapshot(&plain);
     assert_eq!(
         unsafe { shearcell_cell_restore_snapshot(h.ptr(), plain_snap.as_ptr(), plain_snap.len()) },

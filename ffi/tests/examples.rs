@@ -391,3 +391,30 @@ fn c_examples_are_clean_under_valgrind() {
         );
     }
 }
+
+// ----- docs/c-api.md -----------------------------------------------------------------------
+
+/// The first C code block after `heading` in `docs/c-api.md`.
+fn doc_block(heading: &str) -> String {
+    let doc = std::fs::read_to_string(workspace().join("docs/c-api.md")).expect("docs/c-api.md");
+    let after = &doc[doc.find(heading).unwrap_or_else(|| panic!("no {heading}"))..];
+    let start = after.find("```c\n").expect("a C block") + 5;
+    let len = after[start..].find("```").expect("closed block");
+    after[start..start + len].to_string()
+}
+
+#[test]
+#[cfg_attr(miri, ignore = "spawns a C compiler")]
+fn the_minimal_example_of_the_guide_compiles_and_runs() {
+    let dir = scratch("doc_example");
+    let src = dir.join("minimal.c");
+    std::fs::write(&src, doc_block("## A minimal example")).unwrap();
+    let exe = dir.join("minimal");
+    compile(&[src], &exe, false, "c99", &[]);
+    let (code, out, err) = run(&exe, &[]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(err.is_empty(), "no error reported: {err}");
+    let v = numbers(&out);
+    assert_eq!(v.len(), 2, "{out}");
+    assert!(v[0] > 0.1 && v[1].is_finite(), "{out}");
+}

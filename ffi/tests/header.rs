@@ -89,6 +89,7 @@ fn header_compiles_as_strict_c99_and_cpp11() {
 }
 
 #[test]
+#[cfg_attr(miri, ignore = "text parsing only: nothing for Miri to check")]
 fn header_exposes_only_ffi_types() {
     let h = header_text();
     for kernel_name in [
@@ -484,6 +485,7 @@ fn check_argument(func: &str, p: &CParam, d: &FDecl) -> Result<(), String> {
 }
 
 #[test]
+#[cfg_attr(miri, ignore = "text parsing only: nothing for Miri to check")]
 fn fortran_module_covers_every_function_with_matching_arguments() {
     let h = header_text();
     let functions = c_functions(&h);
@@ -543,6 +545,7 @@ fn fortran_module_covers_every_function_with_matching_arguments() {
 }
 
 #[test]
+#[cfg_attr(miri, ignore = "text parsing only: nothing for Miri to check")]
 fn fortran_types_mirror_every_struct_field_by_field() {
     let h = header_text();
     let structs = c_structs(&h);
@@ -592,6 +595,7 @@ fn fortran_types_mirror_every_struct_field_by_field() {
 }
 
 #[test]
+#[cfg_attr(miri, ignore = "text parsing only: nothing for Miri to check")]
 fn fortran_parameters_carry_every_constant() {
     let h = header_text();
     let constants = c_constants(&h);
