@@ -2199,10 +2199,10 @@ fn region_manifold(
     // only positive vertex (the full clipping would end in the single point too). A zero point
     // on one edge is in the polygon when it is within that edge (its own face's other sides
     // cut the edge line at the edge's ends) and inside the other face's other sides.
-    if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb) {
-        if crossing_is_single(&la, fea, ea, &lb, feb, eb, ga - gb, reach - (ha0 - hb0)) {
-            return false;
-        }
+    if let (Feat::E(ea), Feat::E(eb)) = (c.fa, c.fb)
+        && crossing_is_single(&la, fea, ea, &lb, feb, eb, ga - gb, reach - (ha0 - hb0))
+    {
+        return false;
     }
     let faces = ClipFaces {
         fa,
