@@ -2139,16 +2139,13 @@ fn concurrent_calls_on_one_handle_are_busy_not_a_data_race() {
     );
 }
 
-/// A real panic inside the kernel, reached through the public API: sample creation in a
-/// huge cell multiplies bin counts without overflow checks of its own
-/// (`scenario::place_spheres`: `nx * nx * nz`), which panics where overflow checks are on
-/// (debug and test builds). The boundary turns it into `SHEARCELL_STATUS_PANIC` with the
-/// panic's message, and no handle escapes. (In release builds the product wraps instead; the
-/// kernel should check it: see the report.) The guard's poisoning of a handle is tested in
-/// `ffi/src/guard.rs`, on an internal function, as no handle call is known to panic.
+/// A huge cell (bin counts that would overflow `usize` when multiplied) is refused with a
+/// named status, in every build profile; no handle escapes and the library stays usable.
+/// (This once panicked on overflow in debug builds and wrapped in release builds; the kernel
+/// now checks the product. The guard's conversion of a panic into `SHEARCELL_STATUS_PANIC`
+/// is tested in `ffi/src/guard.rs`.)
 #[test]
-#[cfg(debug_assertions)]
-fn a_kernel_panic_comes_out_as_a_panic_status() {
+fn a_huge_cell_is_refused_not_overflowed() {
     let mut s = sample(1);
     s.cell_length = 1.0e10;
     let sentinel = std::ptr::dangling_mut::<ShearcellCell>();
@@ -2156,14 +2153,13 @@ fn a_kernel_panic_comes_out_as_a_panic_status() {
     let mut m = ShearcellMessage { text: [0; 256] };
     let status = unsafe { shearcell_cell_create_scenario(&s, null(), &mut h, &mut m) };
     let text = message_text(&m);
-    assert_eq!(status, S::Panic, "{text}");
+    assert_ne!(status, S::Ok, "{text}");
+    assert_ne!(status, S::Panic, "{text}");
     assert!(
-        text.starts_with("shearcell_cell_create_scenario: panic: "),
+        text.starts_with("shearcell_cell_create_scenario: "),
         "{text}"
     );
-    assert!(text.contains("overflow"), "{text}");
-    assert_eq!(h, sentinel, "no handle escapes a panic");
-    // The library is still usable.
+    assert_eq!(h, sentinel, "no handle escapes a refusal");
     let ok = lattice(DIMS, None);
     assert_eq!(
         unsafe { shearcell_cell_step(ok.ptr(), 1, null_mut()) },

@@ -283,7 +283,11 @@ fn place<S: Storage>(
     let bin = 2.0 * r_max;
     let nx = (libm::floor(l / bin) as usize).max(1);
     let nz = (libm::floor((z1 - z0) / bin) as usize).max(1);
-    let bins = nx * nx * nz;
+    // Checked product: a huge cell must be refused, not wrap around or overflow.
+    let bins = nx
+        .checked_mul(nx)
+        .and_then(|b| b.checked_mul(nz))
+        .unwrap_or(usize::MAX);
     if bins > cell.buf.bin_head.len() {
         return Err(Error::CapacityExceeded("bins (for sample creation)"));
     }
