@@ -242,7 +242,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
             settings.push(s);
         }
     }
-    for f in [0.25, 0.5, 2.0] {
+    for f in [0.25, 0.5, 2.0, 4.0] {
         let mut s = Setting::base(&format!("k_n x{f}"), "stiffness", default_dt);
         s.stiffness_factor = f;
         settings.push(s);
@@ -281,9 +281,11 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
     if !args.only.is_empty() {
         settings.retain(|s| s.label == "default" || args.only.contains(&s.label));
     }
-    // Reference: stiffer contacts and a quarter of the default time step.
-    let mut reference = Setting::base("reference", "reference", default_dt / 4.0);
-    reference.stiffness_factor = 2.0;
+    // Reference: four times stiffer contacts (the first sweep showed the error is dominated
+    // by contact softness, so the reference must be well beyond every swept stiffness but
+    // one) and half the default time step (as a fraction of the stiffer contact time).
+    let mut reference = Setting::base("reference", "reference", default_dt / 2.0);
+    reference.stiffness_factor = 4.0;
     let mut refs = Vec::new();
     for seed in 1..=args.seeds {
         eprintln!("reference, seed {seed} ...");
@@ -336,7 +338,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
     writeln!(table, "|---|---:|---:|---:|---:|---:|---:|").unwrap();
     writeln!(
         table,
-        "| reference (dt/4, 2 k_n) | {:.1} | scatter {:.4} | scatter {:.5} | scatter {:.2} | scatter {:.3} | — |",
+        "| reference (dt/2, 4 k_n) | {:.1} | scatter {:.4} | scatter {:.5} | scatter {:.2} | scatter {:.3} | — |",
         median(refs.iter().map(|r| r.cpu_seconds).collect()),
         scatter[0],
         scatter[1],
