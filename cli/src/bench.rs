@@ -6,11 +6,13 @@
 //! affects them alike, and the medians and their ratios to the baseline are reported.
 
 use crate::cputime::process_cpu_seconds;
+use crate::pool::RayonPool;
 use clap::Args;
 use shearcell_kernel::law::ContactLaw;
 use shearcell_kernel::{
     Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
 };
+use std::time::Instant;
 
 /// Options of `shearcell bench`.
 #[derive(Args, Debug)]
@@ -25,7 +27,8 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 5)]
     pub rounds: usize,
     /// Which comparisons: shape (mix vs spheres), features (what a scene does not use costs
-    /// nothing), or all.
+    /// nothing), threads (1 against 2 threads, wall time, with the state hashes compared),
+    /// energy (drift of an undamped gas), or all (shape and features).
     #[arg(long, default_value = "all")]
     pub suite: String,
     /// Seed of the samples.
@@ -81,11 +84,27 @@ struct Variant {
     sample: usize,
     law: Option<ContactLaw>,
     measure_every: Option<usize>,
+    /// Threads of the parallel step (1: the serial step).
+    threads: usize,
 }
 
-/// Time `steps` steps of `variant` from its sample's snapshot: CPU nanoseconds per
-/// particle-step.
-fn time_variant(samples: &mut [Prepared], v: &Variant, steps: usize) -> Result<f64, String> {
+/// What one timed run gives.
+struct Timing {
+    /// CPU nanoseconds (all threads) per particle-step.
+    cpu_ns: f64,
+    /// Wall nanoseconds per particle-step.
+    wall_ns: f64,
+    /// State hash after the run.
+    hash: u64,
+}
+
+/// Time `steps` steps of `variant` from its sample's snapshot.
+fn time_variant(
+    samples: &mut [Prepared],
+    v: &Variant,
+    steps: usize,
+    pools: &[(usize, RayonPool)],
+) -> Result<Timing, String> {
     let s = &mut samples[v.sample];
     s.cell
         .restore_snapshot(&s.snapshot)
@@ -94,15 +113,29 @@ fn time_variant(samples: &mut [Prepared], v: &Variant, steps: usize) -> Result<f
         s.cell.set_law(law).map_err(|e| e.to_string())?;
     }
     let region = s.cell.central_region(0.8).map_err(|e| e.to_string())?;
+    let pool = pools.iter().find(|(n, _)| *n == v.threads).map(|(_, p)| p);
     let cpu0 = process_cpu_seconds();
-    for k in 0..steps {
-        s.cell.step().map_err(|e| e.to_string())?;
-        if v.measure_every.is_some_and(|every| k % every == 0) {
-            std::hint::black_box(s.cell.measure(&region).map_err(|e| e.to_string())?);
-        }
+    let wall0 = Instant::now();
+    let cell = &mut s.cell;
+    match pool {
+        Some(pool) => pool.install(|| cell.step_n_parallel(steps, pool)),
+        None => (0..steps).try_for_each(|k| {
+            cell.step()?;
+            if v.measure_every.is_some_and(|every| k % every == 0) {
+                std::hint::black_box(cell.measure(&region)?);
+            }
+            Ok(())
+        }),
     }
+    .map_err(|e| e.to_string())?;
+    let wall = wall0.elapsed().as_secs_f64();
     let cpu = process_cpu_seconds() - cpu0;
-    Ok(cpu * 1e9 / (steps as f64 * s.cell.len() as f64))
+    let per = 1e9 / (steps as f64 * s.cell.len() as f64);
+    Ok(Timing {
+        cpu_ns: cpu * per,
+        wall_ns: wall * per,
+        hash: s.cell.state_hash(),
+    })
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -124,10 +157,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "all" => vec!["shape", "features"],
         "shape" => vec!["shape"],
         "features" => vec!["features"],
+        "threads" => vec!["threads"],
         "energy" => return energy_drift(args.steps.max(1_000_000)),
         other => {
             return Err(format!(
-                "unknown --suite '{other}' (shape, features, energy or all)"
+                "unknown --suite '{other}' (shape, features, threads, energy or all)"
             ));
         }
     };
@@ -136,7 +170,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         args.particles
     );
     let mut samples = vec![prepare(Scenario::SpheresDense, args.particles, args.seed)?];
-    if suites.contains(&"shape") {
+    if suites.contains(&"shape") || suites.contains(&"threads") {
         samples.push(prepare(Scenario::MixDense, args.particles, args.seed)?);
     }
     let law = *samples[0].cell.law();
@@ -147,12 +181,14 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             sample: 0,
             law: None,
             measure_every: None,
+            threads: 1,
         });
         variants.push(Variant {
             label: "mix (1/3 tetra, 1/3 octa)".into(),
             sample: 1,
             law: None,
             measure_every: None,
+            threads: 1,
         });
     }
     if suites.contains(&"features") {
@@ -161,6 +197,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             sample: 0,
             law: None,
             measure_every: None,
+            threads: 1,
         });
         variants.push(Variant {
             label: "spheres, no rolling resistance".into(),
@@ -170,6 +207,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 ..law
             }),
             measure_every: None,
+            threads: 1,
         });
         variants.push(Variant {
             label: "spheres, frictionless".into(),
@@ -182,44 +220,100 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 ..law
             }),
             measure_every: None,
+            threads: 1,
         });
         variants.push(Variant {
             label: "spheres, measured every 1000 steps".into(),
             sample: 0,
             law: None,
             measure_every: Some(1000),
+            threads: 1,
         });
         variants.push(Variant {
             label: "spheres, measured every step".into(),
             sample: 0,
             law: None,
             measure_every: Some(1),
+            threads: 1,
         });
     }
-    let mut times: Vec<Vec<f64>> = vec![Vec::new(); variants.len()];
+    let threaded = suites.contains(&"threads");
+    let mut pools = Vec::new();
+    if threaded {
+        for (sample, name) in [(0, "spheres"), (1, "mix")] {
+            for threads in [1, 2] {
+                variants.push(Variant {
+                    label: format!(
+                        "{name}, {threads} thread{}",
+                        if threads > 1 { "s" } else { "" }
+                    ),
+                    sample,
+                    law: None,
+                    measure_every: None,
+                    threads,
+                });
+            }
+        }
+        pools.push((2, RayonPool::new(2)?));
+    }
+    let mut times: Vec<Vec<Timing>> = (0..variants.len()).map(|_| Vec::new()).collect();
     // A discarded warm-up round: caches, page faults and frequency settle.
     for v in &variants {
-        time_variant(&mut samples, v, args.steps.div_ceil(4))?;
+        time_variant(&mut samples, v, args.steps.div_ceil(4), &pools)?;
     }
     for round in 0..args.rounds {
         for (k, v) in variants.iter().enumerate() {
-            times[k].push(time_variant(&mut samples, v, args.steps)?);
+            times[k].push(time_variant(&mut samples, v, args.steps, &pools)?);
         }
         eprintln!("round {}/{} done", round + 1, args.rounds);
     }
-    println!(
-        "shearcell bench: {} particles, {} steps per measurement, {} rounds (CPU time, median)",
-        args.particles, args.steps, args.rounds
-    );
-    println!("| variant | ns per particle-step | ratio |");
-    println!("|---|---:|---:|");
-    let mut base = f64::NAN;
-    for (k, v) in variants.iter().enumerate() {
-        let m = median(&mut times[k]);
-        if k == 0 || v.label == "spheres, full law" {
-            base = m;
+    if threaded {
+        println!(
+            "shearcell bench --suite threads: {} particles, {} steps per measurement, {} rounds \
+             (wall time, median; speed-up = 1-thread wall / 2-thread wall)",
+            args.particles, args.steps, args.rounds
+        );
+        println!(
+            "| variant | wall ns per particle-step | CPU ns per particle-step | speed-up | state hash |"
+        );
+        println!("|---|---:|---:|---:|---|");
+        let mut base = (f64::NAN, 0u64);
+        for (k, v) in variants.iter().enumerate() {
+            let wall = median(&mut times[k].iter().map(|t| t.wall_ns).collect::<Vec<_>>());
+            let cpu = median(&mut times[k].iter().map(|t| t.cpu_ns).collect::<Vec<_>>());
+            let hash = times[k][0].hash;
+            if times[k].iter().any(|t| t.hash != hash) {
+                return Err(format!("{}: state hash differs between rounds", v.label));
+            }
+            if v.threads == 1 {
+                base = (wall, hash);
+            } else if hash != base.1 {
+                return Err(format!(
+                    "{}: state hash {hash:016x} differs from the 1-thread run's {:016x}",
+                    v.label, base.1
+                ));
+            }
+            println!(
+                "| {} | {wall:.1} | {cpu:.1} | {:.3} | {hash:016x} |",
+                v.label,
+                base.0 / wall
+            );
         }
-        println!("| {} | {:.1} | {:.3} |", v.label, m, m / base);
+    } else {
+        println!(
+            "shearcell bench: {} particles, {} steps per measurement, {} rounds (CPU time, median)",
+            args.particles, args.steps, args.rounds
+        );
+        println!("| variant | ns per particle-step | ratio |");
+        println!("|---|---:|---:|");
+        let mut base = f64::NAN;
+        for (k, v) in variants.iter().enumerate() {
+            let m = median(&mut times[k].iter().map(|t| t.cpu_ns).collect::<Vec<_>>());
+            if k == 0 || v.label == "spheres, full law" {
+                base = m;
+            }
+            println!("| {} | {:.1} | {:.3} |", v.label, m, m / base);
+        }
     }
     for s in &samples {
         let ((pp, ppt), (sp, spt)) = s.cell.shape_pair_counts();
