@@ -50,11 +50,14 @@ fn stepping_a_loaded_cell_allocates_nothing() {
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     let builds = cell.neighbour_builds();
     let region = cell.central_region(0.8).unwrap();
-    for k in 0..3000 {
+    // At least 3000 steps and two neighbour-list rebuilds (bounded).
+    let mut k = 0;
+    while k < 3000 || (cell.neighbour_builds() < builds + 2 && k < 60_000) {
         run.step(&mut cell).unwrap();
         if k % 100 == 0 {
             std::hint::black_box(cell.measure(&region).unwrap());
         }
+        k += 1;
     }
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert!(

@@ -179,7 +179,8 @@ fn a_cell_on_fixed_buffers_steps_like_a_heap_cell() {
     a.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     b.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
     let mut touched = 0;
-    for _ in 0..3000 {
+    let steps = (0.05 / a.time_step()) as usize;
+    for _ in 0..steps {
         a.step().unwrap();
         b.step().unwrap();
         touched = touched.max(a.diagnostics().wall_contacts);

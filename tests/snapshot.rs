@@ -14,12 +14,12 @@ fn loaded_cell(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
     let mut c = cell(&def.cell_def(), Capacity::spheres(n));
     def.populate(&mut c).unwrap();
     let protocol = ShearProtocol {
-        shear_start_time: 0.2,
+        shear_start_time: 0.4,
         approach_velocity: 0.5,
         ..def.protocol()
     };
     let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
-    while c.time() < 0.22 {
+    while c.time() < 0.42 {
         run.step(&mut c).unwrap();
     }
     (c, run)
@@ -105,10 +105,12 @@ fn bad_snapshots_are_refused_and_the_state_kept() {
 #[test]
 fn an_imposed_velocity_gradient_shears_the_sample_and_returns_its_stress() {
     let (mut c, _) = loaded_cell(200);
-    // Simple shear with the top moving -x: L_xz = -0.5 1/s, plus slight compression in z.
+    // Simple shear with the top moving -x: L_xz = -0.5 1/s, plus compression in z (enough
+    // to outpace the compaction of this loose sample under shear, which at constant volume
+    // would unload its stiff contacts).
     let mut l = DMat3::ZERO;
     l.z_axis.x = -0.5;
-    l.z_axis.z = -0.01;
+    l.z_axis.z = -0.1;
     let gap0 = c.gap();
     c.impose_velocity_gradient(l, true).unwrap();
     let steps = (0.05 / c.time_step()) as usize;
@@ -119,7 +121,7 @@ fn an_imposed_velocity_gradient_shears_the_sample_and_returns_its_stress() {
         "shear stress has the sign of the imposed shear"
     );
     assert!(m.mean_stress > 0.0);
-    let expected_gap = gap0 * (1.0 - 0.01 * steps as f64 * c.time_step());
+    let expected_gap = gap0 * (1.0 - 0.1 * steps as f64 * c.time_step());
     assert!(
         (c.gap() - expected_gap).abs() < 1e-3 * gap0,
         "{} vs {expected_gap}",

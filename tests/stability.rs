@@ -172,11 +172,17 @@ fn overlapping_starts_separate_with_bounded_velocities() {
 
 #[test]
 fn polyhedra_with_intersecting_cores_separate() {
+    // The softer spring of the first default (1e4 N/m): the velocity bound below is set for
+    // the elastic energy of these overlaps at that stiffness.
     let def = CellDef {
         length_x: 0.06,
         length_y: 0.06,
         top_z: 0.06,
         skin: 5e-4,
+        law: ContactLaw {
+            normal_stiffness: 1.0e4,
+            ..ContactLaw::PAPER
+        },
         ..CellDef::default()
     };
     let mut c = cell(&def, Capacity::mixed(8));

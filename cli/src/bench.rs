@@ -84,8 +84,23 @@ struct Variant {
     sample: usize,
     law: Option<ContactLaw>,
     measure_every: Option<usize>,
-    /// Threads of the parallel step (1: the serial step).
+    /// Threads of the parallel step (1: the serial step; 0: the parallel path on the
+    /// calling thread).
     threads: usize,
+}
+
+/// The parallel step's decomposition run on the calling thread (a pool that claims two
+/// threads but runs every item in order): the work overhead of the parallel path, without
+/// any scheduling, whatever the machine's load.
+struct SerialAsTwo;
+
+impl shearcell_kernel::ParallelFor for SerialAsTwo {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        (0..count).for_each(task);
+    }
+    fn threads(&self) -> usize {
+        2
+    }
 }
 
 /// What one timed run gives.
@@ -118,6 +133,7 @@ fn time_variant(
     let wall0 = Instant::now();
     let cell = &mut s.cell;
     match pool {
+        _ if v.threads == 0 => cell.step_n_parallel(steps, &SerialAsTwo),
         Some(pool) => pool.install(|| cell.step_n_parallel(steps, pool)),
         None => (0..steps).try_for_each(|k| {
             cell.step()?;
@@ -241,12 +257,13 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let mut pools = Vec::new();
     if threaded {
         for (sample, name) in [(0, "spheres"), (1, "mix")] {
-            for threads in [1, 2] {
+            for threads in [1, 0, 2] {
                 variants.push(Variant {
-                    label: format!(
-                        "{name}, {threads} thread{}",
-                        if threads > 1 { "s" } else { "" }
-                    ),
+                    label: match threads {
+                        0 => format!("{name}, parallel path on 1 thread"),
+                        1 => format!("{name}, 1 thread (serial step)"),
+                        _ => format!("{name}, {threads} threads"),
+                    },
                     sample,
                     law: None,
                     measure_every: None,

@@ -43,7 +43,7 @@ pub struct RunArgs {
     #[arg(long, default_value_t = 0.05)]
     pub size_spread: f64,
     /// Time step as a fraction of the shortest contact duration (default: the sample's,
-    /// 0.04 for spheres, 0.1 for the mixture whose contact time counts lever arms).
+    /// 0.12 for spheres, 0.1 for the mixture whose contact time counts lever arms).
     #[arg(long)]
     pub dt_fraction: Option<f64>,
     /// Neighbour skin as a fraction of the particle diameter.

@@ -318,7 +318,7 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
             paper.damping_kind,
             paper.clip_normal_force
         ),
-        (1.0e4, ShearcellDamping::Restitution as u32, 1)
+        (4.0e4, ShearcellDamping::Restitution as u32, 1)
     );
     assert_eq!(
         (

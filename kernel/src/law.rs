@@ -215,11 +215,12 @@ pub struct ContactLaw {
 
 impl ContactLaw {
     /// Table 1 of the paper with this project's choices for what it leaves open
-    /// (see `docs/modelling-choices.md`): `k_n` = 1e4 N/m, `k_t = 2/7 k_n`, restitution 0.5
+    /// (see `docs/modelling-choices.md`): `k_n` = 4e4 N/m (chosen by the accuracy sweep,
+    /// `docs/accuracy.md`), `k_t = 2/7 k_n`, restitution 0.5
     /// ("moderate" damping) for pairs and walls, no tangential dashpot, friction 0.6 / 0.9,
     /// rolling friction 0.005 with rolling damping ratio 0.3.
     pub const PAPER: ContactLaw = ContactLaw {
-        normal_stiffness: 1.0e4,
+        normal_stiffness: 4.0e4,
         tangential_stiffness_ratio: 2.0 / 7.0,
         damping: NormalDamping::Restitution(0.5),
         wall_damping: NormalDamping::Restitution(0.5),

@@ -124,7 +124,9 @@ impl SampleDef {
             time_step_fraction: if scenario.is_mix() {
                 0.1
             } else {
-                crate::cell::DEFAULT_FRACTION_OF_CONTACT_TIME
+                // The accuracy sweep (docs/accuracy.md): with k_n = 4e4 N/m, 0.12 t_c is
+                // within the sample-to-sample scatter of a run at 0.02 t_c.
+                0.12
             },
             law: ContactLaw::PAPER,
         }
