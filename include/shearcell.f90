@@ -76,6 +76,10 @@ module shearcell
   integer(c_int32_t), parameter :: SHEARCELL_STAGE_COMPRESSION = 1
   integer(c_int32_t), parameter :: SHEARCELL_STAGE_SHEAR = 2
 
+  ! ----- ShearcellManifold -------------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_SINGLE_POINT = 0
+  integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_MULTI_POINT = 1
+
   ! ----- structs -----------------------------------------------------------------------------
   type, bind(c) :: ShearcellContactLaw
     real(c_double) :: normal_stiffness
@@ -115,6 +119,7 @@ module shearcell
     real(c_double) :: time_step
     real(c_double) :: gravity(3)
     integer(c_int32_t) :: side_walls
+    integer(c_int32_t) :: manifold
   end type ShearcellCellDef
 
   type, bind(c) :: ShearcellCapacity

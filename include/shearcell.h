@@ -296,6 +296,33 @@ typedef uint32_t ShearcellStage;
 #endif // __cplusplus
 
 /*
+ How contacts involving a polyhedron are represented (`ShearcellCellDef.manifold`).
+ */
+enum ShearcellManifold
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     One point per touching pair, at the largest overlap.
+     */
+    SHEARCELL_MANIFOLD_SINGLE_POINT = 0,
+    /*
+     One point per touching feature pair (vertex-face, edge-edge), each with its own
+     tangential history: a resting face or edge is supported at several points (the
+     kernel's default).
+     */
+    SHEARCELL_MANIFOLD_MULTI_POINT = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellManifold ShearcellManifold;
+#else
+typedef uint32_t ShearcellManifold;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
  An opaque shear-cell handle. Create it with `shearcell_cell_create` or
  `shearcell_cell_create_scenario`, destroy it with `shearcell_cell_destroy`. A handle may
  be used from any thread, by one thread at a time: a call that overlaps another call on
@@ -407,6 +434,11 @@ typedef struct ShearcellCellDef {
      1: the front and back walls exist; 0: y is unbounded.
      */
     uint32_t side_walls;
+    /*
+     How polyhedral contacts are represented: a `ShearcellManifold` value
+     (`SHEARCELL_MANIFOLD_MULTI_POINT` by default). Spheres are unaffected.
+     */
+    uint32_t manifold;
 } ShearcellCellDef;
 
 /*

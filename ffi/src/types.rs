@@ -8,6 +8,7 @@
 
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use core::ffi::c_char;
+use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::measure::Measurement;
 use shearcell_kernel::protocol::{ProtocolRun, ShearProtocol, Stage};
 use shearcell_kernel::scenario::{SampleDef, Scenario};
@@ -85,6 +86,18 @@ pub enum ShearcellScenario {
     MixDense = 2,
     /// The mixture, loose preparation (refused until the kernel has polyhedra).
     MixLoose = 3,
+}
+
+/// How contacts involving a polyhedron are represented (`ShearcellCellDef.manifold`).
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShearcellManifold {
+    /// One point per touching pair, at the largest overlap.
+    SinglePoint = 0,
+    /// One point per touching feature pair (vertex-face, edge-edge), each with its own
+    /// tangential history: a resting face or edge is supported at several points (the
+    /// kernel's default).
+    MultiPoint = 1,
 }
 
 /// Stage of a protocol run (`ShearcellProtocolState.stage`).
@@ -183,6 +196,9 @@ pub struct ShearcellCellDef {
     pub gravity: [f64; 3],
     /// 1: the front and back walls exist; 0: y is unbounded.
     pub side_walls: u32,
+    /// How polyhedral contacts are represented: a `ShearcellManifold` value
+    /// (`SHEARCELL_MANIFOLD_MULTI_POINT` by default). Spheres are unaffected.
+    pub manifold: u32,
 }
 
 /// How many items of each kind a cell can hold; fixed at creation.
@@ -511,6 +527,23 @@ pub(crate) fn stage_value(s: Stage) -> u32 {
     }
 }
 
+pub(crate) fn manifold(value: u32) -> FfiResult<ManifoldMode> {
+    match value {
+        0 => Ok(ManifoldMode::SinglePoint),
+        1 => Ok(ManifoldMode::MultiPoint),
+        _ => Err(out_of_range(&format!(
+            "def.manifold {value} is not a ShearcellManifold (0 = single point, 1 = multi point)"
+        ))),
+    }
+}
+
+pub(crate) fn manifold_value(m: ManifoldMode) -> u32 {
+    match m {
+        ManifoldMode::SinglePoint => ShearcellManifold::SinglePoint as u32,
+        ManifoldMode::MultiPoint => ShearcellManifold::MultiPoint as u32,
+    }
+}
+
 fn damping(kind: u32, value: f64, what: &str) -> FfiResult<NormalDamping> {
     match kind {
         0 => Ok(NormalDamping::Restitution(value)),
@@ -587,7 +620,7 @@ impl ShearcellCellDef {
             time_step: self.time_step,
             gravity: vec3(self.gravity),
             side_walls: flag(self.side_walls, "def.side_walls")?,
-            manifold: shearcell_kernel::contact::ManifoldMode::default(),
+            manifold: manifold(self.manifold)?,
         };
         def.validate()?;
         Ok(def)
@@ -604,6 +637,7 @@ impl ShearcellCellDef {
             time_step: def.time_step,
             gravity: def.gravity.to_array(),
             side_walls: def.side_walls as u32,
+            manifold: manifold_value(def.manifold),
         }
     }
 }
@@ -904,6 +938,26 @@ mod tests {
             let c = ShearcellContactLaw::from_kernel(&law);
             assert_eq!(c.to_kernel().unwrap(), law);
         }
+    }
+
+    #[test]
+    fn cell_defs_round_trip_with_both_manifold_modes() {
+        for mode in [ManifoldMode::SinglePoint, ManifoldMode::MultiPoint] {
+            let def = CellDef {
+                manifold: mode,
+                ..CellDef::default()
+            };
+            let c = ShearcellCellDef::from_kernel(&def);
+            assert_eq!(c.manifold, manifold_value(mode));
+            assert_eq!(c.to_kernel().unwrap(), def);
+        }
+        let c = ShearcellCellDef::from_kernel(&CellDef::default());
+        assert_eq!(c.manifold, ShearcellManifold::MultiPoint as u32);
+        let bad = ShearcellCellDef { manifold: 2, ..c };
+        assert_eq!(
+            bad.to_kernel().unwrap_err().status,
+            ShearcellStatus::OutOfRange
+        );
     }
 
     #[test]

@@ -453,6 +453,8 @@ fn cell_create_refuses_every_bad_input_with_a_message() {
         ("skin", |d| d.skin = 0.0),
         ("time_step", |d| d.time_step = -1e-6),
         ("side_walls", |d| d.side_walls = 2),
+        ("manifold", |d| d.manifold = 2),
+        ("manifold", |d| d.manifold = u32::MAX),
         ("damping_kind", |d| d.law.damping_kind = 2),
         ("wall_damping_kind", |d| d.law.wall_damping_kind = u32::MAX),
         ("clip_normal_force", |d| d.law.clip_normal_force = 7),
