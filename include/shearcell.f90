@@ -29,6 +29,8 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_PAIRS = 2147483648_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPES = 65536_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_STEPS_PER_CALL = 2147483647_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_POINTS = 64_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
 
   ! ----- ShearcellStatus ---------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_STATUS_OK = 0
@@ -79,6 +81,11 @@ module shearcell
   ! ----- ShearcellManifold -------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_SINGLE_POINT = 0
   integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_MULTI_POINT = 1
+
+  ! ----- ShearcellShapeKind ------------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_CUBE = 2
 
   ! ----- structs -----------------------------------------------------------------------------
   type, bind(c) :: ShearcellContactLaw
@@ -138,6 +145,35 @@ module shearcell
     real(c_double) :: velocity(3)
     real(c_double) :: angular_velocity(3)
   end type ShearcellSphereDef
+
+  type, bind(c) :: ShearcellPolyhedronDef
+    integer(c_int32_t) :: shape
+    real(c_double) :: position(3)
+    real(c_double) :: orientation(4)
+    real(c_double) :: density
+    real(c_double) :: velocity(3)
+    real(c_double) :: angular_velocity(3)
+  end type ShearcellPolyhedronDef
+
+  type, bind(c) :: ShearcellBodyFrame
+    real(c_double) :: translation(3)
+    real(c_double) :: rotation(4)
+  end type ShearcellBodyFrame
+
+  type, bind(c) :: ShearcellShapeInfo
+    real(c_double) :: volume
+    real(c_double) :: core_volume
+    real(c_double) :: core_area
+    real(c_double) :: core_mean_curvature
+    real(c_double) :: rounding
+    real(c_double) :: core_radius
+    real(c_double) :: bounding_radius
+    real(c_double) :: equivalent_sphere_diameter
+    real(c_double) :: unit_principal_inertia(3)
+    integer(c_size_t) :: vertex_count
+    integer(c_size_t) :: face_count
+    integer(c_size_t) :: edge_count
+  end type ShearcellShapeInfo
 
   type, bind(c) :: ShearcellSampleDef
     integer(c_int32_t) :: scenario
@@ -690,6 +726,82 @@ module shearcell
       import :: c_int32_t, c_ptr, c_int64_t
       type(c_ptr), value :: cell
       integer(c_int64_t), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_principal_inertias(cell, out, count) &
+        bind(c, name="shearcell_cell_principal_inertias") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: cell
+      real(c_double), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- polyhedra ---------------------------------------------------------------------------
+
+    function shearcell_capacity_mixed(particles, out) bind(c, name="shearcell_capacity_mixed") result(status)
+      import :: c_int32_t, c_size_t, ShearcellCapacity
+      integer(c_size_t), value :: particles
+      type(ShearcellCapacity), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_polyhedron_def_default(out) bind(c, name="shearcell_polyhedron_def_default") &
+        result(status)
+      import :: c_int32_t, ShearcellPolyhedronDef
+      type(ShearcellPolyhedronDef), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_regular_shape(cell, kind, core_size, rounding, shape_id) &
+        bind(c, name="shearcell_cell_add_regular_shape") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: kind
+      real(c_double), value :: core_size
+      real(c_double), value :: rounding
+      integer(c_int32_t), intent(out) :: shape_id
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_convex_shape(cell, vertices, count, rounding, shape_id, frame) &
+        bind(c, name="shearcell_cell_add_convex_shape") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double, ShearcellBodyFrame
+      type(c_ptr), value :: cell
+      real(c_double), intent(in) :: vertices(*)
+      integer(c_size_t), value :: count
+      real(c_double), value :: rounding
+      integer(c_int32_t), intent(out) :: shape_id
+      type(ShearcellBodyFrame), intent(out), optional :: frame
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_polyhedron(cell, def, index) bind(c, name="shearcell_cell_add_polyhedron") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellPolyhedronDef
+      type(c_ptr), value :: cell
+      type(ShearcellPolyhedronDef), intent(in) :: def
+      integer(c_size_t), intent(out) :: index
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_shape_info(cell, shape_id, out) bind(c, name="shearcell_cell_shape_info") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellShapeInfo
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: shape_id
+      type(ShearcellShapeInfo), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_shape_vertices(cell, shape_id, out, count) &
+        bind(c, name="shearcell_cell_shape_vertices") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: shape_id
+      real(c_double), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
 

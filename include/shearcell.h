@@ -18,8 +18,8 @@
 #define SHEARCELL_MESSAGE_CAPACITY 256
 
 /*
- The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra, once the kernel has
- them, get `1 + index` into the cell's shape table.
+ The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra get `1 + index` into
+ the cell's shape table (the id `shearcell_cell_add_*_shape` returns).
  */
 #define SHEARCELL_SHAPE_SPHERE 0
 
@@ -45,6 +45,16 @@
  above it and is refused): 2^31 - 1.
  */
 #define SHEARCELL_MAX_STEPS_PER_CALL 2147483647
+
+/*
+ Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
+ */
+#define SHEARCELL_MAX_SHAPE_POINTS 64
+
+/*
+ Most core vertices a polyhedron may have (after the convex hull).
+ */
+#define SHEARCELL_MAX_SHAPE_VERTICES 32
 
 /*
  Result of every call (except `shearcell_status_string`). `SHEARCELL_STATUS_OK` is 0;
@@ -249,12 +259,11 @@ enum ShearcellScenario
      */
     SHEARCELL_SCENARIO_SPHERES_LOOSE = 1,
     /*
-     Equal numbers of tetrahedra, octahedra and spheres, dense preparation (refused with
-     `SHEARCELL_STATUS_INVALID_STATE` until the kernel has polyhedra).
+     Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
      */
     SHEARCELL_SCENARIO_MIX_DENSE = 2,
     /*
-     The mixture, loose preparation (refused until the kernel has polyhedra).
+     The mixture, loose preparation.
      */
     SHEARCELL_SCENARIO_MIX_LOOSE = 3,
 };
@@ -319,6 +328,36 @@ enum ShearcellManifold
 typedef enum ShearcellManifold ShearcellManifold;
 #else
 typedef uint32_t ShearcellManifold;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
+ The built-in rounded regular shapes (`shearcell_cell_add_regular_shape`).
+ */
+enum ShearcellShapeKind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     Regular tetrahedron; `core_size` is the core circumradius, m.
+     */
+    SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0,
+    /*
+     Regular octahedron (vertices on the axes); `core_size` is the core circumradius, m.
+     */
+    SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1,
+    /*
+     Axis-aligned cube; `core_size` is the core **half edge**, m (the kernel's parameter;
+     the circumradius is `sqrt(3)` times it).
+     */
+    SHEARCELL_SHAPE_KIND_CUBE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellShapeKind ShearcellShapeKind;
+#else
+typedef uint32_t ShearcellShapeKind;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
@@ -454,8 +493,8 @@ typedef struct ShearcellCapacity {
      */
     size_t sphere_pairs;
     /*
-     Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; unused until
-     the kernel has polyhedra).
+     Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; 0 refuses
+     polyhedra).
      */
     size_t shape_pairs;
     /*
@@ -467,8 +506,7 @@ typedef struct ShearcellCapacity {
      */
     size_t bins;
     /*
-     Shape-table entries (<= SHEARCELL_MAX_SHAPES; unused until the kernel has
-     polyhedra).
+     Shape-table entries (<= SHEARCELL_MAX_SHAPES): distinct polyhedral shapes.
      */
     size_t shapes;
 } ShearcellCapacity;
@@ -937,6 +975,112 @@ typedef struct ShearcellVersion {
     uint32_t snapshot_format;
 } ShearcellVersion;
 
+/*
+ Definition of a rounded polyhedron to add. Start from `shearcell_polyhedron_def_default`
+ and set at least `shape` (an id from `shearcell_cell_add_regular_shape` or
+ `shearcell_cell_add_convex_shape`).
+ */
+typedef struct ShearcellPolyhedronDef {
+    /*
+     Shape id (>= 1; 0 is the sphere and is refused).
+     */
+    uint32_t shape;
+    /*
+     Centre of mass, m (inside the walls; x is wrapped into [0, length_x)).
+     */
+    double position[3];
+    /*
+     Orientation, body to world, as a quaternion `{x, y, z, w}` (w scalar); normalised on
+     use, must not be zero.
+     */
+    double orientation[4];
+    /*
+     Solid density, kg/m^3 (> 0).
+     */
+    double density;
+    /*
+     Initial velocity, m/s.
+     */
+    double velocity[3];
+    /*
+     Initial angular velocity, rad/s (world frame).
+     */
+    double angular_velocity[3];
+} ShearcellPolyhedronDef;
+
+/*
+ How the caller's coordinates of a convex core map to the shape's body frame:
+ `p_user = translation + rotate(rotation, p_body)`. The body origin is the centroid of the
+ rounded body and its axes are the principal axes of inertia.
+ */
+typedef struct ShearcellBodyFrame {
+    /*
+     The body origin in the caller's coordinates, m.
+     */
+    double translation[3];
+    /*
+     Rotation from body to caller axes, quaternion `{x, y, z, w}`.
+     */
+    double rotation[4];
+} ShearcellBodyFrame;
+
+/*
+ Geometry and mass properties of a registered shape (`shearcell_cell_shape_info`), in its
+ body frame.
+ */
+typedef struct ShearcellShapeInfo {
+    /*
+     Volume of the rounded body, m^3.
+     */
+    double volume;
+    /*
+     Volume of the core polyhedron, m^3.
+     */
+    double core_volume;
+    /*
+     Surface area of the core, m^2.
+     */
+    double core_area;
+    /*
+     Integrated mean curvature of the core, m.
+     */
+    double core_mean_curvature;
+    /*
+     Rounding radius, m.
+     */
+    double rounding;
+    /*
+     Largest distance of a core vertex from the body origin, m.
+     */
+    double core_radius;
+    /*
+     Radius of the smallest origin-centred sphere holding the rounded body, m (the
+     particle radius reported by `shearcell_cell_radii`).
+     */
+    double bounding_radius;
+    /*
+     Diameter of the sphere of the same volume, m.
+     */
+    double equivalent_sphere_diameter;
+    /*
+     Principal moments of inertia per unit density about the body axes, m^5 (multiply by
+     the density for kg m^2; `shearcell_cell_principal_inertias` gives each particle's).
+     */
+    double unit_principal_inertia[3];
+    /*
+     Core vertices.
+     */
+    size_t vertex_count;
+    /*
+     Core faces.
+     */
+    size_t face_count;
+    /*
+     Core edges.
+     */
+    size_t edge_count;
+} ShearcellShapeInfo;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -1397,6 +1541,17 @@ ShearcellStatus shearcell_cell_radii(const struct ShearcellCell *cell, double *o
 ShearcellStatus shearcell_cell_masses(const struct ShearcellCell *cell, double *out, size_t *count);
 
 /*
+ Principal moments of inertia about each particle's body axes (kg m^2): 3 doubles per
+ particle (equal for a sphere). `count` as for `shearcell_cell_positions`.
+
+ # Safety
+ As for `shearcell_cell_positions`.
+ */
+ShearcellStatus shearcell_cell_principal_inertias(const struct ShearcellCell *cell,
+                                                  double *out,
+                                                  size_t *count);
+
+/*
  Particle shape ids: one `uint32_t` per particle, `SHEARCELL_SHAPE_SPHERE` (0) for a
  sphere, `1 + shape-table index` for a polyhedron. `count` as for
  `shearcell_cell_positions`.
@@ -1533,6 +1688,28 @@ ShearcellStatus shearcell_sphere_def_default(struct ShearcellSphereDef *out);
 ShearcellStatus shearcell_capacity_spheres(size_t particles, struct ShearcellCapacity *out);
 
 /*
+ A capacity sized for `particles` of any shape (spheres and rounded polyhedra whose
+ bounding sphere is up to about twice the volume-equivalent sphere): 8 sphere pairs, 16
+ polyhedron pairs and 3 wall candidates per particle (at least 64 of each), 16 shapes.
+
+ `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
+ `SHEARCELL_STATUS_OUT_OF_RANGE`).
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
+ */
+ShearcellStatus shearcell_capacity_mixed(size_t particles, struct ShearcellCapacity *out);
+
+/*
+ The default polyhedron: shape id 1 (the first registered shape), at the origin, identity
+ orientation `{0, 0, 0, 1}`, density 2600 kg/m^3, at rest.
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellPolyhedronDef`.
+ */
+ShearcellStatus shearcell_polyhedron_def_default(struct ShearcellPolyhedronDef *out);
+
+/*
  The paper's sample for `scenario` (a `ShearcellScenario` value): 5000 particles, cell
  side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial solid
  fraction 0.3, density 2600 kg/m^3, skin 0.125 diameters, time step 1/25 of the contact
@@ -1554,6 +1731,99 @@ ShearcellStatus shearcell_sample_def_default(uint32_t scenario_id, struct Shearc
  */
 ShearcellStatus shearcell_protocol_default(const struct ShearcellSampleDef *sample,
                                            struct ShearcellProtocol *out);
+
+/*
+ Register a built-in rounded regular shape in the cell's shape table and return its id in
+ `*shape_id` (>= 1; `SHEARCELL_SHAPE_SPHERE` = 0 is the sphere).
+
+ `kind` is a `ShearcellShapeKind`; `core_size` (m, > 0) is the core circumradius of a
+ tetrahedron or octahedron and the core half edge of a cube; `rounding` (m, >= 0) is the
+ radius of the sphere swept over the core. The body frame is the kernel's: centroid at the
+ origin, axes as documented for `ShearcellShapeKind`.
+
+ Fails, with the cell unchanged, on a NaN/Inf size or rounding (`NOT_FINITE`), an unknown
+ kind or a non-positive size or negative rounding (`OUT_OF_RANGE`), or a full shape table
+ (`CAPACITY_EXCEEDED`: see `ShearcellCapacity.shapes`).
+
+ # Safety
+ `cell` is NULL or a live handle; `shape_id` is NULL (refused) or points to a writable
+ `uint32_t`.
+ */
+ShearcellStatus shearcell_cell_add_regular_shape(struct ShearcellCell *cell,
+                                                 uint32_t kind,
+                                                 double core_size,
+                                                 double rounding,
+                                                 uint32_t *shape_id);
+
+/*
+ Register a rounded convex polyhedron whose core is the convex hull of `count` caller
+ points (`vertices`: `3 * count` doubles, `{x, y, z}` per point, m; interior, duplicate
+ and coplanar points are allowed and dropped) swept by a sphere of radius `rounding`
+ (m, at least 0). `*shape_id` receives its id. The shape is stored in its body frame (origin at the
+ centroid of the rounded body, axes along its principal axes of inertia); `*frame`, when
+ `frame` is not NULL, receives how the caller's coordinates map to it.
+
+ `count` must be in 1 ..= SHEARCELL_MAX_SHAPE_POINTS (`OUT_OF_RANGE`). Fewer than 4
+ distinct points, collinear or coplanar points, or an ill-conditioned hull are
+ `SHEARCELL_STATUS_DEGENERATE_SHAPE` with the kernel's reason in the message; a hull with
+ more than SHEARCELL_MAX_SHAPE_VERTICES vertices or a full shape table is
+ `CAPACITY_EXCEEDED`. The cell is unchanged on failure.
+
+ # Safety
+ `cell` is NULL or a live handle; `vertices` is NULL (refused) or points to `3 * count`
+ readable doubles; `shape_id` is NULL (refused) or points to a writable `uint32_t`;
+ `frame` is NULL or points to a writable `ShearcellBodyFrame`.
+ */
+ShearcellStatus shearcell_cell_add_convex_shape(struct ShearcellCell *cell,
+                                                const double *vertices,
+                                                size_t count,
+                                                double rounding,
+                                                uint32_t *shape_id,
+                                                struct ShearcellBodyFrame *frame);
+
+/*
+ Add a rounded polyhedron of a registered shape. On success `*index` receives its particle
+ index. Fails, with the cell unchanged: NaN/Inf in any field (`NOT_FINITE`), a zero
+ orientation quaternion, non-positive density or a centre outside the walls
+ (`OUT_OF_RANGE`), a shape id that is not registered (`NO_SUCH_OBJECT`), a full cell or a
+ cell created without polyhedron pairs (`CAPACITY_EXCEEDED`).
+
+ # Safety
+ `cell` is NULL or a live handle; `def` is NULL (refused) or points to a readable
+ `ShearcellPolyhedronDef`; `index` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_add_polyhedron(struct ShearcellCell *cell,
+                                              const struct ShearcellPolyhedronDef *def,
+                                              size_t *index);
+
+/*
+ Geometry and mass properties of registered shape `shape_id` (volume, core measures,
+ rounding, bounding radius, principal inertia per unit density, vertex/face/edge counts).
+ `NO_SUCH_OBJECT` for an id that is not a registered polyhedron (0, the sphere, included).
+
+ # Safety
+ `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellShapeInfo`.
+ */
+ShearcellStatus shearcell_cell_shape_info(const struct ShearcellCell *cell,
+                                          uint32_t shape_id,
+                                          struct ShearcellShapeInfo *out);
+
+/*
+ Core vertices of registered shape `shape_id` in its body frame, 3 doubles `{x, y, z}` per
+ vertex (m). `*count` is, on entry, the number of vertices `out` has room for and, on
+ return, the shape's vertex count; when the buffer is too small nothing is written to it
+ and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. A particle of this shape at
+ position `p` with orientation `q` has its vertices at `p + rotate(q, v)`.
+
+ # Safety
+ `cell` is NULL or a live handle; `count` is NULL (refused) or points to a readable and
+ writable `size_t`; `out` is NULL (refused) or points to `3 * *count` writable doubles.
+ */
+ShearcellStatus shearcell_cell_shape_vertices(const struct ShearcellCell *cell,
+                                              uint32_t shape_id,
+                                              double *out,
+                                              size_t *count);
 
 /*
  Bytes a snapshot of this cell takes now (it grows with particles and contacts).

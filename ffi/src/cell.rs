@@ -19,8 +19,11 @@ use crate::types::{
     mat3_row_major, row_major, vec3, wall_id,
 };
 use core::ffi::c_char;
-use shearcell_kernel::neighbour::{RollingState, SpherePair, WallContact};
+use shearcell_kernel::neighbour::{
+    RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
+};
 use shearcell_kernel::particle::{Body, BodyProps, Wrench};
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::{
     Buffers, Capacity, CellDef, DMat3, DQuat, DVec3, Error, Heap, ProtocolRun, ShearCell,
     WallControl,
@@ -28,21 +31,32 @@ use shearcell_kernel::{
 
 // ----- creation ----------------------------------------------------------------------------
 
-/// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel).
+/// Bytes of the kernel's per-entry record of a parallel contact force (`ContactOutput`: three
+/// vectors and two words; the type is private to the kernel).
+const CONTACT_OUTPUT_BYTES: usize = 80;
+
+/// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel, the
+/// parallel-step buffers included).
 fn buffer_bytes(c: &Capacity) -> Option<usize> {
     let per_particle = size_of::<Body>()
         + size_of::<BodyProps>()
         + size_of::<DQuat>()
         + size_of::<Wrench>()
         + size_of::<DVec3>()
-        + size_of::<u32>();
-    let per_pair = 2 * (size_of::<SpherePair>() + size_of::<RollingState>());
-    let per_wall = 2 * size_of::<WallContact>();
+        + 9 * size_of::<u32>();
+    let per_pair =
+        2 * (size_of::<SpherePair>() + size_of::<RollingState>()) + CONTACT_OUTPUT_BYTES + 4;
+    let per_shape_pair = 2 * size_of::<ShapePair>() + CONTACT_OUTPUT_BYTES + 4;
+    let per_wall =
+        2 * size_of::<WallContact>().max(size_of::<ShapeWallContact>()) + CONTACT_OUTPUT_BYTES;
+    let per_shape = size_of::<Option<ConvexPolyhedron>>();
     c.particles
         .checked_mul(per_particle)?
         .checked_add(c.sphere_pairs.checked_mul(per_pair)?)?
+        .checked_add(c.shape_pairs.checked_mul(per_shape_pair)?)?
         .checked_add(c.wall_contacts.checked_mul(per_wall)?)?
-        .checked_add(c.bins.checked_mul(size_of::<u32>())?)
+        .checked_add(c.bins.checked_mul(size_of::<u32>())?)?
+        .checked_add(c.shapes.checked_mul(per_shape)?)
 }
 
 /// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort) when the memory is
@@ -230,12 +244,7 @@ pub unsafe extern "C" fn shearcell_cell_add_sphere(
     })
 }
 
-// EXTENSION POINT (polyhedra): `shearcell_cell_add_shape(cell, const ShearcellShapeDef*,
-// uint32_t *shape_id)` (built-in tetrahedron/octahedron/cube or a user convex core with a
-// rounding radius) and `shearcell_cell_add_polyhedron(cell, const ShearcellPolyhedronDef*,
-// size_t *index)` go here, forwarding the kernel's shape table and `add_polyhedron`. Shape
-// ids are already reported by `shearcell_cell_shape_ids` (SHEARCELL_SHAPE_SPHERE = 0,
-// polyhedra 1 + table index).
+// Polyhedra (shape table, `shearcell_cell_add_polyhedron`): see `shape.rs`.
 
 /// Set the velocity (m/s) and angular velocity (rad/s, world frame) of particle `index`.
 /// `SHEARCELL_STATUS_NO_SUCH_OBJECT` when `index` >= the particle count.
@@ -1052,6 +1061,22 @@ pub unsafe extern "C" fn shearcell_cell_masses(
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_masses", |c| {
         copy_out::<f64, 1>(c, out, count, |k, i| Ok([k.props()[i].mass]))
+    })
+}
+
+/// Principal moments of inertia about each particle's body axes (kg m^2): 3 doubles per
+/// particle (equal for a sphere). `count` as for `shearcell_cell_positions`.
+///
+/// # Safety
+/// As for `shearcell_cell_positions`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_principal_inertias(
+    cell: *const ShearcellCell,
+    out: *mut f64,
+    count: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_principal_inertias", |c| {
+        copy_out::<f64, 3>(c, out, count, |k, i| Ok(k.props()[i].inertia.to_array()))
     })
 }
 

@@ -4,9 +4,10 @@
 use crate::guard::{check_ptr, read, with_message, write};
 use crate::status::{FfiResult, ShearcellStatus};
 use crate::types::{
-    ShearcellCapacity, ShearcellCellDef, ShearcellContactLaw, ShearcellProtocol,
-    ShearcellSampleDef, ShearcellSphereDef, ShearcellVersion, scenario,
+    ShearcellCapacity, ShearcellCellDef, ShearcellContactLaw, ShearcellPolyhedronDef,
+    ShearcellProtocol, ShearcellSampleDef, ShearcellSphereDef, ShearcellVersion, scenario,
 };
+use shearcell_kernel::particle::PolyhedronDef;
 use shearcell_kernel::{Capacity, CellDef, ContactLaw, SampleDef, SphereDef};
 
 /// Version of the snapshot framing of the C ABI.
@@ -126,9 +127,42 @@ pub unsafe extern "C" fn shearcell_capacity_spheres(
     })
 }
 
-// EXTENSION POINT (polyhedra): `shearcell_capacity_mixed(particles, out)` will forward
-// `Capacity::mixed` once the kernel stores polyhedra; today its shape capacities would be
-// allocated by nothing.
+/// A capacity sized for `particles` of any shape (spheres and rounded polyhedra whose
+/// bounding sphere is up to about twice the volume-equivalent sphere): 8 sphere pairs, 16
+/// polyhedron pairs and 3 wall candidates per particle (at least 64 of each), 16 shapes.
+///
+/// `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
+/// `SHEARCELL_STATUS_OUT_OF_RANGE`).
+///
+/// # Safety
+/// `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_capacity_mixed(
+    particles: usize,
+    out: *mut ShearcellCapacity,
+) -> ShearcellStatus {
+    fill("shearcell_capacity_mixed", out, || {
+        let c = ShearcellCapacity::from_kernel(&Capacity::mixed(particles));
+        c.to_kernel()?;
+        Ok(c)
+    })
+}
+
+/// The default polyhedron: shape id 1 (the first registered shape), at the origin, identity
+/// orientation `{0, 0, 0, 1}`, density 2600 kg/m^3, at rest.
+///
+/// # Safety
+/// `out` is NULL (refused) or points to a writable `ShearcellPolyhedronDef`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_polyhedron_def_default(
+    out: *mut ShearcellPolyhedronDef,
+) -> ShearcellStatus {
+    fill("shearcell_polyhedron_def_default", out, || {
+        Ok(ShearcellPolyhedronDef::from_kernel(
+            &PolyhedronDef::default(),
+        ))
+    })
+}
 
 /// The paper's sample for `scenario` (a `ShearcellScenario` value): 5000 particles, cell
 /// side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial solid

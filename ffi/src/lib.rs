@@ -32,6 +32,7 @@
 mod cell;
 mod defaults;
 mod guard;
+mod shape;
 mod snapshot;
 mod status;
 mod types;
@@ -39,6 +40,7 @@ mod types;
 pub use cell::*;
 pub use defaults::*;
 pub use guard::ShearcellCell;
+pub use shape::*;
 pub use snapshot::*;
 pub use status::{ShearcellStatus, shearcell_status_string};
 pub use types::*;

@@ -10,16 +10,20 @@ use crate::status::{Failure, FfiResult, ShearcellStatus};
 use core::ffi::c_char;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::measure::Measurement;
+use shearcell_kernel::particle::PolyhedronDef;
 use shearcell_kernel::protocol::{ProtocolRun, ShearProtocol, Stage};
 use shearcell_kernel::scenario::{SampleDef, Scenario};
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::wall::{Wall, WallControl, WallId};
-use shearcell_kernel::{Capacity, CellDef, ContactLaw, DMat3, DVec3, NormalDamping, SphereDef};
+use shearcell_kernel::{
+    Capacity, CellDef, ContactLaw, DMat3, DQuat, DVec3, NormalDamping, SphereDef,
+};
 
 /// Bytes in a `ShearcellMessage` (including the terminating NUL).
 pub const SHEARCELL_MESSAGE_CAPACITY: usize = 256;
 
-/// The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra, once the kernel has
-/// them, get `1 + index` into the cell's shape table.
+/// The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra get `1 + index` into
+/// the cell's shape table (the id `shearcell_cell_add_*_shape` returns).
 pub const SHEARCELL_SHAPE_SPHERE: u32 = 0;
 
 /// Largest particle capacity a cell accepts (2^26).
@@ -81,10 +85,9 @@ pub enum ShearcellScenario {
     SpheresDense = 0,
     /// All spheres, loose preparation.
     SpheresLoose = 1,
-    /// Equal numbers of tetrahedra, octahedra and spheres, dense preparation (refused with
-    /// `SHEARCELL_STATUS_INVALID_STATE` until the kernel has polyhedra).
+    /// Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
     MixDense = 2,
-    /// The mixture, loose preparation (refused until the kernel has polyhedra).
+    /// The mixture, loose preparation.
     MixLoose = 3,
 }
 
@@ -98,6 +101,19 @@ pub enum ShearcellManifold {
     /// tangential history: a resting face or edge is supported at several points (the
     /// kernel's default).
     MultiPoint = 1,
+}
+
+/// The built-in rounded regular shapes (`shearcell_cell_add_regular_shape`).
+#[repr(u32)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShearcellShapeKind {
+    /// Regular tetrahedron; `core_size` is the core circumradius, m.
+    Tetrahedron = 0,
+    /// Regular octahedron (vertices on the axes); `core_size` is the core circumradius, m.
+    Octahedron = 1,
+    /// Axis-aligned cube; `core_size` is the core **half edge**, m (the kernel's parameter;
+    /// the circumradius is `sqrt(3)` times it).
+    Cube = 2,
 }
 
 /// Stage of a protocol run (`ShearcellProtocolState.stage`).
@@ -209,15 +225,14 @@ pub struct ShearcellCapacity {
     pub particles: usize,
     /// Sphere-sphere neighbour-list entries (<= SHEARCELL_MAX_PAIRS).
     pub sphere_pairs: usize,
-    /// Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; unused until
-    /// the kernel has polyhedra).
+    /// Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; 0 refuses
+    /// polyhedra).
     pub shape_pairs: usize,
     /// Particle-wall candidate entries (<= SHEARCELL_MAX_PAIRS).
     pub wall_contacts: usize,
     /// Spatial bins of the neighbour search (3 ..= SHEARCELL_MAX_PAIRS).
     pub bins: usize,
-    /// Shape-table entries (<= SHEARCELL_MAX_SHAPES; unused until the kernel has
-    /// polyhedra).
+    /// Shape-table entries (<= SHEARCELL_MAX_SHAPES): distinct polyhedral shapes.
     pub shapes: usize,
 }
 
@@ -235,6 +250,83 @@ pub struct ShearcellSphereDef {
     pub velocity: [f64; 3],
     /// Initial angular velocity, rad/s.
     pub angular_velocity: [f64; 3],
+}
+
+/// Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
+pub const SHEARCELL_MAX_SHAPE_POINTS: usize = 64;
+
+/// Most core vertices a polyhedron may have (after the convex hull).
+pub const SHEARCELL_MAX_SHAPE_VERTICES: usize = 32;
+
+const _: () = assert!(
+    SHEARCELL_MAX_SHAPE_POINTS == shearcell_kernel::shape::polyhedron::MAX_INPUT_POINTS
+        && SHEARCELL_MAX_SHAPE_VERTICES == shearcell_kernel::shape::polyhedron::MAX_VERTICES
+);
+
+/// Definition of a rounded polyhedron to add. Start from `shearcell_polyhedron_def_default`
+/// and set at least `shape` (an id from `shearcell_cell_add_regular_shape` or
+/// `shearcell_cell_add_convex_shape`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShearcellPolyhedronDef {
+    /// Shape id (>= 1; 0 is the sphere and is refused).
+    pub shape: u32,
+    /// Centre of mass, m (inside the walls; x is wrapped into [0, length_x)).
+    pub position: [f64; 3],
+    /// Orientation, body to world, as a quaternion `{x, y, z, w}` (w scalar); normalised on
+    /// use, must not be zero.
+    pub orientation: [f64; 4],
+    /// Solid density, kg/m^3 (> 0).
+    pub density: f64,
+    /// Initial velocity, m/s.
+    pub velocity: [f64; 3],
+    /// Initial angular velocity, rad/s (world frame).
+    pub angular_velocity: [f64; 3],
+}
+
+/// How the caller's coordinates of a convex core map to the shape's body frame:
+/// `p_user = translation + rotate(rotation, p_body)`. The body origin is the centroid of the
+/// rounded body and its axes are the principal axes of inertia.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShearcellBodyFrame {
+    /// The body origin in the caller's coordinates, m.
+    pub translation: [f64; 3],
+    /// Rotation from body to caller axes, quaternion `{x, y, z, w}`.
+    pub rotation: [f64; 4],
+}
+
+/// Geometry and mass properties of a registered shape (`shearcell_cell_shape_info`), in its
+/// body frame.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShearcellShapeInfo {
+    /// Volume of the rounded body, m^3.
+    pub volume: f64,
+    /// Volume of the core polyhedron, m^3.
+    pub core_volume: f64,
+    /// Surface area of the core, m^2.
+    pub core_area: f64,
+    /// Integrated mean curvature of the core, m.
+    pub core_mean_curvature: f64,
+    /// Rounding radius, m.
+    pub rounding: f64,
+    /// Largest distance of a core vertex from the body origin, m.
+    pub core_radius: f64,
+    /// Radius of the smallest origin-centred sphere holding the rounded body, m (the
+    /// particle radius reported by `shearcell_cell_radii`).
+    pub bounding_radius: f64,
+    /// Diameter of the sphere of the same volume, m.
+    pub equivalent_sphere_diameter: f64,
+    /// Principal moments of inertia per unit density about the body axes, m^5 (multiply by
+    /// the density for kg m^2; `shearcell_cell_principal_inertias` gives each particle's).
+    pub unit_principal_inertia: [f64; 3],
+    /// Core vertices.
+    pub vertex_count: usize,
+    /// Core faces.
+    pub face_count: usize,
+    /// Core edges.
+    pub edge_count: usize,
 }
 
 /// One of the paper's samples (Section 2.2, Table 1). Start from
@@ -700,6 +792,53 @@ impl ShearcellSphereDef {
             density: d.density,
             velocity: d.velocity.to_array(),
             angular_velocity: d.angular_velocity.to_array(),
+        }
+    }
+}
+
+pub(crate) fn quat(q: [f64; 4]) -> DQuat {
+    DQuat::from_xyzw(q[0], q[1], q[2], q[3])
+}
+
+impl ShearcellPolyhedronDef {
+    pub(crate) fn to_kernel(self) -> PolyhedronDef {
+        PolyhedronDef {
+            shape: self.shape,
+            position: vec3(self.position),
+            orientation: quat(self.orientation),
+            density: self.density,
+            velocity: vec3(self.velocity),
+            angular_velocity: vec3(self.angular_velocity),
+        }
+    }
+
+    pub(crate) fn from_kernel(d: &PolyhedronDef) -> Self {
+        ShearcellPolyhedronDef {
+            shape: d.shape,
+            position: d.position.to_array(),
+            orientation: d.orientation.to_array(),
+            density: d.density,
+            velocity: d.velocity.to_array(),
+            angular_velocity: d.angular_velocity.to_array(),
+        }
+    }
+}
+
+impl ShearcellShapeInfo {
+    pub(crate) fn from_kernel(p: &ConvexPolyhedron) -> Self {
+        ShearcellShapeInfo {
+            volume: p.volume(),
+            core_volume: p.core_volume(),
+            core_area: p.core_area(),
+            core_mean_curvature: p.core_mean_curvature(),
+            rounding: p.rounding(),
+            core_radius: p.core_radius(),
+            bounding_radius: p.bounding_radius(),
+            equivalent_sphere_diameter: p.equivalent_sphere_diameter(),
+            unit_principal_inertia: p.principal_inertia(1.0).to_array(),
+            vertex_count: p.vertices().len(),
+            face_count: p.face_count(),
+            edge_count: p.edges().len(),
         }
     }
 }

@@ -430,7 +430,8 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 5] = [
+const NULLABLE: [(&str, &str); 6] = [
+    ("shearcell_cell_add_convex_shape", "frame"),
     ("shearcell_cell_create", "message"),
     ("shearcell_cell_create_scenario", "protocol"),
     ("shearcell_cell_create_scenario", "message"),
@@ -637,6 +638,9 @@ fn rust_size(name: &str) -> usize {
         "ShearcellSphereDef" => size_of::<ShearcellSphereDef>(),
         "ShearcellVersion" => size_of::<ShearcellVersion>(),
         "ShearcellWallState" => size_of::<ShearcellWallState>(),
+        "ShearcellPolyhedronDef" => size_of::<ShearcellPolyhedronDef>(),
+        "ShearcellBodyFrame" => size_of::<ShearcellBodyFrame>(),
+        "ShearcellShapeInfo" => size_of::<ShearcellShapeInfo>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }
