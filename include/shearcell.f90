@@ -31,6 +31,7 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_STEPS_PER_CALL = 2147483647_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_POINTS = 64_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_THREADS = 1024_c_size_t
 
   ! ----- ShearcellStatus ---------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_STATUS_OK = 0
@@ -174,6 +175,16 @@ module shearcell
     integer(c_size_t) :: face_count
     integer(c_size_t) :: edge_count
   end type ShearcellShapeInfo
+
+  ! A host's threads (shearcell_cell_step_parallel): run is c_funloc of a bind(c) subroutine
+  ! run(user, count, task, task_ctx) with user, task_ctx type(c_ptr), value; count
+  ! integer(c_size_t), value; task type(c_funptr), value, to be called (via
+  ! c_f_procpointer) as task(task_ctx, k) for every k in 0 .. count-1.
+  type, bind(c) :: ShearcellParallelFor
+    type(c_funptr) :: run
+    integer(c_size_t) :: threads
+    type(c_ptr) :: user
+  end type ShearcellParallelFor
 
   type, bind(c) :: ShearcellSampleDef
     integer(c_int32_t) :: scenario
@@ -802,6 +813,42 @@ module shearcell
       integer(c_int32_t), value :: shape_id
       real(c_double), intent(out) :: out(*)
       integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- threads ------------------------------------------------------------------------------
+
+    function shearcell_cell_step_parallel(cell, count, pool, steps_done) &
+        bind(c, name="shearcell_cell_step_parallel") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellParallelFor
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: count
+      type(ShearcellParallelFor), intent(in) :: pool
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_protocol_step_parallel(cell, count, pool, steps_done) &
+        bind(c, name="shearcell_cell_protocol_step_parallel") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellParallelFor
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: count
+      type(ShearcellParallelFor), intent(in) :: pool
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_set_threads(cell, threads) bind(c, name="shearcell_cell_set_threads") result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: threads
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_threads(cell, out) bind(c, name="shearcell_cell_threads") result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), intent(out) :: out
       integer(c_int32_t) :: status
     end function
 

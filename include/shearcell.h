@@ -13,6 +13,11 @@
 #include <stdint.h>
 
 /*
+ Most threads a pool or a host callback may declare.
+ */
+#define SHEARCELL_MAX_THREADS 1024
+
+/*
  Bytes in a `ShearcellMessage` (including the terminating NUL).
  */
 #define SHEARCELL_MESSAGE_CAPACITY 256
@@ -675,6 +680,40 @@ typedef struct ShearcellProtocolState {
 } ShearcellProtocolState;
 
 /*
+ One work item of a parallel phase: the host calls it as `task(task_ctx, k)`. It never
+ unwinds and may be called from any thread.
+ */
+typedef void (*ShearcellTaskFn)(void *task_ctx, size_t k);
+
+/*
+ The host's "parallel for": it must call `task(task_ctx, k)` exactly once for every `k` in
+ `0 .. count`, in any order, on any of its threads (the calling thread included), and
+ return only after every call has returned. `user` is `ShearcellParallelFor.user`.
+ */
+typedef void (*ShearcellRunFn)(void *user, size_t count, ShearcellTaskFn task, void *task_ctx);
+
+/*
+ A host's threads, for `shearcell_cell_step_parallel` (in the manner of Box2D v3's task
+ callbacks). The library calls `run` several times per step, from the thread that made
+ the stepping call, never concurrently, and keeps no pointer after the call returns.
+ */
+typedef struct ShearcellParallelFor {
+    /*
+     The parallel for (required; see `ShearcellRunFn` for the contract).
+     */
+    ShearcellRunFn run;
+    /*
+     Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS: a hint for the kernel (1 steps
+     serially without calling `run`).
+     */
+    size_t threads;
+    /*
+     Passed back to `run` unchanged (the library never dereferences it).
+     */
+    void *user;
+} ShearcellParallelFor;
+
+/*
  State of a wall.
  */
 typedef struct ShearcellWallState {
@@ -1256,6 +1295,63 @@ ShearcellStatus shearcell_cell_protocol_record_k0(struct ShearcellCell *cell, do
  `cell` is NULL or a live handle; `steps_done` is NULL or points to a writable `size_t`.
  */
 ShearcellStatus shearcell_cell_step(struct ShearcellCell *cell, size_t count, size_t *steps_done);
+
+/*
+ `shearcell_cell_step` on the host's threads: `pool->run` is called several times per
+ step to run the step's work items (see `ShearcellParallelFor` for the contract). The
+ result is bit-identical to `shearcell_cell_step` whatever the threads and the order the
+ host runs the items in. `*steps_done` as for `shearcell_cell_step`.
+
+ Refused before anything changes: a NULL `pool` or `pool->run` (`NULL_POINTER`),
+ `pool->threads` 0 or above SHEARCELL_MAX_THREADS (`OUT_OF_RANGE`), and everything
+ `shearcell_cell_step` refuses. A host that breaks the contract (an item not run, run
+ twice or an index >= count) leaves a step half done: the call returns
+ `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
+
+ # Safety
+ `cell` is NULL or a live handle; `pool` is NULL (refused) or points to a readable
+ `ShearcellParallelFor` whose `run` keeps the contract; `steps_done` is NULL or points to
+ a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_step_parallel(struct ShearcellCell *cell,
+                                             size_t count,
+                                             const struct ShearcellParallelFor *pool,
+                                             size_t *steps_done);
+
+/*
+ `shearcell_cell_protocol_step` on the host's threads (as `shearcell_cell_step_parallel`).
+
+ # Safety
+ As for `shearcell_cell_step_parallel`.
+ */
+ShearcellStatus shearcell_cell_protocol_step_parallel(struct ShearcellCell *cell,
+                                                      size_t count,
+                                                      const struct ShearcellParallelFor *pool,
+                                                      size_t *steps_done);
+
+/*
+ Give the handle a pool of `threads` threads in all (the calling thread and
+ `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
+ `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
+ available parallelism of the machine; 1 removes the pool (serial stepping). Results are
+ bit-identical to serial stepping whatever the count. The threads sleep between calls and
+ are stopped by the next `shearcell_cell_set_threads` or `shearcell_cell_destroy`.
+
+ `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
+ is `OUT_OF_MEMORY`. On failure the previous pool stays.
+
+ # Safety
+ `cell` is NULL or a live handle.
+ */
+ShearcellStatus shearcell_cell_set_threads(struct ShearcellCell *cell, size_t threads);
+
+/*
+ The number of threads the handle steps with (1 without a pool).
+
+ # Safety
+ `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_threads(const struct ShearcellCell *cell, size_t *out);
 
 /*
  Set a wall's velocity (3 doubles, m/s). For a load-controlled wall only the tangential

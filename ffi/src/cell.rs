@@ -8,9 +8,10 @@
 
 use crate::guard::{
     Inner, ShearcellCell, check_ptr, copy_c_string, destroy, finite, finite_all, read,
-    read_doubles, slice, slice_mut, step_count, with_cell, with_cell_unpoisoned, with_message,
-    write,
+    read_doubles, remember, slice, slice_mut, step_count, with_cell, with_cell_unpoisoned,
+    with_message, write,
 };
+use crate::parallel::{HostPool, Pool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{
     ShearcellCapacity, ShearcellCellDef, ShearcellCellInfo, ShearcellContactLaw,
@@ -19,6 +20,7 @@ use crate::types::{
     mat3_row_major, row_major, vec3, wall_id,
 };
 use core::ffi::c_char;
+use shearcell_kernel::ParallelFor;
 use shearcell_kernel::neighbour::{
     RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
 };
@@ -342,10 +344,68 @@ pub unsafe extern "C" fn shearcell_cell_protocol_step(
     steps_done: *mut usize,
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_protocol_step", |c| {
-        if !steps_done.is_null() {
-            check_ptr(steps_done, "steps_done")?;
-        }
-        let count = step_count(count, "count")?;
+        drive(c, count, steps_done, true, None)
+    })
+}
+
+/// Which threads a run of steps uses.
+enum Threads<'a> {
+    /// The handle's own: its pool if `shearcell_cell_set_threads` made one, else serial.
+    Handle,
+    /// A host callback.
+    Host(HostPool<'a>),
+}
+
+/// Check a host's `ShearcellParallelFor` (NULL struct, NULL `run`, `threads` out of range).
+///
+/// # Safety
+/// `pool` is NULL or points to a readable `ShearcellParallelFor`.
+unsafe fn host_pool<'a>(
+    pool: *const ShearcellParallelFor,
+    flags: &'a std::sync::Mutex<Vec<std::sync::atomic::AtomicBool>>,
+) -> FfiResult<HostPool<'a>> {
+    // SAFETY: the caller's contract.
+    let p = unsafe { read(pool, "pool") }?;
+    if p.threads == 0 || p.threads > SHEARCELL_MAX_THREADS {
+        return Err(Failure::new(
+            ShearcellStatus::OutOfRange,
+            format!(
+                "pool->threads = {} is outside 1 ..= {SHEARCELL_MAX_THREADS}",
+                p.threads
+            ),
+        ));
+    }
+    HostPool::new(&p, flags)
+        .ok_or_else(|| Failure::new(ShearcellStatus::NullPointer, "pool->run is NULL"))
+}
+
+/// One step of the cell on `threads` (`None`: serially).
+fn step_once(cell: &mut ShearCell<Heap>, threads: Option<&dyn ParallelFor>) -> Result<(), Error> {
+    match threads {
+        Some(p) => cell.step_parallel(p),
+        None => cell.step(),
+    }
+}
+
+/// The body of the stepping calls: `count` steps, under the protocol when `protocol`, on the
+/// handle's threads or the host's.
+fn drive(
+    c: &mut Inner,
+    count: usize,
+    steps_done: *mut usize,
+    protocol: bool,
+    host: Option<*const ShearcellParallelFor>,
+) -> FfiResult {
+    if !steps_done.is_null() {
+        check_ptr(steps_done, "steps_done")?;
+    }
+    let count = step_count(count, "count")?;
+    let threads = match host {
+        // SAFETY: the caller's contract (documented on the exported functions).
+        Some(p) => Threads::Host(unsafe { host_pool(p, &c.task_flags) }?),
+        None => Threads::Handle,
+    };
+    if protocol {
         if c.protocol.is_none() {
             return Err(no_protocol());
         }
@@ -356,30 +416,43 @@ pub unsafe extern "C" fn shearcell_cell_protocol_step(
             ));
         }
         check_step_possible(&c.cell)?;
-        let mut done = 0;
-        let mut result = Ok(());
-        while done < count {
+    }
+    let pool: Option<&dyn ParallelFor> = match &threads {
+        Threads::Host(h) => Some(h),
+        Threads::Handle => c.pool.as_ref().map(|p| p as &dyn ParallelFor),
+    };
+    let mut done = 0;
+    let mut result = Ok(());
+    while done < count {
+        let r = if protocol {
             let Some(run) = c.protocol.as_mut() else {
                 break;
             };
-            let r = run.step(&mut c.cell);
-            c.remember_run();
-            if let Err(e) = r {
-                result = Err(Failure::from(e));
-                break;
+            let r = run
+                .update(&mut c.cell)
+                .and_then(|()| step_once(&mut c.cell, pool));
+            if let Some(run) = c.protocol {
+                remember(&mut c.seen_runs, run);
             }
-            done += 1;
+            r
+        } else {
+            step_once(&mut c.cell, pool)
+        };
+        if let Err(e) = r {
+            result = Err(Failure::from(e));
+            break;
         }
-        if !steps_done.is_null() {
-            // SAFETY: checked.
-            unsafe { write(steps_done, done) };
-        }
-        result.map_err(|f| {
-            Failure::new(
-                f.status,
-                format!("{} (after {done} of {count} steps)", f.message),
-            )
-        })
+        done += 1;
+    }
+    if !steps_done.is_null() {
+        // SAFETY: checked.
+        unsafe { write(steps_done, done) };
+    }
+    result.map_err(|f| {
+        Failure::new(
+            f.status,
+            format!("{} (after {done} of {count} steps)", f.message),
+        )
     })
 }
 
@@ -446,29 +519,111 @@ pub unsafe extern "C" fn shearcell_cell_step(
     steps_done: *mut usize,
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_step", |c| {
-        if !steps_done.is_null() {
-            check_ptr(steps_done, "steps_done")?;
+        drive(c, count, steps_done, false, None)
+    })
+}
+
+/// `shearcell_cell_step` on the host's threads: `pool->run` is called several times per
+/// step to run the step's work items (see `ShearcellParallelFor` for the contract). The
+/// result is bit-identical to `shearcell_cell_step` whatever the threads and the order the
+/// host runs the items in. `*steps_done` as for `shearcell_cell_step`.
+///
+/// Refused before anything changes: a NULL `pool` or `pool->run` (`NULL_POINTER`),
+/// `pool->threads` 0 or above SHEARCELL_MAX_THREADS (`OUT_OF_RANGE`), and everything
+/// `shearcell_cell_step` refuses. A host that breaks the contract (an item not run, run
+/// twice or an index >= count) leaves a step half done: the call returns
+/// `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
+///
+/// # Safety
+/// `cell` is NULL or a live handle; `pool` is NULL (refused) or points to a readable
+/// `ShearcellParallelFor` whose `run` keeps the contract; `steps_done` is NULL or points to
+/// a writable `size_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_step_parallel(
+    cell: *mut ShearcellCell,
+    count: usize,
+    pool: *const ShearcellParallelFor,
+    steps_done: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_step_parallel", |c| {
+        drive(c, count, steps_done, false, Some(pool))
+    })
+}
+
+/// `shearcell_cell_protocol_step` on the host's threads (as `shearcell_cell_step_parallel`).
+///
+/// # Safety
+/// As for `shearcell_cell_step_parallel`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_protocol_step_parallel(
+    cell: *mut ShearcellCell,
+    count: usize,
+    pool: *const ShearcellParallelFor,
+    steps_done: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_protocol_step_parallel", |c| {
+        drive(c, count, steps_done, true, Some(pool))
+    })
+}
+
+/// Give the handle a pool of `threads` threads in all (the calling thread and
+/// `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
+/// `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
+/// available parallelism of the machine; 1 removes the pool (serial stepping). Results are
+/// bit-identical to serial stepping whatever the count. The threads sleep between calls and
+/// are stopped by the next `shearcell_cell_set_threads` or `shearcell_cell_destroy`.
+///
+/// `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
+/// is `OUT_OF_MEMORY`. On failure the previous pool stays.
+///
+/// # Safety
+/// `cell` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_threads(
+    cell: *mut ShearcellCell,
+    threads: usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_threads", |c| {
+        if threads > SHEARCELL_MAX_THREADS {
+            return Err(Failure::new(
+                ShearcellStatus::OutOfRange,
+                format!(
+                    "threads = {threads} is above SHEARCELL_MAX_THREADS ({SHEARCELL_MAX_THREADS})"
+                ),
+            ));
         }
-        let count = step_count(count, "count")?;
-        let mut done = 0;
-        let mut result = Ok(());
-        while done < count {
-            if let Err(e) = c.cell.step() {
-                result = Err(Failure::from(e));
-                break;
-            }
-            done += 1;
-        }
-        if !steps_done.is_null() {
-            // SAFETY: checked.
-            unsafe { write(steps_done, done) };
-        }
-        result.map_err(|f| {
-            Failure::new(
-                f.status,
-                format!("{} (after {done} of {count} steps)", f.message),
-            )
-        })
+        let n = if threads == 0 {
+            std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .min(SHEARCELL_MAX_THREADS)
+        } else {
+            threads
+        };
+        let pool = if n > 1 {
+            Some(Pool::new(n).map_err(|e| Failure::new(ShearcellStatus::OutOfMemory, e))?)
+        } else {
+            None
+        };
+        c.pool = pool;
+        Ok(())
+    })
+}
+
+/// The number of threads the handle steps with (1 without a pool).
+///
+/// # Safety
+/// `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_threads(
+    cell: *const ShearcellCell,
+    out: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_threads", |c| {
+        check_ptr(out, "out")?;
+        let n = c.pool.as_ref().map_or(1, ParallelFor::threads);
+        // SAFETY: checked.
+        unsafe { write(out, n) };
+        Ok(())
     })
 }
 
@@ -1225,7 +1380,10 @@ pub unsafe extern "C" fn shearcell_cell_apply_strain_increment(
         c.cell.write_snapshot(&mut c.scratch)?;
         let run = (|| {
             c.cell.impose_velocity_gradient(l, affine)?;
-            c.cell.step_n(steps)?;
+            let pool = c.pool.as_ref().map(|p| p as &dyn ParallelFor);
+            for _ in 0..steps {
+                step_once(&mut c.cell, pool)?;
+            }
             c.cell.measure_cell()
         })();
         match run {

@@ -45,20 +45,32 @@ pub(crate) struct Inner {
     pub poisoned: bool,
     /// Reused buffer for the rollback snapshot of `shearcell_cell_apply_strain_increment`.
     pub scratch: Vec<u8>,
+    /// The handle's thread pool (`shearcell_cell_set_threads`), used by every stepping call
+    /// that is not given a host callback; `None`: serial.
+    pub pool: Option<crate::parallel::Pool>,
+    /// Per-item flags of a host callback's phase (`shearcell_cell_step_parallel`).
+    pub task_flags: std::sync::Mutex<Vec<core::sync::atomic::AtomicBool>>,
 }
 
 impl Inner {
     /// Remember the current protocol-run state if it is new.
     pub fn remember_run(&mut self) {
-        let Some(run) = self.protocol else { return };
-        if self.seen_runs.last() == Some(&run) || self.seen_runs.contains(&run) {
-            return;
+        if let Some(run) = self.protocol {
+            remember(&mut self.seen_runs, run);
         }
-        if self.seen_runs.len() == REMEMBERED_RUNS {
-            self.seen_runs.remove(0);
-        }
-        self.seen_runs.push(run);
     }
+}
+
+/// Add `run` to the remembered protocol-run states if it is new (at most
+/// [`REMEMBERED_RUNS`], oldest dropped first).
+pub(crate) fn remember(seen: &mut Vec<ProtocolRun>, run: ProtocolRun) {
+    if seen.last() == Some(&run) || seen.contains(&run) {
+        return;
+    }
+    if seen.len() == REMEMBERED_RUNS {
+        seen.remove(0);
+    }
+    seen.push(run);
 }
 
 fn _assert_send() {
@@ -76,6 +88,8 @@ impl ShearcellCell {
             last_error: String::new(),
             poisoned: false,
             scratch: Vec::new(),
+            pool: None,
+            task_flags: std::sync::Mutex::new(Vec::new()),
         };
         inner.remember_run();
         Box::into_raw(Box::new(ShearcellCell {

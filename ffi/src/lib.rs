@@ -32,6 +32,7 @@
 mod cell;
 mod defaults;
 mod guard;
+mod parallel;
 mod shape;
 mod snapshot;
 mod status;
@@ -40,6 +41,7 @@ mod types;
 pub use cell::*;
 pub use defaults::*;
 pub use guard::ShearcellCell;
+pub use parallel::{SHEARCELL_MAX_THREADS, ShearcellParallelFor, ShearcellRunFn, ShearcellTaskFn};
 pub use shape::*;
 pub use snapshot::*;
 pub use status::{ShearcellStatus, shearcell_status_string};

@@ -660,6 +660,11 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
     let mut l9 = [0.0; 9];
     let mut count = 16usize;
     let poly = polyhedron_def();
+    let host = ShearcellParallelFor {
+        run: Some(host_in_order),
+        threads: 2,
+        user: null_mut(),
+    };
     let mut shape_info = unsafe { std::mem::zeroed::<ShearcellShapeInfo>() };
     unsafe {
         vec![
@@ -827,6 +832,22 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
             (
                 "shearcell_cell_state_hash",
                 shearcell_cell_state_hash(cell, &mut h),
+            ),
+            (
+                "shearcell_cell_step_parallel",
+                shearcell_cell_step_parallel(cell, 1, &host, &mut n),
+            ),
+            (
+                "shearcell_cell_protocol_step_parallel",
+                shearcell_cell_protocol_step_parallel(cell, 1, &host, &mut n),
+            ),
+            (
+                "shearcell_cell_set_threads",
+                shearcell_cell_set_threads(cell, 2),
+            ),
+            (
+                "shearcell_cell_threads",
+                shearcell_cell_threads(cell, &mut n),
             ),
             (
                 "shearcell_cell_principal_inertias",
@@ -2662,5 +2683,185 @@ fn shape_info_and_vertices_report_the_kernel_shape_and_refuse_bad_ids_and_buffer
     for p in v.chunks_exact(3) {
         let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         assert!((r - TETRA_CORE).abs() < 1e-15, "{v:?}");
+    }
+}
+
+// ----- threads -----------------------------------------------------------------------------
+
+/// A host that runs every item in order on the calling thread.
+unsafe extern "C" fn host_in_order(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 0..count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+/// Hosts that break the contract: item 0 never runs / every item twice / an extra index.
+unsafe extern "C" fn host_skips_one(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 1..count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+unsafe extern "C" fn host_runs_twice(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in (0..count).chain(0..count) {
+        unsafe { task(ctx, k) };
+    }
+}
+
+unsafe extern "C" fn host_overruns(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 0..=count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+#[test]
+fn parallel_steps_refuse_bad_callbacks_and_thread_counts() {
+    let h = stepped_lattice();
+    let good = ShearcellParallelFor {
+        run: Some(host_in_order),
+        threads: 2,
+        user: null_mut(),
+    };
+    for f in [
+        "shearcell_cell_step_parallel",
+        "shearcell_cell_protocol_step_parallel",
+    ] {
+        let call = |count: usize, pool: *const ShearcellParallelFor, done: *mut usize| unsafe {
+            if f == "shearcell_cell_step_parallel" {
+                shearcell_cell_step_parallel(h.ptr(), count, pool, done)
+            } else {
+                shearcell_cell_protocol_step_parallel(h.ptr(), count, pool, done)
+            }
+        };
+        let mut done = 77;
+        refused(&h, S::NullPointer, f, "pool is NULL", || {
+            call(1, null(), &mut done)
+        });
+        let no_run = ShearcellParallelFor { run: None, ..good };
+        refused(&h, S::NullPointer, f, "pool->run is NULL", || {
+            call(1, &no_run, &mut done)
+        });
+        for threads in [0, SHEARCELL_MAX_THREADS + 1, usize::MAX] {
+            let bad = ShearcellParallelFor { threads, ..good };
+            refused(&h, S::OutOfRange, f, "pool->threads", || {
+                call(1, &bad, &mut done)
+            });
+        }
+        for n in [0, SHEARCELL_MAX_STEPS_PER_CALL + 1, -1isize as usize] {
+            refused(&h, S::OutOfRange, f, "count", || call(n, &good, &mut done));
+        }
+        refused(&h, S::Misaligned, f, "steps_done", || {
+            call(1, &good, std::ptr::without_provenance_mut::<usize>(1))
+        });
+        refused(&h, S::Misaligned, f, "pool", || {
+            call(
+                1,
+                std::ptr::without_provenance::<ShearcellParallelFor>(4),
+                &mut done,
+            )
+        });
+        assert_eq!(done, 77, "steps_done untouched when refused up front");
+    }
+    refused(
+        &h,
+        S::InvalidState,
+        "shearcell_cell_protocol_step_parallel",
+        "no protocol",
+        || unsafe { shearcell_cell_protocol_step_parallel(h.ptr(), 1, &good, null_mut()) },
+    );
+    // A good host steps like the serial step.
+    let twin = stepped_lattice();
+    let mut done = 0;
+    unsafe {
+        assert_eq!(
+            shearcell_cell_step_parallel(h.ptr(), 5, &good, &mut done),
+            S::Ok
+        );
+        assert_eq!(done, 5);
+        assert_eq!(shearcell_cell_step(twin.ptr(), 5, null_mut()), S::Ok);
+    }
+    assert_eq!(hash(&h), hash(&twin));
+
+    // The handle's pool.
+    let f = "shearcell_cell_set_threads";
+    for n in [SHEARCELL_MAX_THREADS + 1, usize::MAX] {
+        refused(&h, S::OutOfRange, f, "threads", || unsafe {
+            shearcell_cell_set_threads(h.ptr(), n)
+        });
+    }
+    refused(
+        &h,
+        S::NullPointer,
+        "shearcell_cell_threads",
+        "out is NULL",
+        || unsafe { shearcell_cell_threads(h.ptr(), null_mut()) },
+    );
+    let threads = |h: &Handle| {
+        let mut n = 0;
+        assert_eq!(unsafe { shearcell_cell_threads(h.ptr(), &mut n) }, S::Ok);
+        n
+    };
+    assert_eq!(threads(&h), 1, "serial by default");
+    unsafe {
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 0), S::Ok);
+        assert!(threads(&h) >= 1);
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 3), S::Ok);
+        assert_eq!(threads(&h), 3);
+        assert_eq!(shearcell_cell_step(h.ptr(), 5, null_mut()), S::Ok);
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 1), S::Ok);
+        assert_eq!(threads(&h), 1);
+        assert_eq!(shearcell_cell_step(twin.ptr(), 5, null_mut()), S::Ok);
+    }
+    assert_eq!(hash(&h), hash(&twin), "the pool steps like the serial step");
+}
+
+#[test]
+fn a_host_that_breaks_the_contract_poisons_the_handle_instead_of_corrupting_memory() {
+    let cases: [(ShearcellRunFn, &str); 3] = [
+        (Some(host_skips_one), "items not run"),
+        (Some(host_runs_twice), "an item run twice"),
+        (Some(host_overruns), "an index >= count"),
+    ];
+    for (run, needle) in cases {
+        let h = stepped_lattice();
+        let pool = ShearcellParallelFor {
+            run,
+            threads: 2,
+            user: null_mut(),
+        };
+        let mut done = 77;
+        let s = unsafe { shearcell_cell_step_parallel(h.ptr(), 3, &pool, &mut done) };
+        assert_eq!(s, S::Panic, "{needle}");
+        let msg = last_error(&h);
+        assert!(
+            msg.starts_with("shearcell_cell_step_parallel: panic")
+                && msg.contains("broke its contract"),
+            "{msg}"
+        );
+        assert!(msg.contains(needle), "{msg}");
+        assert_eq!(
+            unsafe { shearcell_cell_step(h.ptr(), 1, null_mut()) },
+            S::Poisoned
+        );
     }
 }

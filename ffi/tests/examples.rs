@@ -365,8 +365,9 @@ fn c_examples_are_clean_under_valgrind() {
         return;
     }
     let dir = scratch("valgrind");
-    let cases: [(&str, &[&str]); 2] = [
+    let cases: [(&str, &[&str]); 3] = [
         ("rve.c", &["200", "0.01", "1", "10", "1e-4"]),
+        ("parallel.c", &["600", "3", "3", "0"]),
         ("spheres_dense.c", &["200", "0.002", "0.001", "1", "0.1"]),
     ];
     for (source, args) in cases {
@@ -417,4 +418,65 @@ fn the_minimal_example_of_the_guide_compiles_and_runs() {
     let v = numbers(&out);
     assert_eq!(v.len(), 2, "{out}");
     assert!(v[0] > 0.1 && v[1].is_finite(), "{out}");
+}
+
+// ----- parallel.c --------------------------------------------------------------------------
+
+/// The state hash of `parallel.c`'s run, through the kernel's Rust API (serial).
+fn parallel_reference(particles: usize, steps: usize, scenario: Scenario) -> u64 {
+    let mut def = SampleDef::paper(scenario);
+    def.particles = particles;
+    def.cell_length *= (particles as f64 / 5000.0).cbrt();
+    let mut protocol = def.protocol();
+    protocol.approach_velocity = 0.5;
+    let capacity = if scenario.is_mix() {
+        Capacity::mixed(particles)
+    } else {
+        Capacity::spheres(particles)
+    };
+    let mut cell = heap_cell(&def.cell_def(), capacity);
+    def.populate(&mut cell).unwrap();
+    let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
+    for _ in 0..steps {
+        run.step(&mut cell).unwrap();
+    }
+    cell.state_hash()
+}
+
+#[test]
+#[cfg_attr(miri, ignore = "spawns a C compiler")]
+fn parallel_c_pthreads_pool_and_serial_agree_with_the_rust_api() {
+    let dir = scratch("parallel");
+    let exe = dir.join("parallel");
+    compile(
+        &[examples_dir().join("parallel.c")],
+        &exe,
+        false,
+        "c99",
+        &["-pthread"],
+    );
+    for (particles, steps, scenario, id) in [
+        (1500, 300, Scenario::SpheresDense, "0"),
+        (300, 200, Scenario::MixDense, "2"),
+    ] {
+        let args = [
+            particles.to_string(),
+            steps.to_string(),
+            "4".into(),
+            id.into(),
+        ];
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, out, err) = run(&exe, &args);
+        assert_eq!(code, 0, "parallel {args:?} failed:\n{out}\n{err}");
+        assert!(out.contains("identical"), "{out}");
+        let want = format!("{:016x}", parallel_reference(particles, steps, scenario));
+        for label in ["serial   hash ", "pthreads hash ", "pool     hash "] {
+            let line = out
+                .lines()
+                .find(|l| l.starts_with(label))
+                .unwrap_or_else(|| panic!("no {label:?} in\n{out}"));
+            assert_eq!(&line[label.len()..label.len() + 16], want, "{label}: {out}");
+        }
+        assert!(out.contains("(4 threads)"), "{out}");
+    }
 }

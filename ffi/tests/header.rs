@@ -214,8 +214,16 @@ fn c_structs(h: &str) -> BTreeMap<String, Vec<CField>> {
                 ),
                 None => (decl, None),
             };
-            let fname = decl.split_whitespace().last().unwrap().to_string();
-            let ty = decl[..decl.len() - fname.len()].trim().to_string();
+            let last = decl.split_whitespace().last().unwrap();
+            let fname = last.trim_start_matches('*').to_string();
+            // `void *user`: the stars belong to the type.
+            let ty = format!(
+                "{}{}",
+                decl[..decl.len() - last.len()].trim(),
+                "*".repeat(last.len() - fname.len())
+            )
+            .replace(" *", "*")
+            .replace('*', " *");
             fields.push(CField {
                 ty,
                 name: fname,
@@ -425,12 +433,17 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
         "uint64_t" => "integer(c_int64_t)",
         "uint8_t" => "integer(c_int8_t)",
         "char" => "character(kind=c_char)",
+        // Pointers held in structs (a host's callback and its context).
+        "void *" => "type(c_ptr)",
+        "ShearcellRunFn" | "ShearcellTaskFn" => "type(c_funptr)",
         _ => return None,
     })
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 6] = [
+const NULLABLE: [(&str, &str); 8] = [
+    ("shearcell_cell_step_parallel", "steps_done"),
+    ("shearcell_cell_protocol_step_parallel", "steps_done"),
     ("shearcell_cell_add_convex_shape", "frame"),
     ("shearcell_cell_create", "message"),
     ("shearcell_cell_create_scenario", "protocol"),
@@ -641,6 +654,7 @@ fn rust_size(name: &str) -> usize {
         "ShearcellPolyhedronDef" => size_of::<ShearcellPolyhedronDef>(),
         "ShearcellBodyFrame" => size_of::<ShearcellBodyFrame>(),
         "ShearcellShapeInfo" => size_of::<ShearcellShapeInfo>(),
+        "ShearcellParallelFor" => size_of::<ShearcellParallelFor>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }

@@ -229,3 +229,165 @@ fn a_polyhedron_scene_through_the_c_abi_matches_the_rust_api_bit_for_bit() {
         assert_ne!(a, b, "the manifold mode has no effect on this scene");
     }
 }
+
+// ----- threads -----------------------------------------------------------------------------
+
+/// Threads of a [`reverse_on_threads`] host.
+struct Host {
+    threads: usize,
+    calls: std::sync::atomic::AtomicUsize,
+}
+
+/// A host `run` that deals the items out to `threads` scoped threads, each running its
+/// share in reverse order.
+unsafe extern "C" fn reverse_on_threads(
+    user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    task_ctx: *mut std::ffi::c_void,
+) {
+    let host = unsafe { &*user.cast::<Host>() };
+    host.calls
+        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let ctx = task_ctx as usize;
+    std::thread::scope(|s| {
+        for t in 0..host.threads {
+            s.spawn(move || {
+                for k in (0..count).rev().skip(t).step_by(host.threads) {
+                    unsafe { task(ctx as *mut std::ffi::c_void, k) };
+                }
+            });
+        }
+    });
+}
+
+/// A host `run` that runs every item on the calling thread, in order.
+unsafe extern "C" fn in_order(
+    user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    task_ctx: *mut std::ffi::c_void,
+) {
+    let host = unsafe { &*user.cast::<Host>() };
+    host.calls
+        .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    for k in 0..count {
+        unsafe { task(task_ctx, k) };
+    }
+}
+
+const SAMPLE: usize = if cfg!(miri) { 8 } else { 1500 };
+const SAMPLE_STEPS: usize = if cfg!(miri) { 2 } else { 300 };
+
+/// One of the paper's dense samples (shortened protocol) with enough particles and
+/// neighbour pairs for several work items per phase.
+fn sample_cell() -> Handle {
+    let mut s = unsafe { std::mem::zeroed::<ShearcellSampleDef>() };
+    let mut p = unsafe { std::mem::zeroed::<ShearcellProtocol>() };
+    let mut h = null_mut();
+    unsafe {
+        assert_eq!(
+            shearcell_sample_def_default(ShearcellScenario::SpheresDense as u32, &mut s),
+            S::Ok
+        );
+        s.particles = SAMPLE;
+        s.cell_length = 0.08 * (SAMPLE as f64 / 5000.0).cbrt();
+        assert_eq!(shearcell_protocol_default(&s, &mut p), S::Ok);
+        p.approach_velocity = 0.5;
+        assert_eq!(
+            shearcell_cell_create_scenario(&s, &p, &mut h, null_mut()),
+            S::Ok
+        );
+    }
+    Handle(h)
+}
+
+fn hash(h: &Handle) -> u64 {
+    let mut x = 0;
+    assert_eq!(unsafe { shearcell_cell_state_hash(h.0, &mut x) }, S::Ok);
+    x
+}
+
+#[test]
+fn serial_pool_and_host_threads_give_the_same_bits() {
+    // Serial.
+    let serial = sample_cell();
+    assert_eq!(
+        unsafe { shearcell_cell_protocol_step(serial.0, SAMPLE_STEPS, null_mut()) },
+        S::Ok
+    );
+    let want = hash(&serial);
+    // The handle's pool, 2 and 4 threads.
+    for threads in [2, 4] {
+        let h = sample_cell();
+        let mut n = 0;
+        unsafe {
+            assert_eq!(shearcell_cell_set_threads(h.0, threads), S::Ok);
+            assert_eq!(shearcell_cell_threads(h.0, &mut n), S::Ok);
+            assert_eq!(n, threads);
+            assert_eq!(
+                shearcell_cell_protocol_step(h.0, SAMPLE_STEPS, null_mut()),
+                S::Ok
+            );
+        }
+        assert_eq!(hash(&h), want, "pool of {threads} threads");
+    }
+    // A host's threads, items in reverse order; and a host that runs them in order.
+    let cases: [(ShearcellRunFn, usize); 3] = [
+        (Some(reverse_on_threads), 3),
+        (Some(reverse_on_threads), 1),
+        (Some(in_order), 4),
+    ];
+    for (run, threads) in cases {
+        let host = Host {
+            threads: threads.max(2),
+            calls: Default::default(),
+        };
+        let pool = ShearcellParallelFor {
+            run,
+            threads,
+            user: (&host as *const Host).cast_mut().cast(),
+        };
+        let h = sample_cell();
+        let mut done = 0;
+        assert_eq!(
+            unsafe { shearcell_cell_protocol_step_parallel(h.0, SAMPLE_STEPS, &pool, &mut done) },
+            S::Ok
+        );
+        assert_eq!(done, SAMPLE_STEPS);
+        assert_eq!(hash(&h), want, "host threads {threads}");
+        let calls = host.calls.load(std::sync::atomic::Ordering::Relaxed);
+        if threads > 1 {
+            assert!(calls >= 3 * SAMPLE_STEPS, "run called {calls} times");
+        } else {
+            assert_eq!(calls, 0, "one declared thread steps serially");
+        }
+    }
+    // Without a protocol, on the polyhedron scene: serial, then on the host's threads.
+    let a = ffi_scene(ShearcellManifold::MultiPoint);
+    let b = ffi_scene(ShearcellManifold::MultiPoint);
+    let host = Host {
+        threads: 4,
+        calls: Default::default(),
+    };
+    let pool = ShearcellParallelFor {
+        run: Some(reverse_on_threads),
+        threads: 4,
+        user: (&host as *const Host).cast_mut().cast(),
+    };
+    unsafe {
+        assert_eq!(shearcell_cell_step(a.0, SAMPLE_STEPS, null_mut()), S::Ok);
+        assert_eq!(
+            shearcell_cell_step_parallel(b.0, SAMPLE_STEPS, &pool, null_mut()),
+            S::Ok
+        );
+        assert_eq!(shearcell_cell_set_threads(a.0, 3), S::Ok);
+        assert_eq!(shearcell_cell_step(a.0, SAMPLE_STEPS, null_mut()), S::Ok);
+        assert_eq!(shearcell_cell_step(b.0, SAMPLE_STEPS, null_mut()), S::Ok);
+    }
+    assert_eq!(
+        hash(&a),
+        hash(&b),
+        "polyhedra: serial vs host threads vs pool"
+    );
+}

@@ -1,0 +1,403 @@
+//! Parallel stepping through the C ABI: an adapter that runs the kernel's work items on a
+//! host's threads through a C callback ([`ShearcellParallelFor`]), and a persistent pool of
+//! std threads owned by a handle (`shearcell_cell_set_threads`). Neither changes the result:
+//! the kernel's chunks depend only on the sizes of its lists and every sum is taken in a
+//! fixed order, so serial, pooled and host-threaded steps give the same bits.
+
+use crate::guard::panic_text;
+use core::ffi::c_void;
+use shearcell_kernel::ParallelFor;
+use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+
+/// Most threads a pool or a host callback may declare.
+pub const SHEARCELL_MAX_THREADS: usize = 1024;
+
+/// One work item of a parallel phase: the host calls it as `task(task_ctx, k)`. It never
+/// unwinds and may be called from any thread.
+pub type ShearcellTaskFn = unsafe extern "C" fn(task_ctx: *mut c_void, k: usize);
+
+/// The host's "parallel for": it must call `task(task_ctx, k)` exactly once for every `k` in
+/// `0 .. count`, in any order, on any of its threads (the calling thread included), and
+/// return only after every call has returned. `user` is `ShearcellParallelFor.user`.
+pub type ShearcellRunFn = Option<
+    unsafe extern "C" fn(
+        user: *mut c_void,
+        count: usize,
+        task: ShearcellTaskFn,
+        task_ctx: *mut c_void,
+    ),
+>;
+
+/// A host's threads, for `shearcell_cell_step_parallel` (in the manner of Box2D v3's task
+/// callbacks). The library calls `run` several times per step, from the thread that made
+/// the stepping call, never concurrently, and keeps no pointer after the call returns.
+#[repr(C)]
+#[derive(Clone, Copy, Debug)]
+pub struct ShearcellParallelFor {
+    /// The parallel for (required; see `ShearcellRunFn` for the contract).
+    pub run: ShearcellRunFn,
+    /// Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS: a hint for the kernel (1 steps
+    /// serially without calling `run`).
+    pub threads: usize,
+    /// Passed back to `run` unchanged (the library never dereferences it).
+    pub user: *mut c_void,
+}
+
+// ----- the host callback ---------------------------------------------------------------------
+
+/// What a trampoline call needs: the kernel's task and the bookkeeping that checks the host
+/// keeps its contract.
+struct TaskCtx<'a> {
+    task: &'a (dyn Fn(usize) + Sync),
+    count: usize,
+    /// One flag per work item: set when it has been run.
+    done: &'a [AtomicBool],
+    /// Trampoline calls in progress.
+    running: AtomicUsize,
+    panicked: Mutex<Option<String>>,
+    out_of_range: AtomicBool,
+    repeated: AtomicBool,
+}
+
+struct Decrement<'a>(&'a AtomicUsize);
+impl Drop for Decrement<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// The `task` handed to the host: runs work item `k` once, never unwinds.
+unsafe extern "C" fn trampoline(task_ctx: *mut c_void, k: usize) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        if task_ctx.is_null() {
+            return;
+        }
+        // SAFETY: `task_ctx` is the `TaskCtx` that `HostPool::run` passed to the host, alive
+        // until `run` returns (the host's contract: every call returns before `run` does).
+        let ctx = unsafe { &*task_ctx.cast::<TaskCtx>() };
+        ctx.running.fetch_add(1, Ordering::AcqRel);
+        let _running = Decrement(&ctx.running);
+        if k >= ctx.count {
+            ctx.out_of_range.store(true, Ordering::Relaxed);
+            return;
+        }
+        // Each item runs at most once: a repeated `k` would alias the kernel's chunk.
+        if ctx.done[k].swap(true, Ordering::AcqRel) {
+            ctx.repeated.store(true, Ordering::Relaxed);
+            return;
+        }
+        if let Err(payload) = catch_unwind(AssertUnwindSafe(|| (ctx.task)(k))) {
+            let mut slot = ctx.panicked.lock().unwrap_or_else(|e| e.into_inner());
+            slot.get_or_insert_with(|| panic_text(payload.as_ref()));
+        }
+    }));
+}
+
+/// A host's [`ShearcellParallelFor`] as the kernel's [`ParallelFor`].
+pub(crate) struct HostPool<'a> {
+    run: unsafe extern "C" fn(*mut c_void, usize, ShearcellTaskFn, *mut c_void),
+    threads: usize,
+    user: *mut c_void,
+    /// Per-item flags, reused across calls (grown when a phase has more items).
+    flags: &'a Mutex<Vec<AtomicBool>>,
+}
+
+// SAFETY: `user` is never dereferenced here, only handed back to the host's `run`, which the
+// kernel calls from the stepping thread; the host's contract makes `run` callable from it.
+unsafe impl Sync for HostPool<'_> {}
+
+impl<'a> HostPool<'a> {
+    /// `None` when `run` is NULL.
+    pub(crate) fn new(p: &ShearcellParallelFor, flags: &'a Mutex<Vec<AtomicBool>>) -> Option<Self> {
+        Some(HostPool {
+            run: p.run?,
+            threads: p.threads,
+            user: p.user,
+            flags,
+        })
+    }
+}
+
+impl ParallelFor for HostPool<'_> {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        if count == 0 {
+            return;
+        }
+        let mut flags = self.flags.lock().unwrap_or_else(|e| e.into_inner());
+        if flags.len() < count {
+            flags.resize_with(count, || AtomicBool::new(false));
+        }
+        for f in &flags[..count] {
+            f.store(false, Ordering::Relaxed);
+        }
+        let ctx = TaskCtx {
+            task,
+            count,
+            done: &flags[..count],
+            running: AtomicUsize::new(0),
+            panicked: Mutex::new(None),
+            out_of_range: AtomicBool::new(false),
+            repeated: AtomicBool::new(false),
+        };
+        // SAFETY: the host's `run` with its own `user`; `trampoline` and `ctx` stay valid for
+        // the whole call.
+        unsafe {
+            (self.run)(
+                self.user,
+                count,
+                trampoline,
+                (&ctx as *const TaskCtx).cast_mut().cast(),
+            )
+        };
+        // A host that returned while tasks still ran: wait for them (`ctx` must outlive them).
+        while ctx.running.load(Ordering::Acquire) != 0 {
+            std::thread::yield_now();
+        }
+        if let Some(text) = ctx
+            .panicked
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+        {
+            panic!("a work item panicked on a host thread: {text}");
+        }
+        let missing = ctx
+            .done
+            .iter()
+            .filter(|f| !f.load(Ordering::Acquire))
+            .count();
+        if missing > 0
+            || ctx.out_of_range.load(Ordering::Relaxed)
+            || ctx.repeated.load(Ordering::Relaxed)
+        {
+            panic!(
+                "the host's ShearcellParallelFor.run broke its contract (count {count}: {missing} \
+                 items not run{}{}); the step was left half done",
+                if ctx.out_of_range.load(Ordering::Relaxed) {
+                    ", an index >= count"
+                } else {
+                    ""
+                },
+                if ctx.repeated.load(Ordering::Relaxed) {
+                    ", an item run twice"
+                } else {
+                    ""
+                },
+            );
+        }
+    }
+
+    fn threads(&self) -> usize {
+        self.threads
+    }
+}
+
+// ----- the built-in pool ---------------------------------------------------------------------
+
+/// A published phase: the kernel's task (lifetime erased; valid while `Pool::run` waits) and
+/// its item count.
+#[derive(Clone, Copy)]
+struct Job {
+    task: *const (dyn Fn(usize) + Sync),
+    count: usize,
+}
+
+// SAFETY: `task` points to a `Sync` closure that `Pool::run` keeps alive until every worker
+// that picked the job up has finished with it.
+unsafe impl Send for Job {}
+
+struct State {
+    generation: u64,
+    job: Option<Job>,
+    /// Workers inside the current job.
+    working: usize,
+    shutdown: bool,
+    panicked: Option<String>,
+}
+
+struct Shared {
+    state: Mutex<State>,
+    /// Next item to run of the current job.
+    next: AtomicUsize,
+    work: Condvar,
+    idle: Condvar,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Run items of `job` until none is left; the first panic is recorded.
+    fn drain(&self, job: Job) -> Option<String> {
+        // SAFETY: see `Job`: the closure outlives this call.
+        let task = unsafe { &*job.task };
+        loop {
+            let k = self.next.fetch_add(1, Ordering::AcqRel);
+            if k >= job.count {
+                return None;
+            }
+            if let Err(payload) = catch_unwind(AssertUnwindSafe(|| task(k))) {
+                // Stop handing out items; the caller re-raises.
+                self.next.store(job.count, Ordering::Release);
+                return Some(panic_text(payload.as_ref()));
+            }
+        }
+    }
+}
+
+/// A persistent pool of `threads - 1` std threads plus the calling thread, owned by one
+/// handle: it serves one stepping call at a time (the handle's guard) and stops its threads
+/// when dropped.
+pub(crate) struct Pool {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+impl Pool {
+    /// A pool of `threads` (>= 2) threads in all; the error names the thread that could not
+    /// be started (those already started are stopped).
+    pub(crate) fn new(threads: usize) -> Result<Pool, String> {
+        let shared = Arc::new(Shared {
+            state: Mutex::new(State {
+                generation: 0,
+                job: None,
+                working: 0,
+                shutdown: false,
+                panicked: None,
+            }),
+            next: AtomicUsize::new(0),
+            work: Condvar::new(),
+            idle: Condvar::new(),
+        });
+        let mut pool = Pool {
+            shared,
+            workers: Vec::new(),
+        };
+        for i in 1..threads {
+            let shared = Arc::clone(&pool.shared);
+            let spawned = std::thread::Builder::new()
+                .name(format!("shearcell-{i}"))
+                .spawn(move || worker(&shared));
+            match spawned {
+                Ok(handle) => pool.workers.push(handle),
+                Err(e) => return Err(format!("cannot start thread {i} of {threads}: {e}")),
+            }
+        }
+        Ok(pool)
+    }
+}
+
+fn worker(shared: &Shared) {
+    let mut seen = 0;
+    loop {
+        let job = {
+            let mut st = shared.lock();
+            while st.generation == seen && !st.shutdown {
+                st = shared.work.wait(st).unwrap_or_else(|e| e.into_inner());
+            }
+            if st.shutdown {
+                return;
+            }
+            seen = st.generation;
+            match st.job {
+                Some(job) => {
+                    st.working += 1;
+                    job
+                }
+                None => continue, // the job finished before this thread woke
+            }
+        };
+        let failure = shared.drain(job);
+        let mut st = shared.lock();
+        if let Some(text) = failure {
+            st.panicked.get_or_insert(text);
+        }
+        st.working -= 1;
+        if st.working == 0 {
+            shared.idle.notify_all();
+        }
+    }
+}
+
+impl ParallelFor for Pool {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        if count == 0 {
+            return;
+        }
+        let shared = &*self.shared;
+        let task: *const (dyn Fn(usize) + Sync + '_) = task;
+        // SAFETY: only the lifetime is erased; the job is withdrawn and every worker done with
+        // it before this function returns (below).
+        let task: *const (dyn Fn(usize) + Sync + 'static) = unsafe { core::mem::transmute(task) };
+        let job = Job { task, count };
+        {
+            let mut st = shared.lock();
+            shared.next.store(0, Ordering::Release);
+            st.job = Some(job);
+            st.panicked = None;
+            st.generation += 1;
+            shared.work.notify_all();
+        }
+        let mine = shared.drain(job);
+        let theirs = {
+            let mut st = shared.lock();
+            st.job = None;
+            while st.working > 0 {
+                st = shared.idle.wait(st).unwrap_or_else(|e| e.into_inner());
+            }
+            st.panicked.take()
+        };
+        if let Some(text) = mine.or(theirs) {
+            resume_unwind(Box::new(format!(
+                "a work item panicked in the pool: {text}"
+            )));
+        }
+    }
+
+    fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        self.shared.lock().shutdown = true;
+        self.shared.work.notify_all();
+        for w in self.workers.drain(..) {
+            let _ = w.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pool_runs_every_item_once_and_reraises_a_panic() {
+        let pool = Pool::new(4).unwrap();
+        assert_eq!(pool.threads(), 4);
+        for count in [0, 1, 3, 100] {
+            let hits: Vec<AtomicUsize> = (0..count).map(|_| AtomicUsize::new(0)).collect();
+            pool.run(count, &|k| {
+                hits[k].fetch_add(1, Ordering::Relaxed);
+            });
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1));
+        }
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            pool.run(10, &|k| assert!(k != 7, "item seven"));
+        }));
+        let text = panic_text(r.unwrap_err().as_ref());
+        assert!(text.contains("item seven"), "{text}");
+        // Still usable afterwards.
+        let n = AtomicUsize::new(0);
+        pool.run(5, &|_| {
+            n.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(n.load(Ordering::Relaxed), 5);
+    }
+}
