@@ -32,6 +32,7 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_POINTS = 64_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_THREADS = 1024_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_CONTINUUM_CELLS = 16777216_c_size_t
 
   ! ----- ShearcellStatus ---------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_STATUS_OK = 0
@@ -87,6 +88,10 @@ module shearcell
   integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0
   integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1
   integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_CUBE = 2
+
+  ! ----- ShearcellContinuumCase -------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_CONTINUUM_CASE_DENSE = 0
+  integer(c_int32_t), parameter :: SHEARCELL_CONTINUUM_CASE_LOOSE = 1
 
   ! ----- structs -----------------------------------------------------------------------------
   type, bind(c) :: ShearcellContactLaw
@@ -185,6 +190,86 @@ module shearcell
     integer(c_size_t) :: threads
     type(c_ptr) :: user
   end type ShearcellParallelFor
+
+  type, bind(c) :: ShearcellContinuumParams
+    integer(c_size_t) :: columns
+    integer(c_size_t) :: rows
+    real(c_double) :: cell_size
+    integer(c_size_t) :: boundary_rows
+    real(c_double) :: external_load
+    real(c_double) :: shear_rate
+    real(c_double) :: shear_start
+    integer(c_int32_t) :: mass_flux
+    real(c_double) :: youngs_modulus
+    real(c_double) :: poisson_ratio
+    real(c_double) :: cohesion
+    real(c_double) :: solid_density
+    real(c_double) :: friction
+    real(c_double) :: friction_slope
+    real(c_double) :: friction_min
+    real(c_double) :: friction_max
+    real(c_double) :: damping_factor
+    real(c_double) :: damping_time
+    real(c_double) :: n_str
+    real(c_double) :: chi_x
+    real(c_double) :: chi_z
+    real(c_double) :: eta0
+    real(c_double) :: eta_c
+    real(c_double) :: k0
+    real(c_double) :: initial_sigma_zz
+    real(c_double) :: theta
+    real(c_double) :: tolerance
+    integer(c_int32_t) :: max_iterations
+  end type ShearcellContinuumParams
+
+  type, bind(c) :: ShearcellContinuumMeasurement
+    real(c_double) :: time
+    real(c_double) :: nominal_shear_strain
+    real(c_double) :: sigma_xx
+    real(c_double) :: sigma_zz
+    real(c_double) :: sigma_xz
+    real(c_double) :: static_sigma_xx
+    real(c_double) :: static_sigma_zz
+    real(c_double) :: static_sigma_xz
+    real(c_double) :: strain_rate_xx
+    real(c_double) :: strain_rate_zz
+    real(c_double) :: strain_rate_xz
+    real(c_double) :: stress_ratio
+    integer(c_int32_t) :: stress_ratio_valid
+    real(c_double) :: lateral_ratio
+    integer(c_int32_t) :: lateral_ratio_valid
+    real(c_double) :: principal_stress_angle_deg
+    integer(c_int32_t) :: principal_stress_angle_valid
+    real(c_double) :: principal_strain_rate_angle_deg
+    integer(c_int32_t) :: principal_strain_rate_angle_valid
+    real(c_double) :: eta
+    real(c_double) :: mass
+    real(c_double) :: sample_mass
+  end type ShearcellContinuumMeasurement
+
+  type, bind(c) :: ShearcellContinuumRow
+    real(c_double) :: z
+    real(c_double) :: eta
+    real(c_double) :: u_x
+    real(c_double) :: u_z
+    real(c_double) :: sigma_xx
+    real(c_double) :: sigma_zz
+    real(c_double) :: sigma_xz
+    real(c_double) :: strain_xx
+    real(c_double) :: strain_zz
+    real(c_double) :: strain_xz
+  end type ShearcellContinuumRow
+
+  type, bind(c) :: ShearcellContinuumInfo
+    real(c_double) :: time
+    integer(c_int64_t) :: steps
+    real(c_double) :: driven_speed
+    real(c_double) :: explicit_time_step_limit
+    integer(c_int32_t) :: last_iterations
+    real(c_double) :: last_residual
+    real(c_double) :: last_theta
+    type(ShearcellContinuumParams) :: params
+  end type ShearcellContinuumInfo
 
   type, bind(c) :: ShearcellSampleDef
     integer(c_int32_t) :: scenario
@@ -849,6 +934,103 @@ module shearcell
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: cell
       integer(c_size_t), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- continuum ----------------------------------------------------------------------------
+
+    function shearcell_continuum_params_default(paper_case, out) &
+        bind(c, name="shearcell_continuum_params_default") result(status)
+      import :: c_int32_t, ShearcellContinuumParams
+      integer(c_int32_t), value :: paper_case
+      type(ShearcellContinuumParams), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_create(params, out, message) bind(c, name="shearcell_continuum_create") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumParams, ShearcellMessage
+      type(ShearcellContinuumParams), intent(in) :: params
+      type(c_ptr), intent(out) :: out
+      type(ShearcellMessage), intent(out), optional :: message
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_destroy(continuum) bind(c, name="shearcell_continuum_destroy") result(status)
+      import :: c_int32_t, c_ptr
+      type(c_ptr), value :: continuum
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_last_error(continuum, buffer, length, written) &
+        bind(c, name="shearcell_continuum_last_error") result(status)
+      import :: c_int32_t, c_ptr, c_char, c_size_t
+      type(c_ptr), value :: continuum
+      character(kind=c_char), intent(out) :: buffer(*)
+      integer(c_size_t), value :: length
+      integer(c_size_t), intent(out) :: written
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_step(continuum, dt, count, steps_done) bind(c, name="shearcell_continuum_step") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: continuum
+      real(c_double), value :: dt
+      integer(c_size_t), value :: count
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_set_external_load(continuum, load) &
+        bind(c, name="shearcell_continuum_set_external_load") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: continuum
+      real(c_double), value :: load
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_measure(continuum, out) bind(c, name="shearcell_continuum_measure") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumMeasurement
+      type(c_ptr), value :: continuum
+      type(ShearcellContinuumMeasurement), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_info(continuum, out) bind(c, name="shearcell_continuum_info") result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumInfo
+      type(c_ptr), value :: continuum
+      type(ShearcellContinuumInfo), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_profile(continuum, column, out, count) &
+        bind(c, name="shearcell_continuum_profile") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellContinuumRow
+      type(c_ptr), value :: continuum
+      integer(c_size_t), value :: column
+      type(ShearcellContinuumRow), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_face_velocities(continuum, column, u_x, u_z, count) &
+        bind(c, name="shearcell_continuum_face_velocities") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: continuum
+      integer(c_size_t), value :: column
+      real(c_double), intent(out) :: u_x(*)
+      real(c_double), intent(out) :: u_z(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_state_hash(continuum, out) bind(c, name="shearcell_continuum_state_hash") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_int64_t
+      type(c_ptr), value :: continuum
+      integer(c_int64_t), intent(out) :: out
       integer(c_int32_t) :: status
     end function
 

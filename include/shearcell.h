@@ -13,6 +13,11 @@
 #include <stdint.h>
 
 /*
+ Largest `columns * rows` a continuum grid may have (2^24 cells).
+ */
+#define SHEARCELL_MAX_CONTINUUM_CELLS 16777216
+
+/*
  Most threads a pool or a host callback may declare.
  */
 #define SHEARCELL_MAX_THREADS 1024
@@ -367,6 +372,31 @@ typedef uint32_t ShearcellShapeKind;
 #endif // __cplusplus
 
 /*
+ The paper's two continuum fits (`shearcell_continuum_params_default`).
+ */
+enum ShearcellContinuumCase
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     Fig. 9: mixture, dense (eta0 = 0.494, eta_c = 0.470, K0 = 1.4).
+     */
+    SHEARCELL_CONTINUUM_CASE_DENSE = 0,
+    /*
+     Fig. 10: mixture, loose (eta0 = 0.435, eta_c = 0.457, K0 = 0.66).
+     */
+    SHEARCELL_CONTINUUM_CASE_LOOSE = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellContinuumCase ShearcellContinuumCase;
+#else
+typedef uint32_t ShearcellContinuumCase;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
  An opaque shear-cell handle. Create it with `shearcell_cell_create` or
  `shearcell_cell_create_scenario`, destroy it with `shearcell_cell_destroy`. A handle may
  be used from any thread, by one thread at a time: a call that overlaps another call on
@@ -374,6 +404,13 @@ typedef uint32_t ShearcellShapeKind;
  independent and may be used concurrently.
  */
 typedef struct ShearcellCell ShearcellCell;
+
+/*
+ An opaque continuum-model handle. Create it with `shearcell_continuum_create`, destroy it
+ with `shearcell_continuum_destroy`. Same threading rules as `ShearcellCell`: one thread
+ at a time (`SHEARCELL_STATUS_BUSY` otherwise), handles independent.
+ */
+typedef struct ShearcellContinuum ShearcellContinuum;
 
 /*
  Contact law and materials (Table 1 of the paper by default; see
@@ -987,6 +1024,307 @@ typedef struct ShearcellMeasurement {
      */
     double gap;
 } ShearcellMeasurement;
+
+/*
+ Everything that defines a continuum run (Table 2 of the paper). SI units, stresses
+ compression positive. Start from `shearcell_continuum_params_default`.
+ */
+typedef struct ShearcellContinuumParams {
+    /*
+     Columns, periodic in x (>= 1; the state is uniform along x).
+     */
+    size_t columns;
+    /*
+     Rows, bottom to top (>= 2 * boundary_rows + 1; 11 in the paper).
+     */
+    size_t rows;
+    /*
+     Side of the square sub-cells, m (> 0; 0.1).
+     */
+    double cell_size;
+    /*
+     Driven rows at the bottom and at the top (>= 1); the sample is every other row.
+     */
+    size_t boundary_rows;
+    /*
+     External normal load on the top face, Pa (>= 0; 5 kPa).
+     */
+    double external_load;
+    /*
+     Nominal shear rate of the sample rows, 1/s (any sign; 0.1).
+     */
+    double shear_rate;
+    /*
+     Time at which the boundary rows start to move, s (>= 0; 3.0).
+     */
+    double shear_start;
+    /*
+     1: mass flows through the open top face to hold the load (the paper); 0: closed.
+     */
+    uint32_t mass_flux;
+    /*
+     Young's modulus E of eq. 7, Pa (> 0; 50 kPa).
+     */
+    double youngs_modulus;
+    /*
+     Poisson's ratio, in (-1, 0.5) (0.3).
+     */
+    double poisson_ratio;
+    /*
+     Cohesion c of eq. 9, Pa (>= 0).
+     */
+    double cohesion;
+    /*
+     Particle solid density, kg/m^3 (> 0; 2600).
+     */
+    double solid_density;
+    /*
+     Internal friction coefficient mu0 = tan(phi) (>= 0; 0.4).
+     */
+    double friction;
+    /*
+     Slope mu1 of the solid-fraction dependent friction (0: constant).
+     */
+    double friction_slope;
+    /*
+     Lower clamp of mu(eta) (>= 0).
+     */
+    double friction_min;
+    /*
+     Upper clamp of mu(eta) (>= friction_min).
+     */
+    double friction_max;
+    /*
+     Damping proportional factor alpha (>= 0; 0.1).
+     */
+    double damping_factor;
+    /*
+     Time scale of the damping viscosity, s (> 0; 1).
+     */
+    double damping_time;
+    /*
+     Exponent n_str of eq. 7 (1.5).
+     */
+    double n_str;
+    /*
+     Strain-rate factor chi_x of eq. 6 (0).
+     */
+    double chi_x;
+    /*
+     Strain-rate factor chi_z of eq. 6 (9).
+     */
+    double chi_z;
+    /*
+     Initial solid volume fraction, in (0, 1).
+     */
+    double eta0;
+    /*
+     Critical solid volume fraction, in (0, 1).
+     */
+    double eta_c;
+    /*
+     Initial stress ratio K0 = sigma_xx / sigma_zz (> 0).
+     */
+    double k0;
+    /*
+     Initial vertical stress, Pa (>= 0).
+     */
+    double initial_sigma_zz;
+    /*
+     Time weighting of the implicit step, in [0.5, 1] (0.5: the paper's mid-step scheme).
+     */
+    double theta;
+    /*
+     Convergence tolerance of the implicit iteration (> 0; 1e-10).
+     */
+    double tolerance;
+    /*
+     Iterations allowed per step (>= 1; 200).
+     */
+    uint32_t max_iterations;
+} ShearcellContinuumParams;
+
+/*
+ Sample-region averages of a continuum cell (rows that are not boundary rows, all
+ columns). Stresses (bulk: static + viscous) and strain rates compression positive;
+ angles in degrees from x towards z, in [0, 180). An undefined value is NaN with its
+ `*_valid` flag 0.
+ */
+typedef struct ShearcellContinuumMeasurement {
+    /*
+     Time, s.
+     */
+    double time;
+    /*
+     Nominal shear strain `shear_rate * (t - shear_start)` once shear has started, else 0.
+     */
+    double nominal_shear_strain;
+    /*
+     Bulk sigma_xx, Pa.
+     */
+    double sigma_xx;
+    /*
+     Bulk sigma_zz, Pa.
+     */
+    double sigma_zz;
+    /*
+     Bulk sigma_xz, Pa.
+     */
+    double sigma_xz;
+    /*
+     Static (elastic-plastic) sigma_xx, Pa.
+     */
+    double static_sigma_xx;
+    /*
+     Static sigma_zz, Pa.
+     */
+    double static_sigma_zz;
+    /*
+     Static sigma_xz, Pa.
+     */
+    double static_sigma_xz;
+    /*
+     Strain rate xx, 1/s.
+     */
+    double strain_rate_xx;
+    /*
+     Strain rate zz, 1/s.
+     */
+    double strain_rate_zz;
+    /*
+     Strain rate xz (tensor component), 1/s.
+     */
+    double strain_rate_xz;
+    /*
+     sigma_xz / sigma_zz (NaN if sigma_zz = 0).
+     */
+    double stress_ratio;
+    /*
+     1 if `stress_ratio` is defined.
+     */
+    uint32_t stress_ratio_valid;
+    /*
+     sigma_xx / sigma_zz (NaN if sigma_zz = 0).
+     */
+    double lateral_ratio;
+    /*
+     1 if `lateral_ratio` is defined.
+     */
+    uint32_t lateral_ratio_valid;
+    /*
+     Major principal stress direction, degrees (NaN if isotropic).
+     */
+    double principal_stress_angle_deg;
+    /*
+     1 if `principal_stress_angle_deg` is defined.
+     */
+    uint32_t principal_stress_angle_valid;
+    /*
+     Major principal strain-rate direction, degrees (NaN if isotropic, e.g. at rest).
+     */
+    double principal_strain_rate_angle_deg;
+    /*
+     1 if `principal_strain_rate_angle_deg` is defined.
+     */
+    uint32_t principal_strain_rate_angle_valid;
+    /*
+     Mean solid volume fraction eta of the sample.
+     */
+    double eta;
+    /*
+     Mass of the whole grid per metre of depth, kg/m.
+     */
+    double mass;
+    /*
+     Mass of the sample region per metre of depth, kg/m.
+     */
+    double sample_mass;
+} ShearcellContinuumMeasurement;
+
+/*
+ A summary of a continuum cell.
+ */
+typedef struct ShearcellContinuumInfo {
+    /*
+     Simulated time, s.
+     */
+    double time;
+    /*
+     Steps taken.
+     */
+    uint64_t steps;
+    /*
+     Speed of the driven bottom rows now (top rows: the opposite), m/s.
+     */
+    double driven_speed;
+    /*
+     The explicit (wave-speed) stability limit, s; for reference only (the step is
+     implicit).
+     */
+    double explicit_time_step_limit;
+    /*
+     Velocity corrections the last step needed (0 before the first step).
+     */
+    uint32_t last_iterations;
+    /*
+     Final scaled momentum residual of the last step (0 before the first step).
+     */
+    double last_residual;
+    /*
+     Time weighting the last step used (0 before the first step).
+     */
+    double last_theta;
+    /*
+     The parameters (the external load as last set).
+     */
+    struct ShearcellContinuumParams params;
+} ShearcellContinuumInfo;
+
+/*
+ One row of a column profile (`shearcell_continuum_profile`); static stresses.
+ */
+typedef struct ShearcellContinuumRow {
+    /*
+     Height of the row centre above the bottom of the grid, m.
+     */
+    double z;
+    /*
+     Solid volume fraction.
+     */
+    double eta;
+    /*
+     u_x at the row centre (mean of its faces), m/s.
+     */
+    double u_x;
+    /*
+     u_z at the row centre, m/s.
+     */
+    double u_z;
+    /*
+     sigma_xx, Pa.
+     */
+    double sigma_xx;
+    /*
+     sigma_zz, Pa.
+     */
+    double sigma_zz;
+    /*
+     sigma_xz, Pa.
+     */
+    double sigma_xz;
+    /*
+     Accumulated strain xx.
+     */
+    double strain_xx;
+    /*
+     Accumulated strain zz.
+     */
+    double strain_zz;
+    /*
+     Accumulated tensor shear strain xz.
+     */
+    double strain_xz;
+} ShearcellContinuumRow;
 
 /*
  Library version.
@@ -1723,6 +2061,146 @@ ShearcellStatus shearcell_cell_apply_strain_increment(struct ShearcellCell *cell
                                                       size_t steps,
                                                       uint32_t affine,
                                                       struct ShearcellMeasurement *out);
+
+/*
+ The parameters of one of the paper's continuum fits (`paper_case` a
+ `ShearcellContinuumCase`):
+ Table 2 with a 4 x 11 grid of 0.1 m cells, 5 kPa load, shear from 3 s at 0.1 1/s.
+ `OUT_OF_RANGE` for an unknown case.
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellContinuumParams`.
+ */
+ShearcellStatus shearcell_continuum_params_default(uint32_t paper_case,
+                                                   struct ShearcellContinuumParams *out);
+
+/*
+ Create a continuum cell in the paper's initial state (at rest, sigma_zz =
+ initial_sigma_zz, sigma_xx = K0 sigma_zz, eta = eta0, t = 0). The grid (`columns` x
+ `rows`) is fixed here: its buffer is allocated once and stepping never allocates.
+ `params` is checked field by field (the first bad one named); the grid may have at most
+ SHEARCELL_MAX_CONTINUUM_CELLS cells. On success `*out` receives the handle (owned by the
+ caller, freed by `shearcell_continuum_destroy`); on failure it is unchanged and
+ `message` (if not NULL) receives the reason.
+
+ # Safety
+ `params` is NULL (refused) or readable; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuum *`; `message` is NULL or points to a writable `ShearcellMessage`.
+ */
+ShearcellStatus shearcell_continuum_create(const struct ShearcellContinuumParams *params,
+                                           struct ShearcellContinuum **out,
+                                           struct ShearcellMessage *message);
+
+/*
+ Destroy a continuum handle (NULL is refused harmlessly; a busy handle is refused with
+ `SHEARCELL_STATUS_BUSY` and not destroyed).
+
+ # Safety
+ `continuum` is NULL or a live handle that no other call will use afterwards.
+ */
+ShearcellStatus shearcell_continuum_destroy(struct ShearcellContinuum *continuum);
+
+/*
+ The message of the most recent failed call on this handle, as
+ `shearcell_cell_last_error`.
+
+ # Safety
+ `continuum` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
+ writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_continuum_last_error(const struct ShearcellContinuum *continuum,
+                                               char *buffer,
+                                               size_t length,
+                                               size_t *written);
+
+/*
+ Advance `count` steps (1 ..= SHEARCELL_MAX_STEPS_PER_CALL) of `dt` seconds each (> 0,
+ finite; the step is implicit, any size is accepted). `*steps_done` (if not NULL)
+ receives the steps completed, also on failure. Each step is all or nothing: a step that
+ does not converge (`SHEARCELL_STATUS_NUMERICAL_INSTABILITY`) leaves the state of the
+ step before it.
+
+ # Safety
+ `continuum` is NULL or a live handle; `steps_done` is NULL or points to a writable
+ `size_t`.
+ */
+ShearcellStatus shearcell_continuum_step(struct ShearcellContinuum *continuum,
+                                         double dt,
+                                         size_t count,
+                                         size_t *steps_done);
+
+/*
+ Change the external load on the top face, Pa (finite, >= 0), from the next step.
+
+ # Safety
+ `continuum` is NULL or a live handle.
+ */
+ShearcellStatus shearcell_continuum_set_external_load(struct ShearcellContinuum *continuum,
+                                                      double load);
+
+/*
+ Sample-region averages now (never changes the state).
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuumMeasurement`.
+ */
+ShearcellStatus shearcell_continuum_measure(const struct ShearcellContinuum *continuum,
+                                            struct ShearcellContinuumMeasurement *out);
+
+/*
+ Time, steps, driven speed, the last step's report and the parameters.
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuumInfo`.
+ */
+ShearcellStatus shearcell_continuum_info(const struct ShearcellContinuum *continuum,
+                                         struct ShearcellContinuumInfo *out);
+
+/*
+ The rows of column `column` (0-based, < columns), bottom first, into `out`. `*count` is,
+ on entry, the rows `out` has room for and, on return, the grid's row count; when the
+ buffer is too small nothing is written to it and the status is
+ `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. `NO_SUCH_OBJECT` for a column out of range.
+
+ # Safety
+ `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
+ and writable `size_t`; `out` is NULL (refused) or points to `*count` writable
+ `ShearcellContinuumRow`.
+ */
+ShearcellStatus shearcell_continuum_profile(const struct ShearcellContinuum *continuum,
+                                            size_t column,
+                                            struct ShearcellContinuumRow *out,
+                                            size_t *count);
+
+/*
+ Face velocities of column `column`: `u_x` and `u_z` (m/s) on the `rows + 1` horizontal
+ faces, bottom face first. `*count` as for `shearcell_continuum_profile`, in faces (both
+ buffers hold `*count` doubles).
+
+ # Safety
+ `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
+ and writable `size_t`; `u_x` and `u_z` are NULL (refused) or point to `*count` writable
+ doubles each.
+ */
+ShearcellStatus shearcell_continuum_face_velocities(const struct ShearcellContinuum *continuum,
+                                                    size_t column,
+                                                    double *u_x,
+                                                    double *u_z,
+                                                    size_t *count);
+
+/*
+ A 64-bit hash of the continuum state (the stored fields: solid fraction, stresses,
+ strains and face velocities; time, steps, driven speed and load): equal states give
+ equal hashes, so runs can be compared bit for bit.
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `uint64_t`.
+ */
+ShearcellStatus shearcell_continuum_state_hash(const struct ShearcellContinuum *continuum,
+                                               uint64_t *out);
 
 /*
  The library version and the snapshot format versions.

@@ -1409,9 +1409,4 @@ pub unsafe extern "C" fn shearcell_cell_apply_strain_increment(
     })
 }
 
-// EXTENSION POINT (continuum): the 2D Eulerian continuum stepper of the paper's Section 3
-// (`kernel/src/continuum/`) gets its own opaque handle, `ShearcellContinuum`, with
-// `shearcell_continuum_def_default`, `shearcell_continuum_create(def, out, message)`,
-// `shearcell_continuum_destroy`, `shearcell_continuum_step(n)`, `shearcell_continuum_last_error`
-// and field accessors into caller buffers, built on the same guard (`with_cell` generalised
-// over the inner type). Nothing is exported for it until the kernel has the stepper.
+// The continuum stepper has its own handle: see `continuum.rs`.

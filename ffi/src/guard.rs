@@ -118,46 +118,86 @@ pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
     }
 }
 
-/// Run `f` on the handle's state: the guard of every call on a handle.
-///
-/// NULL or misaligned handle: the status and nothing else. Handle busy: `BUSY`. Poisoned:
-/// `POISONED`. A failure stores `"{func}: {message}"` as the last error; a panic is caught,
-/// poisons the handle and is reported as `PANIC`.
+/// What the guard needs of a handle's state.
+pub(crate) trait HandleState {
+    /// Message of the most recent failed call.
+    fn last_error(&mut self) -> &mut String;
+    /// Set when a call panicked.
+    fn poisoned(&mut self) -> &mut bool;
+}
+
+impl HandleState for Inner {
+    fn last_error(&mut self) -> &mut String {
+        &mut self.last_error
+    }
+    fn poisoned(&mut self) -> &mut bool {
+        &mut self.poisoned
+    }
+}
+
+/// An opaque handle: an in-use flag and the state it guards.
+pub(crate) trait Guarded {
+    /// The state.
+    type State: HandleState;
+    /// The in-use flag and the state.
+    fn parts(&self) -> (&AtomicBool, &UnsafeCell<Self::State>);
+}
+
+impl Guarded for ShearcellCell {
+    type State = Inner;
+    fn parts(&self) -> (&AtomicBool, &UnsafeCell<Inner>) {
+        (&self.in_use, &self.inner)
+    }
+}
+
+/// Run `f` on the handle's state: the guard of every call on a cell handle.
 pub(crate) fn with_cell<F>(cell: *const ShearcellCell, func: &'static str, f: F) -> ShearcellStatus
 where
     F: FnOnce(&mut Inner) -> FfiResult,
 {
+    with_handle(cell, func, f)
+}
+
+/// Run `f` on a handle's state: the guard of every call on a handle.
+///
+/// NULL or misaligned handle: the status and nothing else. Handle busy: `BUSY`. Poisoned:
+/// `POISONED`. A failure stores `"{func}: {message}"` as the last error; a panic is caught,
+/// poisons the handle and is reported as `PANIC`.
+pub(crate) fn with_handle<H, F>(handle: *const H, func: &'static str, f: F) -> ShearcellStatus
+where
+    H: Guarded,
+    F: FnOnce(&mut H::State) -> FfiResult,
+{
     let outer = catch_unwind(AssertUnwindSafe(|| {
-        if cell.is_null() {
+        if handle.is_null() {
             return ShearcellStatus::NullPointer;
         }
-        if !cell.is_aligned() {
+        if !handle.is_aligned() {
             return ShearcellStatus::Misaligned;
         }
         // SAFETY: the caller passes a live handle (documented on every function).
-        let handle = unsafe { &*cell };
-        if handle
-            .in_use
+        let (in_use, state) = unsafe { &*handle }.parts();
+        if in_use
             .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
             .is_err()
         {
             return ShearcellStatus::Busy;
         }
-        let _release = Release(&handle.in_use);
+        let _release = Release(in_use);
         // SAFETY: this thread holds the in-use flag, so it has exclusive access.
-        let inner = unsafe { &mut *handle.inner.get() };
-        if inner.poisoned {
+        let inner = unsafe { &mut *state.get() };
+        if *inner.poisoned() {
             return ShearcellStatus::Poisoned;
         }
         match catch_unwind(AssertUnwindSafe(|| f(&mut *inner))) {
             Ok(Ok(())) => ShearcellStatus::Ok,
             Ok(Err(failure)) => {
-                inner.last_error = format!("{func}: {}", failure.message);
+                *inner.last_error() = format!("{func}: {}", failure.message);
                 failure.status
             }
             Err(payload) => {
-                inner.poisoned = true;
-                inner.last_error = format!(
+                *inner.poisoned() = true;
+                *inner.last_error() = format!(
                     "{func}: panic (the handle is now poisoned): {}",
                     panic_text(payload.as_ref())
                 );
@@ -168,11 +208,12 @@ where
     outer.unwrap_or(ShearcellStatus::Panic)
 }
 
-/// Read the last error of a handle without the poison check (it stays readable after a
-/// panic) and without changing it.
-pub(crate) fn with_cell_unpoisoned<F>(cell: *const ShearcellCell, f: F) -> ShearcellStatus
+/// Read the state of a handle without the poison check (its last error stays readable
+/// after a panic) and without changing it.
+pub(crate) fn with_cell_unpoisoned<H, F>(cell: *const H, f: F) -> ShearcellStatus
 where
-    F: FnOnce(&Inner) -> FfiResult,
+    H: Guarded,
+    F: FnOnce(&H::State) -> FfiResult,
 {
     let outer = catch_unwind(AssertUnwindSafe(|| {
         if cell.is_null() {
@@ -181,18 +222,17 @@ where
         if !cell.is_aligned() {
             return ShearcellStatus::Misaligned;
         }
-        // SAFETY: as in `with_cell`.
-        let handle = unsafe { &*cell };
-        if handle
-            .in_use
+        // SAFETY: as in `with_handle`.
+        let (in_use, state) = unsafe { &*cell }.parts();
+        if in_use
             .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
             .is_err()
         {
             return ShearcellStatus::Busy;
         }
-        let _release = Release(&handle.in_use);
+        let _release = Release(in_use);
         // SAFETY: exclusive access as above; only read.
-        let inner = unsafe { &*handle.inner.get() };
+        let inner = unsafe { &*state.get() };
         match catch_unwind(AssertUnwindSafe(|| f(inner))) {
             Ok(Ok(())) => ShearcellStatus::Ok,
             Ok(Err(failure)) => failure.status,
@@ -202,8 +242,8 @@ where
     outer.unwrap_or(ShearcellStatus::Panic)
 }
 
-/// Destroy a handle: the body of `shearcell_cell_destroy`.
-pub(crate) fn destroy(cell: *mut ShearcellCell) -> ShearcellStatus {
+/// Destroy a handle made by `Box::into_raw`: the body of the `*_destroy` functions.
+pub(crate) fn destroy<H: Guarded>(cell: *mut H) -> ShearcellStatus {
     catch_unwind(AssertUnwindSafe(|| {
         if cell.is_null() {
             return ShearcellStatus::NullPointer;
@@ -212,16 +252,16 @@ pub(crate) fn destroy(cell: *mut ShearcellCell) -> ShearcellStatus {
             return ShearcellStatus::Misaligned;
         }
         // SAFETY: the caller passes a live handle it owns.
-        let handle = unsafe { &*cell };
-        if handle
-            .in_use
+        let (in_use, _) = unsafe { &*cell }.parts();
+        if in_use
             .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
             .is_err()
         {
             return ShearcellStatus::Busy;
         }
-        // SAFETY: created by `Box::into_raw` in `ShearcellCell::boxed`; no other call is
-        // running on it (we hold the flag) and the caller gives up the handle.
+        // SAFETY: created by `Box::into_raw` (`ShearcellCell::boxed`,
+        // `shearcell_continuum_create`); no other call is running on it (we hold the flag) and
+        // the caller gives up the handle.
         drop(unsafe { Box::from_raw(cell) });
         ShearcellStatus::Ok
     }))

@@ -30,6 +30,7 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 mod cell;
+mod continuum;
 mod defaults;
 mod guard;
 mod parallel;
@@ -39,6 +40,7 @@ mod status;
 mod types;
 
 pub use cell::*;
+pub use continuum::*;
 pub use defaults::*;
 pub use guard::ShearcellCell;
 pub use parallel::{SHEARCELL_MAX_THREADS, ShearcellParallelFor, ShearcellRunFn, ShearcellTaskFn};

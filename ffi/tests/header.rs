@@ -441,7 +441,9 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 8] = [
+const NULLABLE: [(&str, &str); 10] = [
+    ("shearcell_continuum_create", "message"),
+    ("shearcell_continuum_step", "steps_done"),
     ("shearcell_cell_step_parallel", "steps_done"),
     ("shearcell_cell_protocol_step_parallel", "steps_done"),
     ("shearcell_cell_add_convex_shape", "frame"),
@@ -466,7 +468,7 @@ fn check_argument(func: &str, p: &CParam, d: &FDecl) -> Result<(), String> {
             has("optional")
         ));
     }
-    if base == "ShearcellCell" {
+    if base == "ShearcellCell" || base == "ShearcellContinuum" {
         return match stars {
             1 if d.spec == "type(c_ptr)" && has("value") => Ok(()),
             2 if d.spec == "type(c_ptr)" && !has("value") => Ok(()),
@@ -655,6 +657,10 @@ fn rust_size(name: &str) -> usize {
         "ShearcellBodyFrame" => size_of::<ShearcellBodyFrame>(),
         "ShearcellShapeInfo" => size_of::<ShearcellShapeInfo>(),
         "ShearcellParallelFor" => size_of::<ShearcellParallelFor>(),
+        "ShearcellContinuumParams" => size_of::<ShearcellContinuumParams>(),
+        "ShearcellContinuumMeasurement" => size_of::<ShearcellContinuumMeasurement>(),
+        "ShearcellContinuumRow" => size_of::<ShearcellContinuumRow>(),
+        "ShearcellContinuumInfo" => size_of::<ShearcellContinuumInfo>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }

@@ -391,3 +391,71 @@ fn serial_pool_and_host_threads_give_the_same_bits() {
         "polyhedra: serial vs host threads vs pool"
     );
 }
+
+// ----- continuum ---------------------------------------------------------------------------
+
+#[test]
+fn the_continuum_through_the_c_abi_matches_the_rust_api_bit_for_bit() {
+    use shearcell_kernel::continuum::{ContinuumCell, ContinuumParams, RowProfile};
+    let steps = if cfg!(miri) { 2 } else { 400 }; // 4 s: through the shear start at 3 s
+    let dt = 0.01;
+    let mut k = ContinuumCell::new_heap(ContinuumParams::paper_loose()).unwrap();
+    for _ in 0..steps {
+        k.step(dt).unwrap();
+    }
+    let want = k.measure();
+    let mut profile = vec![RowProfile::default(); 11];
+    k.profile(2, &mut profile).unwrap();
+
+    let mut p = unsafe { std::mem::zeroed::<ShearcellContinuumParams>() };
+    let mut h = null_mut();
+    let mut m = unsafe { std::mem::zeroed::<ShearcellContinuumMeasurement>() };
+    let mut rows = [ShearcellContinuumRow::default(); 11];
+    let mut n = 11;
+    let mut done = 0;
+    unsafe {
+        assert_eq!(
+            shearcell_continuum_params_default(ShearcellContinuumCase::Loose as u32, &mut p),
+            S::Ok
+        );
+        assert_eq!(shearcell_continuum_create(&p, &mut h, null_mut()), S::Ok);
+        assert_eq!(shearcell_continuum_step(h, dt, steps, &mut done), S::Ok);
+        assert_eq!(done, steps);
+        assert_eq!(shearcell_continuum_measure(h, &mut m), S::Ok);
+        assert_eq!(
+            shearcell_continuum_profile(h, 2, rows.as_mut_ptr(), &mut n),
+            S::Ok
+        );
+        assert_eq!(shearcell_continuum_destroy(h), S::Ok);
+    }
+    let got = [
+        m.time,
+        m.sigma_xx,
+        m.sigma_zz,
+        m.sigma_xz,
+        m.eta,
+        m.stress_ratio,
+    ];
+    let exp = [
+        want.time,
+        want.sigma_xx,
+        want.sigma_zz,
+        want.sigma_xz,
+        want.eta,
+        want.stress_ratio.unwrap(),
+    ];
+    assert_eq!(bits(&got), bits(&exp), "{got:?} vs {exp:?}");
+    assert_eq!(
+        m.principal_stress_angle_deg.to_bits(),
+        want.principal_stress_angle_deg.unwrap().to_bits()
+    );
+    for (r, w) in rows.iter().zip(&profile) {
+        assert_eq!(
+            bits(&[r.z, r.eta, r.u_x, r.sigma_xz, r.strain_xz]),
+            bits(&[w.z, w.eta, w.u_x, w.sigma_xz, w.strain_xz])
+        );
+    }
+    if !cfg!(miri) {
+        assert!(m.sigma_xz > 0.0 && m.nominal_shear_strain > 0.0, "{m:?}");
+    }
+}
