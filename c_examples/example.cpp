@@ -101,7 +101,23 @@ int main(int argc, char **argv) {
         const bool replayed = owner.state_hash() == first;
         std::printf("rollback: restored %s, replay %s\n", restored ? "identical" : "DIFFERENT",
                     replayed ? "identical" : "DIFFERENT");
-        return restored && replayed ? 0 : 1;
+
+        // The same replay on the handle's own pool of threads: the same bits again.
+        owner.restore(snapshot);
+        owner.set_threads(2);
+        owner.step(100);
+        const bool pooled = owner.state_hash() == first;
+        std::printf("pool of %zu threads: replay %s\n", owner.threads(),
+                    pooled ? "identical" : "DIFFERENT");
+
+        // The continuum model, RAII as well.
+        shearcell::Continuum continuum(
+            shearcell::continuum_params_default(SHEARCELL_CONTINUUM_CASE_DENSE));
+        continuum.step(0.01, 10);
+        std::printf("continuum: t = %.2f s, sigma_zz = %.1f Pa, %zu rows\n",
+                    continuum.measure().time, continuum.measure().sigma_zz,
+                    continuum.profile(0).size());
+        return restored && replayed && pooled ? 0 : 1;
     } catch (const shearcell::Error &e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 1;

@@ -236,6 +236,54 @@ public:
         return hash;
     }
 
+    // ----- polyhedra -----
+    // A built-in shape (core circumradius; half edge for a cube); returns its shape id.
+    std::uint32_t add_regular_shape(ShearcellShapeKind kind, double core_size, double rounding) {
+        std::uint32_t id = 0;
+        check(shearcell_cell_add_regular_shape(handle_, kind, core_size, rounding, &id),
+              "shearcell_cell_add_regular_shape");
+        return id;
+    }
+    // The convex hull of points {x, y, z} (3 doubles each), rounded; returns its shape id.
+    std::uint32_t add_convex_shape(const std::vector<double> &points, double rounding,
+                                   ShearcellBodyFrame *frame = nullptr) {
+        std::uint32_t id = 0;
+        check(shearcell_cell_add_convex_shape(handle_, points.data(), points.size() / 3, rounding,
+                                              &id, frame),
+              "shearcell_cell_add_convex_shape");
+        return id;
+    }
+    std::size_t add_polyhedron(const ShearcellPolyhedronDef &def) {
+        std::size_t index = 0;
+        check(shearcell_cell_add_polyhedron(handle_, &def, &index), "shearcell_cell_add_polyhedron");
+        return index;
+    }
+    ShearcellShapeInfo shape_info(std::uint32_t shape_id) const {
+        ShearcellShapeInfo info;
+        check(shearcell_cell_shape_info(handle_, shape_id, &info), "shearcell_cell_shape_info");
+        return info;
+    }
+
+    // ----- threads -----
+    // The handle's own pool (0: the machine's parallelism, 1: serial). Same bits either way.
+    void set_threads(std::size_t threads) {
+        check(shearcell_cell_set_threads(handle_, threads), "shearcell_cell_set_threads");
+    }
+    std::size_t threads() const {
+        std::size_t n = 0;
+        check(shearcell_cell_threads(handle_, &n), "shearcell_cell_threads");
+        return n;
+    }
+    // Steps on the host's threads (see ShearcellParallelFor for the contract).
+    void step_parallel(std::size_t count, const ShearcellParallelFor &pool) {
+        check(shearcell_cell_step_parallel(handle_, count, &pool, nullptr),
+              "shearcell_cell_step_parallel");
+    }
+    void protocol_step_parallel(std::size_t count, const ShearcellParallelFor &pool) {
+        check(shearcell_cell_protocol_step_parallel(handle_, count, &pool, nullptr),
+              "shearcell_cell_protocol_step_parallel");
+    }
+
     // The message of the last failed call on this handle ("" if none or no handle).
     std::string last_error() const {
         if (handle_ == nullptr) {
@@ -277,6 +325,116 @@ private:
     }
 
     ShearcellCell *handle_ = nullptr;
+};
+
+inline ShearcellCapacity capacity_mixed(std::size_t particles) {
+    ShearcellCapacity capacity;
+    detail::check(shearcell_capacity_mixed(particles, &capacity), "shearcell_capacity_mixed");
+    return capacity;
+}
+
+inline ShearcellPolyhedronDef polyhedron_def_default() {
+    ShearcellPolyhedronDef def;
+    detail::check(shearcell_polyhedron_def_default(&def), "shearcell_polyhedron_def_default");
+    return def;
+}
+
+inline ShearcellContinuumParams continuum_params_default(ShearcellContinuumCase paper_case) {
+    ShearcellContinuumParams params;
+    detail::check(shearcell_continuum_params_default(paper_case, &params),
+                  "shearcell_continuum_params_default");
+    return params;
+}
+
+// The paper's 2D continuum model (one handle). Not copyable; movable.
+class Continuum {
+public:
+    explicit Continuum(const ShearcellContinuumParams &params) {
+        ShearcellMessage message;
+        ShearcellStatus status = shearcell_continuum_create(&params, &handle_, &message);
+        if (status != SHEARCELL_STATUS_OK) {
+            throw Error(status, message.text);
+        }
+    }
+    Continuum(Continuum &&other) noexcept : handle_(other.handle_) { other.handle_ = nullptr; }
+    Continuum &operator=(Continuum &&other) noexcept {
+        if (this != &other) {
+            reset();
+            handle_ = other.handle_;
+            other.handle_ = nullptr;
+        }
+        return *this;
+    }
+    Continuum(const Continuum &) = delete;
+    Continuum &operator=(const Continuum &) = delete;
+    ~Continuum() { reset(); }
+
+    ShearcellContinuum *get() const noexcept { return handle_; }
+
+    void step(double dt, std::size_t count) {
+        check(shearcell_continuum_step(handle_, dt, count, nullptr), "shearcell_continuum_step");
+    }
+    void set_external_load(double load) {
+        check(shearcell_continuum_set_external_load(handle_, load),
+              "shearcell_continuum_set_external_load");
+    }
+    ShearcellContinuumMeasurement measure() const {
+        ShearcellContinuumMeasurement m;
+        check(shearcell_continuum_measure(handle_, &m), "shearcell_continuum_measure");
+        return m;
+    }
+    ShearcellContinuumInfo info() const {
+        ShearcellContinuumInfo i;
+        check(shearcell_continuum_info(handle_, &i), "shearcell_continuum_info");
+        return i;
+    }
+    std::vector<ShearcellContinuumRow> profile(std::size_t column) const {
+        std::vector<ShearcellContinuumRow> rows(info().params.rows);
+        std::size_t count = rows.size();
+        check(shearcell_continuum_profile(handle_, column, rows.data(), &count),
+              "shearcell_continuum_profile");
+        rows.resize(count);
+        return rows;
+    }
+    std::uint64_t state_hash() const {
+        std::uint64_t hash = 0;
+        check(shearcell_continuum_state_hash(handle_, &hash), "shearcell_continuum_state_hash");
+        return hash;
+    }
+    std::string last_error() const {
+        if (handle_ == nullptr) {
+            return std::string();
+        }
+        std::vector<char> text(512);
+        std::size_t written = 0;
+        if (shearcell_continuum_last_error(handle_, text.data(), text.size(), &written) !=
+            SHEARCELL_STATUS_OK) {
+            return std::string();
+        }
+        return std::string(text.data());
+    }
+
+private:
+    void reset() noexcept {
+        if (handle_ != nullptr) {
+            shearcell_continuum_destroy(handle_);
+            handle_ = nullptr;
+        }
+    }
+    void check(ShearcellStatus status, const char *what) const {
+        if (status != SHEARCELL_STATUS_OK) {
+            std::string detail;
+            if (status != SHEARCELL_STATUS_BUSY && status != SHEARCELL_STATUS_POISONED) {
+                detail = last_error();
+            }
+            if (detail.empty()) {
+                detail = std::string(what) + ": " + shearcell_status_string(status);
+            }
+            throw Error(status, detail);
+        }
+    }
+
+    ShearcellContinuum *handle_ = nullptr;
 };
 
 } // namespace shearcell

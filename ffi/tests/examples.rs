@@ -207,6 +207,9 @@ fn cpp_wrapper_example_matches_the_rust_api_bit_for_bit() {
         out.contains("rollback: restored identical, replay identical"),
         "{out}"
     );
+    assert!(out.contains("pool of 2 threads: replay identical"), "{out}");
+    assert!(out.contains("continuum: t = 0.10 s"), "{out}");
+    assert!(out.contains(", 11 rows"), "{out}");
     let row = |prefix: &str| {
         let line = out
             .lines()
