@@ -29,6 +29,10 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_PAIRS = 2147483648_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPES = 65536_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_STEPS_PER_CALL = 2147483647_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_POINTS = 64_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_THREADS = 1024_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_MAX_CONTINUUM_CELLS = 16777216_c_size_t
 
   ! ----- ShearcellStatus ---------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_STATUS_OK = 0
@@ -76,6 +80,19 @@ module shearcell
   integer(c_int32_t), parameter :: SHEARCELL_STAGE_COMPRESSION = 1
   integer(c_int32_t), parameter :: SHEARCELL_STAGE_SHEAR = 2
 
+  ! ----- ShearcellManifold -------------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_SINGLE_POINT = 0
+  integer(c_int32_t), parameter :: SHEARCELL_MANIFOLD_MULTI_POINT = 1
+
+  ! ----- ShearcellShapeKind ------------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1
+  integer(c_int32_t), parameter :: SHEARCELL_SHAPE_KIND_CUBE = 2
+
+  ! ----- ShearcellContinuumCase -------------------------------------------------------------
+  integer(c_int32_t), parameter :: SHEARCELL_CONTINUUM_CASE_DENSE = 0
+  integer(c_int32_t), parameter :: SHEARCELL_CONTINUUM_CASE_LOOSE = 1
+
   ! ----- structs -----------------------------------------------------------------------------
   type, bind(c) :: ShearcellContactLaw
     real(c_double) :: normal_stiffness
@@ -115,6 +132,7 @@ module shearcell
     real(c_double) :: time_step
     real(c_double) :: gravity(3)
     integer(c_int32_t) :: side_walls
+    integer(c_int32_t) :: manifold
   end type ShearcellCellDef
 
   type, bind(c) :: ShearcellCapacity
@@ -133,6 +151,125 @@ module shearcell
     real(c_double) :: velocity(3)
     real(c_double) :: angular_velocity(3)
   end type ShearcellSphereDef
+
+  type, bind(c) :: ShearcellPolyhedronDef
+    integer(c_int32_t) :: shape
+    real(c_double) :: position(3)
+    real(c_double) :: orientation(4)
+    real(c_double) :: density
+    real(c_double) :: velocity(3)
+    real(c_double) :: angular_velocity(3)
+  end type ShearcellPolyhedronDef
+
+  type, bind(c) :: ShearcellBodyFrame
+    real(c_double) :: translation(3)
+    real(c_double) :: rotation(4)
+  end type ShearcellBodyFrame
+
+  type, bind(c) :: ShearcellShapeInfo
+    real(c_double) :: volume
+    real(c_double) :: core_volume
+    real(c_double) :: core_area
+    real(c_double) :: core_mean_curvature
+    real(c_double) :: rounding
+    real(c_double) :: core_radius
+    real(c_double) :: bounding_radius
+    real(c_double) :: equivalent_sphere_diameter
+    real(c_double) :: unit_principal_inertia(3)
+    integer(c_size_t) :: vertex_count
+    integer(c_size_t) :: face_count
+    integer(c_size_t) :: edge_count
+  end type ShearcellShapeInfo
+
+  ! A host's threads (shearcell_cell_step_parallel): run is c_funloc of a bind(c) subroutine
+  ! run(user, count, task, task_ctx) with user, task_ctx type(c_ptr), value; count
+  ! integer(c_size_t), value; task type(c_funptr), value, to be called (via
+  ! c_f_procpointer) as task(task_ctx, k) for every k in 0 .. count-1.
+  type, bind(c) :: ShearcellParallelFor
+    type(c_funptr) :: run
+    integer(c_size_t) :: threads
+    type(c_ptr) :: user
+  end type ShearcellParallelFor
+
+  type, bind(c) :: ShearcellContinuumParams
+    integer(c_size_t) :: columns
+    integer(c_size_t) :: rows
+    real(c_double) :: cell_size
+    integer(c_size_t) :: boundary_rows
+    real(c_double) :: external_load
+    real(c_double) :: shear_rate
+    real(c_double) :: shear_start
+    integer(c_int32_t) :: mass_flux
+    real(c_double) :: youngs_modulus
+    real(c_double) :: poisson_ratio
+    real(c_double) :: cohesion
+    real(c_double) :: solid_density
+    real(c_double) :: friction
+    real(c_double) :: friction_slope
+    real(c_double) :: friction_min
+    real(c_double) :: friction_max
+    real(c_double) :: damping_factor
+    real(c_double) :: damping_time
+    real(c_double) :: n_str
+    real(c_double) :: chi_x
+    real(c_double) :: chi_z
+    real(c_double) :: eta0
+    real(c_double) :: eta_c
+    real(c_double) :: k0
+    real(c_double) :: initial_sigma_zz
+    real(c_double) :: theta
+    real(c_double) :: tolerance
+    integer(c_int32_t) :: max_iterations
+  end type ShearcellContinuumParams
+
+  type, bind(c) :: ShearcellContinuumMeasurement
+    real(c_double) :: time
+    real(c_double) :: nominal_shear_strain
+    real(c_double) :: sigma_xx
+    real(c_double) :: sigma_zz
+    real(c_double) :: sigma_xz
+    real(c_double) :: static_sigma_xx
+    real(c_double) :: static_sigma_zz
+    real(c_double) :: static_sigma_xz
+    real(c_double) :: strain_rate_xx
+    real(c_double) :: strain_rate_zz
+    real(c_double) :: strain_rate_xz
+    real(c_double) :: stress_ratio
+    integer(c_int32_t) :: stress_ratio_valid
+    real(c_double) :: lateral_ratio
+    integer(c_int32_t) :: lateral_ratio_valid
+    real(c_double) :: principal_stress_angle_deg
+    integer(c_int32_t) :: principal_stress_angle_valid
+    real(c_double) :: principal_strain_rate_angle_deg
+    integer(c_int32_t) :: principal_strain_rate_angle_valid
+    real(c_double) :: eta
+    real(c_double) :: mass
+    real(c_double) :: sample_mass
+  end type ShearcellContinuumMeasurement
+
+  type, bind(c) :: ShearcellContinuumRow
+    real(c_double) :: z
+    real(c_double) :: eta
+    real(c_double) :: u_x
+    real(c_double) :: u_z
+    real(c_double) :: sigma_xx
+    real(c_double) :: sigma_zz
+    real(c_double) :: sigma_xz
+    real(c_double) :: strain_xx
+    real(c_double) :: strain_zz
+    real(c_double) :: strain_xz
+  end type ShearcellContinuumRow
+
+  type, bind(c) :: ShearcellContinuumInfo
+    real(c_double) :: time
+    integer(c_int64_t) :: steps
+    real(c_double) :: driven_speed
+    real(c_double) :: explicit_time_step_limit
+    integer(c_int32_t) :: last_iterations
+    real(c_double) :: last_residual
+    real(c_double) :: last_theta
+    type(ShearcellContinuumParams) :: params
+  end type ShearcellContinuumInfo
 
   type, bind(c) :: ShearcellSampleDef
     integer(c_int32_t) :: scenario
@@ -684,6 +821,215 @@ module shearcell
     function shearcell_cell_state_hash(cell, out) bind(c, name="shearcell_cell_state_hash") result(status)
       import :: c_int32_t, c_ptr, c_int64_t
       type(c_ptr), value :: cell
+      integer(c_int64_t), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_principal_inertias(cell, out, count) &
+        bind(c, name="shearcell_cell_principal_inertias") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: cell
+      real(c_double), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- polyhedra ---------------------------------------------------------------------------
+
+    function shearcell_capacity_mixed(particles, out) bind(c, name="shearcell_capacity_mixed") result(status)
+      import :: c_int32_t, c_size_t, ShearcellCapacity
+      integer(c_size_t), value :: particles
+      type(ShearcellCapacity), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_polyhedron_def_default(out) bind(c, name="shearcell_polyhedron_def_default") &
+        result(status)
+      import :: c_int32_t, ShearcellPolyhedronDef
+      type(ShearcellPolyhedronDef), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_regular_shape(cell, kind, core_size, rounding, shape_id) &
+        bind(c, name="shearcell_cell_add_regular_shape") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: kind
+      real(c_double), value :: core_size
+      real(c_double), value :: rounding
+      integer(c_int32_t), intent(out) :: shape_id
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_convex_shape(cell, vertices, count, rounding, shape_id, frame) &
+        bind(c, name="shearcell_cell_add_convex_shape") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double, ShearcellBodyFrame
+      type(c_ptr), value :: cell
+      real(c_double), intent(in) :: vertices(*)
+      integer(c_size_t), value :: count
+      real(c_double), value :: rounding
+      integer(c_int32_t), intent(out) :: shape_id
+      type(ShearcellBodyFrame), intent(out), optional :: frame
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_add_polyhedron(cell, def, index) bind(c, name="shearcell_cell_add_polyhedron") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellPolyhedronDef
+      type(c_ptr), value :: cell
+      type(ShearcellPolyhedronDef), intent(in) :: def
+      integer(c_size_t), intent(out) :: index
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_shape_info(cell, shape_id, out) bind(c, name="shearcell_cell_shape_info") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellShapeInfo
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: shape_id
+      type(ShearcellShapeInfo), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_shape_vertices(cell, shape_id, out, count) &
+        bind(c, name="shearcell_cell_shape_vertices") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: cell
+      integer(c_int32_t), value :: shape_id
+      real(c_double), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- threads ------------------------------------------------------------------------------
+
+    function shearcell_cell_step_parallel(cell, count, pool, steps_done) &
+        bind(c, name="shearcell_cell_step_parallel") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellParallelFor
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: count
+      type(ShearcellParallelFor), intent(in) :: pool
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_protocol_step_parallel(cell, count, pool, steps_done) &
+        bind(c, name="shearcell_cell_protocol_step_parallel") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellParallelFor
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: count
+      type(ShearcellParallelFor), intent(in) :: pool
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_set_threads(cell, threads) bind(c, name="shearcell_cell_set_threads") result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: threads
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_threads(cell, out) bind(c, name="shearcell_cell_threads") result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    ! ----- continuum ----------------------------------------------------------------------------
+
+    function shearcell_continuum_params_default(paper_case, out) &
+        bind(c, name="shearcell_continuum_params_default") result(status)
+      import :: c_int32_t, ShearcellContinuumParams
+      integer(c_int32_t), value :: paper_case
+      type(ShearcellContinuumParams), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_create(params, out, message) bind(c, name="shearcell_continuum_create") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumParams, ShearcellMessage
+      type(ShearcellContinuumParams), intent(in) :: params
+      type(c_ptr), intent(out) :: out
+      type(ShearcellMessage), intent(out), optional :: message
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_destroy(continuum) bind(c, name="shearcell_continuum_destroy") result(status)
+      import :: c_int32_t, c_ptr
+      type(c_ptr), value :: continuum
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_last_error(continuum, buffer, length, written) &
+        bind(c, name="shearcell_continuum_last_error") result(status)
+      import :: c_int32_t, c_ptr, c_char, c_size_t
+      type(c_ptr), value :: continuum
+      character(kind=c_char), intent(out) :: buffer(*)
+      integer(c_size_t), value :: length
+      integer(c_size_t), intent(out) :: written
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_step(continuum, dt, count, steps_done) bind(c, name="shearcell_continuum_step") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: continuum
+      real(c_double), value :: dt
+      integer(c_size_t), value :: count
+      integer(c_size_t), intent(out), optional :: steps_done
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_set_external_load(continuum, load) &
+        bind(c, name="shearcell_continuum_set_external_load") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: continuum
+      real(c_double), value :: load
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_measure(continuum, out) bind(c, name="shearcell_continuum_measure") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumMeasurement
+      type(c_ptr), value :: continuum
+      type(ShearcellContinuumMeasurement), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_info(continuum, out) bind(c, name="shearcell_continuum_info") result(status)
+      import :: c_int32_t, c_ptr, ShearcellContinuumInfo
+      type(c_ptr), value :: continuum
+      type(ShearcellContinuumInfo), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_profile(continuum, column, out, count) &
+        bind(c, name="shearcell_continuum_profile") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellContinuumRow
+      type(c_ptr), value :: continuum
+      integer(c_size_t), value :: column
+      type(ShearcellContinuumRow), intent(out) :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_face_velocities(continuum, column, u_x, u_z, count) &
+        bind(c, name="shearcell_continuum_face_velocities") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: continuum
+      integer(c_size_t), value :: column
+      real(c_double), intent(out) :: u_x(*)
+      real(c_double), intent(out) :: u_z(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_continuum_state_hash(continuum, out) bind(c, name="shearcell_continuum_state_hash") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_int64_t
+      type(c_ptr), value :: continuum
       integer(c_int64_t), intent(out) :: out
       integer(c_int32_t) :: status
     end function

@@ -13,13 +13,23 @@
 #include <stdint.h>
 
 /*
+ Largest `columns * rows` a continuum grid may have (2^24 cells).
+ */
+#define SHEARCELL_MAX_CONTINUUM_CELLS 16777216
+
+/*
+ Most threads a pool or a host callback may declare.
+ */
+#define SHEARCELL_MAX_THREADS 1024
+
+/*
  Bytes in a `ShearcellMessage` (including the terminating NUL).
  */
 #define SHEARCELL_MESSAGE_CAPACITY 256
 
 /*
- The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra, once the kernel has
- them, get `1 + index` into the cell's shape table.
+ The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra get `1 + index` into
+ the cell's shape table (the id `shearcell_cell_add_*_shape` returns).
  */
 #define SHEARCELL_SHAPE_SPHERE 0
 
@@ -45,6 +55,16 @@
  above it and is refused): 2^31 - 1.
  */
 #define SHEARCELL_MAX_STEPS_PER_CALL 2147483647
+
+/*
+ Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
+ */
+#define SHEARCELL_MAX_SHAPE_POINTS 64
+
+/*
+ Most core vertices a polyhedron may have (after the convex hull).
+ */
+#define SHEARCELL_MAX_SHAPE_VERTICES 32
 
 /*
  Result of every call (except `shearcell_status_string`). `SHEARCELL_STATUS_OK` is 0;
@@ -249,12 +269,11 @@ enum ShearcellScenario
      */
     SHEARCELL_SCENARIO_SPHERES_LOOSE = 1,
     /*
-     Equal numbers of tetrahedra, octahedra and spheres, dense preparation (refused with
-     `SHEARCELL_STATUS_INVALID_STATE` until the kernel has polyhedra).
+     Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
      */
     SHEARCELL_SCENARIO_MIX_DENSE = 2,
     /*
-     The mixture, loose preparation (refused until the kernel has polyhedra).
+     The mixture, loose preparation.
      */
     SHEARCELL_SCENARIO_MIX_LOOSE = 3,
 };
@@ -296,6 +315,88 @@ typedef uint32_t ShearcellStage;
 #endif // __cplusplus
 
 /*
+ How contacts involving a polyhedron are represented (`ShearcellCellDef.manifold`).
+ */
+enum ShearcellManifold
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     One point per touching pair, at the largest overlap.
+     */
+    SHEARCELL_MANIFOLD_SINGLE_POINT = 0,
+    /*
+     One point per touching feature pair (vertex-face, edge-edge), each with its own
+     tangential history: a resting face or edge is supported at several points (the
+     kernel's default).
+     */
+    SHEARCELL_MANIFOLD_MULTI_POINT = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellManifold ShearcellManifold;
+#else
+typedef uint32_t ShearcellManifold;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
+ The built-in rounded regular shapes (`shearcell_cell_add_regular_shape`).
+ */
+enum ShearcellShapeKind
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     Regular tetrahedron; `core_size` is the core circumradius, m.
+     */
+    SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0,
+    /*
+     Regular octahedron (vertices on the axes); `core_size` is the core circumradius, m.
+     */
+    SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1,
+    /*
+     Axis-aligned cube; `core_size` is the core **half edge**, m (the kernel's parameter;
+     the circumradius is `sqrt(3)` times it).
+     */
+    SHEARCELL_SHAPE_KIND_CUBE = 2,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellShapeKind ShearcellShapeKind;
+#else
+typedef uint32_t ShearcellShapeKind;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
+ The paper's two continuum fits (`shearcell_continuum_params_default`).
+ */
+enum ShearcellContinuumCase
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+    /*
+     Fig. 9: mixture, dense (eta0 = 0.494, eta_c = 0.470, K0 = 1.4).
+     */
+    SHEARCELL_CONTINUUM_CASE_DENSE = 0,
+    /*
+     Fig. 10: mixture, loose (eta0 = 0.435, eta_c = 0.457, K0 = 0.66).
+     */
+    SHEARCELL_CONTINUUM_CASE_LOOSE = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ShearcellContinuumCase ShearcellContinuumCase;
+#else
+typedef uint32_t ShearcellContinuumCase;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
+/*
  An opaque shear-cell handle. Create it with `shearcell_cell_create` or
  `shearcell_cell_create_scenario`, destroy it with `shearcell_cell_destroy`. A handle may
  be used from any thread, by one thread at a time: a call that overlaps another call on
@@ -303,6 +404,13 @@ typedef uint32_t ShearcellStage;
  independent and may be used concurrently.
  */
 typedef struct ShearcellCell ShearcellCell;
+
+/*
+ An opaque continuum-model handle. Create it with `shearcell_continuum_create`, destroy it
+ with `shearcell_continuum_destroy`. Same threading rules as `ShearcellCell`: one thread
+ at a time (`SHEARCELL_STATUS_BUSY` otherwise), handles independent.
+ */
+typedef struct ShearcellContinuum ShearcellContinuum;
 
 /*
  Contact law and materials (Table 1 of the paper by default; see
@@ -407,6 +515,11 @@ typedef struct ShearcellCellDef {
      1: the front and back walls exist; 0: y is unbounded.
      */
     uint32_t side_walls;
+    /*
+     How polyhedral contacts are represented: a `ShearcellManifold` value
+     (`SHEARCELL_MANIFOLD_MULTI_POINT` by default). Spheres are unaffected.
+     */
+    uint32_t manifold;
 } ShearcellCellDef;
 
 /*
@@ -422,8 +535,8 @@ typedef struct ShearcellCapacity {
      */
     size_t sphere_pairs;
     /*
-     Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; unused until
-     the kernel has polyhedra).
+     Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; 0 refuses
+     polyhedra).
      */
     size_t shape_pairs;
     /*
@@ -435,8 +548,7 @@ typedef struct ShearcellCapacity {
      */
     size_t bins;
     /*
-     Shape-table entries (<= SHEARCELL_MAX_SHAPES; unused until the kernel has
-     polyhedra).
+     Shape-table entries (<= SHEARCELL_MAX_SHAPES): distinct polyhedral shapes.
      */
     size_t shapes;
 } ShearcellCapacity;
@@ -603,6 +715,40 @@ typedef struct ShearcellProtocolState {
      */
     struct ShearcellProtocol protocol;
 } ShearcellProtocolState;
+
+/*
+ One work item of a parallel phase: the host calls it as `task(task_ctx, k)`. It never
+ unwinds and may be called from any thread.
+ */
+typedef void (*ShearcellTaskFn)(void *task_ctx, size_t k);
+
+/*
+ The host's "parallel for": it must call `task(task_ctx, k)` exactly once for every `k` in
+ `0 .. count`, in any order, on any of its threads (the calling thread included), and
+ return only after every call has returned. `user` is `ShearcellParallelFor.user`.
+ */
+typedef void (*ShearcellRunFn)(void *user, size_t count, ShearcellTaskFn task, void *task_ctx);
+
+/*
+ A host's threads, for `shearcell_cell_step_parallel` (in the manner of Box2D v3's task
+ callbacks). The library calls `run` several times per step, from the thread that made
+ the stepping call, never concurrently, and keeps no pointer after the call returns.
+ */
+typedef struct ShearcellParallelFor {
+    /*
+     The parallel for (required; see `ShearcellRunFn` for the contract).
+     */
+    ShearcellRunFn run;
+    /*
+     Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS: a hint for the kernel (1 steps
+     serially without calling `run`).
+     */
+    size_t threads;
+    /*
+     Passed back to `run` unchanged (the library never dereferences it).
+     */
+    void *user;
+} ShearcellParallelFor;
 
 /*
  State of a wall.
@@ -880,6 +1026,307 @@ typedef struct ShearcellMeasurement {
 } ShearcellMeasurement;
 
 /*
+ Everything that defines a continuum run (Table 2 of the paper). SI units, stresses
+ compression positive. Start from `shearcell_continuum_params_default`.
+ */
+typedef struct ShearcellContinuumParams {
+    /*
+     Columns, periodic in x (>= 1; the state is uniform along x).
+     */
+    size_t columns;
+    /*
+     Rows, bottom to top (>= 2 * boundary_rows + 1; 11 in the paper).
+     */
+    size_t rows;
+    /*
+     Side of the square sub-cells, m (> 0; 0.1).
+     */
+    double cell_size;
+    /*
+     Driven rows at the bottom and at the top (>= 1); the sample is every other row.
+     */
+    size_t boundary_rows;
+    /*
+     External normal load on the top face, Pa (>= 0; 5 kPa).
+     */
+    double external_load;
+    /*
+     Nominal shear rate of the sample rows, 1/s (any sign; 0.1).
+     */
+    double shear_rate;
+    /*
+     Time at which the boundary rows start to move, s (>= 0; 3.0).
+     */
+    double shear_start;
+    /*
+     1: mass flows through the open top face to hold the load (the paper); 0: closed.
+     */
+    uint32_t mass_flux;
+    /*
+     Young's modulus E of eq. 7, Pa (> 0; 50 kPa).
+     */
+    double youngs_modulus;
+    /*
+     Poisson's ratio, in (-1, 0.5) (0.3).
+     */
+    double poisson_ratio;
+    /*
+     Cohesion c of eq. 9, Pa (>= 0).
+     */
+    double cohesion;
+    /*
+     Particle solid density, kg/m^3 (> 0; 2600).
+     */
+    double solid_density;
+    /*
+     Internal friction coefficient mu0 = tan(phi) (>= 0; 0.4).
+     */
+    double friction;
+    /*
+     Slope mu1 of the solid-fraction dependent friction (0: constant).
+     */
+    double friction_slope;
+    /*
+     Lower clamp of mu(eta) (>= 0).
+     */
+    double friction_min;
+    /*
+     Upper clamp of mu(eta) (>= friction_min).
+     */
+    double friction_max;
+    /*
+     Damping proportional factor alpha (>= 0; 0.1).
+     */
+    double damping_factor;
+    /*
+     Time scale of the damping viscosity, s (> 0; 1).
+     */
+    double damping_time;
+    /*
+     Exponent n_str of eq. 7 (1.5).
+     */
+    double n_str;
+    /*
+     Strain-rate factor chi_x of eq. 6 (0).
+     */
+    double chi_x;
+    /*
+     Strain-rate factor chi_z of eq. 6 (9).
+     */
+    double chi_z;
+    /*
+     Initial solid volume fraction, in (0, 1).
+     */
+    double eta0;
+    /*
+     Critical solid volume fraction, in (0, 1).
+     */
+    double eta_c;
+    /*
+     Initial stress ratio K0 = sigma_xx / sigma_zz (> 0).
+     */
+    double k0;
+    /*
+     Initial vertical stress, Pa (>= 0).
+     */
+    double initial_sigma_zz;
+    /*
+     Time weighting of the implicit step, in [0.5, 1] (0.5: the paper's mid-step scheme).
+     */
+    double theta;
+    /*
+     Convergence tolerance of the implicit iteration (> 0; 1e-10).
+     */
+    double tolerance;
+    /*
+     Iterations allowed per step (>= 1; 200).
+     */
+    uint32_t max_iterations;
+} ShearcellContinuumParams;
+
+/*
+ Sample-region averages of a continuum cell (rows that are not boundary rows, all
+ columns). Stresses (bulk: static + viscous) and strain rates compression positive;
+ angles in degrees from x towards z, in [0, 180). An undefined value is NaN with its
+ `*_valid` flag 0.
+ */
+typedef struct ShearcellContinuumMeasurement {
+    /*
+     Time, s.
+     */
+    double time;
+    /*
+     Nominal shear strain `shear_rate * (t - shear_start)` once shear has started, else 0.
+     */
+    double nominal_shear_strain;
+    /*
+     Bulk sigma_xx, Pa.
+     */
+    double sigma_xx;
+    /*
+     Bulk sigma_zz, Pa.
+     */
+    double sigma_zz;
+    /*
+     Bulk sigma_xz, Pa.
+     */
+    double sigma_xz;
+    /*
+     Static (elastic-plastic) sigma_xx, Pa.
+     */
+    double static_sigma_xx;
+    /*
+     Static sigma_zz, Pa.
+     */
+    double static_sigma_zz;
+    /*
+     Static sigma_xz, Pa.
+     */
+    double static_sigma_xz;
+    /*
+     Strain rate xx, 1/s.
+     */
+    double strain_rate_xx;
+    /*
+     Strain rate zz, 1/s.
+     */
+    double strain_rate_zz;
+    /*
+     Strain rate xz (tensor component), 1/s.
+     */
+    double strain_rate_xz;
+    /*
+     sigma_xz / sigma_zz (NaN if sigma_zz = 0).
+     */
+    double stress_ratio;
+    /*
+     1 if `stress_ratio` is defined.
+     */
+    uint32_t stress_ratio_valid;
+    /*
+     sigma_xx / sigma_zz (NaN if sigma_zz = 0).
+     */
+    double lateral_ratio;
+    /*
+     1 if `lateral_ratio` is defined.
+     */
+    uint32_t lateral_ratio_valid;
+    /*
+     Major principal stress direction, degrees (NaN if isotropic).
+     */
+    double principal_stress_angle_deg;
+    /*
+     1 if `principal_stress_angle_deg` is defined.
+     */
+    uint32_t principal_stress_angle_valid;
+    /*
+     Major principal strain-rate direction, degrees (NaN if isotropic, e.g. at rest).
+     */
+    double principal_strain_rate_angle_deg;
+    /*
+     1 if `principal_strain_rate_angle_deg` is defined.
+     */
+    uint32_t principal_strain_rate_angle_valid;
+    /*
+     Mean solid volume fraction eta of the sample.
+     */
+    double eta;
+    /*
+     Mass of the whole grid per metre of depth, kg/m.
+     */
+    double mass;
+    /*
+     Mass of the sample region per metre of depth, kg/m.
+     */
+    double sample_mass;
+} ShearcellContinuumMeasurement;
+
+/*
+ A summary of a continuum cell.
+ */
+typedef struct ShearcellContinuumInfo {
+    /*
+     Simulated time, s.
+     */
+    double time;
+    /*
+     Steps taken.
+     */
+    uint64_t steps;
+    /*
+     Speed of the driven bottom rows now (top rows: the opposite), m/s.
+     */
+    double driven_speed;
+    /*
+     The explicit (wave-speed) stability limit, s; for reference only (the step is
+     implicit).
+     */
+    double explicit_time_step_limit;
+    /*
+     Velocity corrections the last step needed (0 before the first step).
+     */
+    uint32_t last_iterations;
+    /*
+     Final scaled momentum residual of the last step (0 before the first step).
+     */
+    double last_residual;
+    /*
+     Time weighting the last step used (0 before the first step).
+     */
+    double last_theta;
+    /*
+     The parameters (the external load as last set).
+     */
+    struct ShearcellContinuumParams params;
+} ShearcellContinuumInfo;
+
+/*
+ One row of a column profile (`shearcell_continuum_profile`); static stresses.
+ */
+typedef struct ShearcellContinuumRow {
+    /*
+     Height of the row centre above the bottom of the grid, m.
+     */
+    double z;
+    /*
+     Solid volume fraction.
+     */
+    double eta;
+    /*
+     u_x at the row centre (mean of its faces), m/s.
+     */
+    double u_x;
+    /*
+     u_z at the row centre, m/s.
+     */
+    double u_z;
+    /*
+     sigma_xx, Pa.
+     */
+    double sigma_xx;
+    /*
+     sigma_zz, Pa.
+     */
+    double sigma_zz;
+    /*
+     sigma_xz, Pa.
+     */
+    double sigma_xz;
+    /*
+     Accumulated strain xx.
+     */
+    double strain_xx;
+    /*
+     Accumulated strain zz.
+     */
+    double strain_zz;
+    /*
+     Accumulated tensor shear strain xz.
+     */
+    double strain_xz;
+} ShearcellContinuumRow;
+
+/*
  Library version.
  */
 typedef struct ShearcellVersion {
@@ -904,6 +1351,112 @@ typedef struct ShearcellVersion {
      */
     uint32_t snapshot_format;
 } ShearcellVersion;
+
+/*
+ Definition of a rounded polyhedron to add. Start from `shearcell_polyhedron_def_default`
+ and set at least `shape` (an id from `shearcell_cell_add_regular_shape` or
+ `shearcell_cell_add_convex_shape`).
+ */
+typedef struct ShearcellPolyhedronDef {
+    /*
+     Shape id (>= 1; 0 is the sphere and is refused).
+     */
+    uint32_t shape;
+    /*
+     Centre of mass, m (inside the walls; x is wrapped into [0, length_x)).
+     */
+    double position[3];
+    /*
+     Orientation, body to world, as a quaternion `{x, y, z, w}` (w scalar); normalised on
+     use, must not be zero.
+     */
+    double orientation[4];
+    /*
+     Solid density, kg/m^3 (> 0).
+     */
+    double density;
+    /*
+     Initial velocity, m/s.
+     */
+    double velocity[3];
+    /*
+     Initial angular velocity, rad/s (world frame).
+     */
+    double angular_velocity[3];
+} ShearcellPolyhedronDef;
+
+/*
+ How the caller's coordinates of a convex core map to the shape's body frame:
+ `p_user = translation + rotate(rotation, p_body)`. The body origin is the centroid of the
+ rounded body and its axes are the principal axes of inertia.
+ */
+typedef struct ShearcellBodyFrame {
+    /*
+     The body origin in the caller's coordinates, m.
+     */
+    double translation[3];
+    /*
+     Rotation from body to caller axes, quaternion `{x, y, z, w}`.
+     */
+    double rotation[4];
+} ShearcellBodyFrame;
+
+/*
+ Geometry and mass properties of a registered shape (`shearcell_cell_shape_info`), in its
+ body frame.
+ */
+typedef struct ShearcellShapeInfo {
+    /*
+     Volume of the rounded body, m^3.
+     */
+    double volume;
+    /*
+     Volume of the core polyhedron, m^3.
+     */
+    double core_volume;
+    /*
+     Surface area of the core, m^2.
+     */
+    double core_area;
+    /*
+     Integrated mean curvature of the core, m.
+     */
+    double core_mean_curvature;
+    /*
+     Rounding radius, m.
+     */
+    double rounding;
+    /*
+     Largest distance of a core vertex from the body origin, m.
+     */
+    double core_radius;
+    /*
+     Radius of the smallest origin-centred sphere holding the rounded body, m (the
+     particle radius reported by `shearcell_cell_radii`).
+     */
+    double bounding_radius;
+    /*
+     Diameter of the sphere of the same volume, m.
+     */
+    double equivalent_sphere_diameter;
+    /*
+     Principal moments of inertia per unit density about the body axes, m^5 (multiply by
+     the density for kg m^2; `shearcell_cell_principal_inertias` gives each particle's).
+     */
+    double unit_principal_inertia[3];
+    /*
+     Core vertices.
+     */
+    size_t vertex_count;
+    /*
+     Core faces.
+     */
+    size_t face_count;
+    /*
+     Core edges.
+     */
+    size_t edge_count;
+} ShearcellShapeInfo;
 
 #ifdef __cplusplus
 extern "C" {
@@ -1080,6 +1633,63 @@ ShearcellStatus shearcell_cell_protocol_record_k0(struct ShearcellCell *cell, do
  `cell` is NULL or a live handle; `steps_done` is NULL or points to a writable `size_t`.
  */
 ShearcellStatus shearcell_cell_step(struct ShearcellCell *cell, size_t count, size_t *steps_done);
+
+/*
+ `shearcell_cell_step` on the host's threads: `pool->run` is called several times per
+ step to run the step's work items (see `ShearcellParallelFor` for the contract). The
+ result is bit-identical to `shearcell_cell_step` whatever the threads and the order the
+ host runs the items in. `*steps_done` as for `shearcell_cell_step`.
+
+ Refused before anything changes: a NULL `pool` or `pool->run` (`NULL_POINTER`),
+ `pool->threads` 0 or above SHEARCELL_MAX_THREADS (`OUT_OF_RANGE`), and everything
+ `shearcell_cell_step` refuses. A host that breaks the contract (an item not run, run
+ twice or an index >= count) leaves a step half done: the call returns
+ `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
+
+ # Safety
+ `cell` is NULL or a live handle; `pool` is NULL (refused) or points to a readable
+ `ShearcellParallelFor` whose `run` keeps the contract; `steps_done` is NULL or points to
+ a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_step_parallel(struct ShearcellCell *cell,
+                                             size_t count,
+                                             const struct ShearcellParallelFor *pool,
+                                             size_t *steps_done);
+
+/*
+ `shearcell_cell_protocol_step` on the host's threads (as `shearcell_cell_step_parallel`).
+
+ # Safety
+ As for `shearcell_cell_step_parallel`.
+ */
+ShearcellStatus shearcell_cell_protocol_step_parallel(struct ShearcellCell *cell,
+                                                      size_t count,
+                                                      const struct ShearcellParallelFor *pool,
+                                                      size_t *steps_done);
+
+/*
+ Give the handle a pool of `threads` threads in all (the calling thread and
+ `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
+ `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
+ available parallelism of the machine; 1 removes the pool (serial stepping). Results are
+ bit-identical to serial stepping whatever the count. The threads sleep between calls and
+ are stopped by the next `shearcell_cell_set_threads` or `shearcell_cell_destroy`.
+
+ `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
+ is `OUT_OF_MEMORY`. On failure the previous pool stays.
+
+ # Safety
+ `cell` is NULL or a live handle.
+ */
+ShearcellStatus shearcell_cell_set_threads(struct ShearcellCell *cell, size_t threads);
+
+/*
+ The number of threads the handle steps with (1 without a pool).
+
+ # Safety
+ `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_threads(const struct ShearcellCell *cell, size_t *out);
 
 /*
  Set a wall's velocity (3 doubles, m/s). For a load-controlled wall only the tangential
@@ -1365,6 +1975,17 @@ ShearcellStatus shearcell_cell_radii(const struct ShearcellCell *cell, double *o
 ShearcellStatus shearcell_cell_masses(const struct ShearcellCell *cell, double *out, size_t *count);
 
 /*
+ Principal moments of inertia about each particle's body axes (kg m^2): 3 doubles per
+ particle (equal for a sphere). `count` as for `shearcell_cell_positions`.
+
+ # Safety
+ As for `shearcell_cell_positions`.
+ */
+ShearcellStatus shearcell_cell_principal_inertias(const struct ShearcellCell *cell,
+                                                  double *out,
+                                                  size_t *count);
+
+/*
  Particle shape ids: one `uint32_t` per particle, `SHEARCELL_SHAPE_SPHERE` (0) for a
  sphere, `1 + shape-table index` for a polyhedron. `count` as for
  `shearcell_cell_positions`.
@@ -1442,6 +2063,146 @@ ShearcellStatus shearcell_cell_apply_strain_increment(struct ShearcellCell *cell
                                                       struct ShearcellMeasurement *out);
 
 /*
+ The parameters of one of the paper's continuum fits (`paper_case` a
+ `ShearcellContinuumCase`):
+ Table 2 with a 4 x 11 grid of 0.1 m cells, 5 kPa load, shear from 3 s at 0.1 1/s.
+ `OUT_OF_RANGE` for an unknown case.
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellContinuumParams`.
+ */
+ShearcellStatus shearcell_continuum_params_default(uint32_t paper_case,
+                                                   struct ShearcellContinuumParams *out);
+
+/*
+ Create a continuum cell in the paper's initial state (at rest, sigma_zz =
+ initial_sigma_zz, sigma_xx = K0 sigma_zz, eta = eta0, t = 0). The grid (`columns` x
+ `rows`) is fixed here: its buffer is allocated once and stepping never allocates.
+ `params` is checked field by field (the first bad one named); the grid may have at most
+ SHEARCELL_MAX_CONTINUUM_CELLS cells. On success `*out` receives the handle (owned by the
+ caller, freed by `shearcell_continuum_destroy`); on failure it is unchanged and
+ `message` (if not NULL) receives the reason.
+
+ # Safety
+ `params` is NULL (refused) or readable; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuum *`; `message` is NULL or points to a writable `ShearcellMessage`.
+ */
+ShearcellStatus shearcell_continuum_create(const struct ShearcellContinuumParams *params,
+                                           struct ShearcellContinuum **out,
+                                           struct ShearcellMessage *message);
+
+/*
+ Destroy a continuum handle (NULL is refused harmlessly; a busy handle is refused with
+ `SHEARCELL_STATUS_BUSY` and not destroyed).
+
+ # Safety
+ `continuum` is NULL or a live handle that no other call will use afterwards.
+ */
+ShearcellStatus shearcell_continuum_destroy(struct ShearcellContinuum *continuum);
+
+/*
+ The message of the most recent failed call on this handle, as
+ `shearcell_cell_last_error`.
+
+ # Safety
+ `continuum` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
+ writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_continuum_last_error(const struct ShearcellContinuum *continuum,
+                                               char *buffer,
+                                               size_t length,
+                                               size_t *written);
+
+/*
+ Advance `count` steps (1 ..= SHEARCELL_MAX_STEPS_PER_CALL) of `dt` seconds each (> 0,
+ finite; the step is implicit, any size is accepted). `*steps_done` (if not NULL)
+ receives the steps completed, also on failure. Each step is all or nothing: a step that
+ does not converge (`SHEARCELL_STATUS_NUMERICAL_INSTABILITY`) leaves the state of the
+ step before it.
+
+ # Safety
+ `continuum` is NULL or a live handle; `steps_done` is NULL or points to a writable
+ `size_t`.
+ */
+ShearcellStatus shearcell_continuum_step(struct ShearcellContinuum *continuum,
+                                         double dt,
+                                         size_t count,
+                                         size_t *steps_done);
+
+/*
+ Change the external load on the top face, Pa (finite, >= 0), from the next step.
+
+ # Safety
+ `continuum` is NULL or a live handle.
+ */
+ShearcellStatus shearcell_continuum_set_external_load(struct ShearcellContinuum *continuum,
+                                                      double load);
+
+/*
+ Sample-region averages now (never changes the state).
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuumMeasurement`.
+ */
+ShearcellStatus shearcell_continuum_measure(const struct ShearcellContinuum *continuum,
+                                            struct ShearcellContinuumMeasurement *out);
+
+/*
+ Time, steps, driven speed, the last step's report and the parameters.
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellContinuumInfo`.
+ */
+ShearcellStatus shearcell_continuum_info(const struct ShearcellContinuum *continuum,
+                                         struct ShearcellContinuumInfo *out);
+
+/*
+ The rows of column `column` (0-based, < columns), bottom first, into `out`. `*count` is,
+ on entry, the rows `out` has room for and, on return, the grid's row count; when the
+ buffer is too small nothing is written to it and the status is
+ `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. `NO_SUCH_OBJECT` for a column out of range.
+
+ # Safety
+ `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
+ and writable `size_t`; `out` is NULL (refused) or points to `*count` writable
+ `ShearcellContinuumRow`.
+ */
+ShearcellStatus shearcell_continuum_profile(const struct ShearcellContinuum *continuum,
+                                            size_t column,
+                                            struct ShearcellContinuumRow *out,
+                                            size_t *count);
+
+/*
+ Face velocities of column `column`: `u_x` and `u_z` (m/s) on the `rows + 1` horizontal
+ faces, bottom face first. `*count` as for `shearcell_continuum_profile`, in faces (both
+ buffers hold `*count` doubles).
+
+ # Safety
+ `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
+ and writable `size_t`; `u_x` and `u_z` are NULL (refused) or point to `*count` writable
+ doubles each.
+ */
+ShearcellStatus shearcell_continuum_face_velocities(const struct ShearcellContinuum *continuum,
+                                                    size_t column,
+                                                    double *u_x,
+                                                    double *u_z,
+                                                    size_t *count);
+
+/*
+ A 64-bit hash of the continuum state (the stored fields: solid fraction, stresses,
+ strains and face velocities; time, steps, driven speed and load): equal states give
+ equal hashes, so runs can be compared bit for bit.
+
+ # Safety
+ `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `uint64_t`.
+ */
+ShearcellStatus shearcell_continuum_state_hash(const struct ShearcellContinuum *continuum,
+                                               uint64_t *out);
+
+/*
  The library version and the snapshot format versions.
 
  # Safety
@@ -1501,6 +2262,28 @@ ShearcellStatus shearcell_sphere_def_default(struct ShearcellSphereDef *out);
 ShearcellStatus shearcell_capacity_spheres(size_t particles, struct ShearcellCapacity *out);
 
 /*
+ A capacity sized for `particles` of any shape (spheres and rounded polyhedra whose
+ bounding sphere is up to about twice the volume-equivalent sphere): 8 sphere pairs, 16
+ polyhedron pairs and 3 wall candidates per particle (at least 64 of each), 16 shapes.
+
+ `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
+ `SHEARCELL_STATUS_OUT_OF_RANGE`).
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
+ */
+ShearcellStatus shearcell_capacity_mixed(size_t particles, struct ShearcellCapacity *out);
+
+/*
+ The default polyhedron: shape id 1 (the first registered shape), at the origin, identity
+ orientation `{0, 0, 0, 1}`, density 2600 kg/m^3, at rest.
+
+ # Safety
+ `out` is NULL (refused) or points to a writable `ShearcellPolyhedronDef`.
+ */
+ShearcellStatus shearcell_polyhedron_def_default(struct ShearcellPolyhedronDef *out);
+
+/*
  The paper's sample for `scenario` (a `ShearcellScenario` value): 5000 particles, cell
  side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial solid
  fraction 0.3, density 2600 kg/m^3, skin 0.125 diameters, time step 1/25 of the contact
@@ -1522,6 +2305,99 @@ ShearcellStatus shearcell_sample_def_default(uint32_t scenario_id, struct Shearc
  */
 ShearcellStatus shearcell_protocol_default(const struct ShearcellSampleDef *sample,
                                            struct ShearcellProtocol *out);
+
+/*
+ Register a built-in rounded regular shape in the cell's shape table and return its id in
+ `*shape_id` (>= 1; `SHEARCELL_SHAPE_SPHERE` = 0 is the sphere).
+
+ `kind` is a `ShearcellShapeKind`; `core_size` (m, > 0) is the core circumradius of a
+ tetrahedron or octahedron and the core half edge of a cube; `rounding` (m, >= 0) is the
+ radius of the sphere swept over the core. The body frame is the kernel's: centroid at the
+ origin, axes as documented for `ShearcellShapeKind`.
+
+ Fails, with the cell unchanged, on a NaN/Inf size or rounding (`NOT_FINITE`), an unknown
+ kind or a non-positive size or negative rounding (`OUT_OF_RANGE`), or a full shape table
+ (`CAPACITY_EXCEEDED`: see `ShearcellCapacity.shapes`).
+
+ # Safety
+ `cell` is NULL or a live handle; `shape_id` is NULL (refused) or points to a writable
+ `uint32_t`.
+ */
+ShearcellStatus shearcell_cell_add_regular_shape(struct ShearcellCell *cell,
+                                                 uint32_t kind,
+                                                 double core_size,
+                                                 double rounding,
+                                                 uint32_t *shape_id);
+
+/*
+ Register a rounded convex polyhedron whose core is the convex hull of `count` caller
+ points (`vertices`: `3 * count` doubles, `{x, y, z}` per point, m; interior, duplicate
+ and coplanar points are allowed and dropped) swept by a sphere of radius `rounding`
+ (m, at least 0). `*shape_id` receives its id. The shape is stored in its body frame (origin at the
+ centroid of the rounded body, axes along its principal axes of inertia); `*frame`, when
+ `frame` is not NULL, receives how the caller's coordinates map to it.
+
+ `count` must be in 1 ..= SHEARCELL_MAX_SHAPE_POINTS (`OUT_OF_RANGE`). Fewer than 4
+ distinct points, collinear or coplanar points, or an ill-conditioned hull are
+ `SHEARCELL_STATUS_DEGENERATE_SHAPE` with the kernel's reason in the message; a hull with
+ more than SHEARCELL_MAX_SHAPE_VERTICES vertices or a full shape table is
+ `CAPACITY_EXCEEDED`. The cell is unchanged on failure.
+
+ # Safety
+ `cell` is NULL or a live handle; `vertices` is NULL (refused) or points to `3 * count`
+ readable doubles; `shape_id` is NULL (refused) or points to a writable `uint32_t`;
+ `frame` is NULL or points to a writable `ShearcellBodyFrame`.
+ */
+ShearcellStatus shearcell_cell_add_convex_shape(struct ShearcellCell *cell,
+                                                const double *vertices,
+                                                size_t count,
+                                                double rounding,
+                                                uint32_t *shape_id,
+                                                struct ShearcellBodyFrame *frame);
+
+/*
+ Add a rounded polyhedron of a registered shape. On success `*index` receives its particle
+ index. Fails, with the cell unchanged: NaN/Inf in any field (`NOT_FINITE`), a zero
+ orientation quaternion, non-positive density or a centre outside the walls
+ (`OUT_OF_RANGE`), a shape id that is not registered (`NO_SUCH_OBJECT`), a full cell or a
+ cell created without polyhedron pairs (`CAPACITY_EXCEEDED`).
+
+ # Safety
+ `cell` is NULL or a live handle; `def` is NULL (refused) or points to a readable
+ `ShearcellPolyhedronDef`; `index` is NULL (refused) or points to a writable `size_t`.
+ */
+ShearcellStatus shearcell_cell_add_polyhedron(struct ShearcellCell *cell,
+                                              const struct ShearcellPolyhedronDef *def,
+                                              size_t *index);
+
+/*
+ Geometry and mass properties of registered shape `shape_id` (volume, core measures,
+ rounding, bounding radius, principal inertia per unit density, vertex/face/edge counts).
+ `NO_SUCH_OBJECT` for an id that is not a registered polyhedron (0, the sphere, included).
+
+ # Safety
+ `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
+ `ShearcellShapeInfo`.
+ */
+ShearcellStatus shearcell_cell_shape_info(const struct ShearcellCell *cell,
+                                          uint32_t shape_id,
+                                          struct ShearcellShapeInfo *out);
+
+/*
+ Core vertices of registered shape `shape_id` in its body frame, 3 doubles `{x, y, z}` per
+ vertex (m). `*count` is, on entry, the number of vertices `out` has room for and, on
+ return, the shape's vertex count; when the buffer is too small nothing is written to it
+ and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. A particle of this shape at
+ position `p` with orientation `q` has its vertices at `p + rotate(q, v)`.
+
+ # Safety
+ `cell` is NULL or a live handle; `count` is NULL (refused) or points to a readable and
+ writable `size_t`; `out` is NULL (refused) or points to `3 * *count` writable doubles.
+ */
+ShearcellStatus shearcell_cell_shape_vertices(const struct ShearcellCell *cell,
+                                              uint32_t shape_id,
+                                              double *out,
+                                              size_t *count);
 
 /*
  Bytes a snapshot of this cell takes now (it grows with particles and contacts).

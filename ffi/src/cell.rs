@@ -8,9 +8,10 @@
 
 use crate::guard::{
     Inner, ShearcellCell, check_ptr, copy_c_string, destroy, finite, finite_all, read,
-    read_doubles, slice, slice_mut, step_count, with_cell, with_cell_unpoisoned, with_message,
-    write,
+    read_doubles, remember, slice, slice_mut, step_count, with_cell, with_cell_unpoisoned,
+    with_message, write,
 };
+use crate::parallel::{HostPool, Pool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{
     ShearcellCapacity, ShearcellCellDef, ShearcellCellInfo, ShearcellContactLaw,
@@ -19,8 +20,12 @@ use crate::types::{
     mat3_row_major, row_major, vec3, wall_id,
 };
 use core::ffi::c_char;
-use shearcell_kernel::neighbour::{RollingState, SpherePair, WallContact};
+use shearcell_kernel::ParallelFor;
+use shearcell_kernel::neighbour::{
+    RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
+};
 use shearcell_kernel::particle::{Body, BodyProps, Wrench};
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::{
     Buffers, Capacity, CellDef, DMat3, DQuat, DVec3, Error, Heap, ProtocolRun, ShearCell,
     WallControl,
@@ -28,21 +33,32 @@ use shearcell_kernel::{
 
 // ----- creation ----------------------------------------------------------------------------
 
-/// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel).
+/// Bytes of the kernel's per-entry record of a parallel contact force (`ContactOutput`: three
+/// vectors and two words; the type is private to the kernel).
+const CONTACT_OUTPUT_BYTES: usize = 80;
+
+/// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel, the
+/// parallel-step buffers included).
 fn buffer_bytes(c: &Capacity) -> Option<usize> {
     let per_particle = size_of::<Body>()
         + size_of::<BodyProps>()
         + size_of::<DQuat>()
         + size_of::<Wrench>()
         + size_of::<DVec3>()
-        + size_of::<u32>();
-    let per_pair = 2 * (size_of::<SpherePair>() + size_of::<RollingState>());
-    let per_wall = 2 * size_of::<WallContact>();
+        + 9 * size_of::<u32>();
+    let per_pair =
+        2 * (size_of::<SpherePair>() + size_of::<RollingState>()) + CONTACT_OUTPUT_BYTES + 4;
+    let per_shape_pair = 2 * size_of::<ShapePair>() + CONTACT_OUTPUT_BYTES + 4;
+    let per_wall =
+        2 * size_of::<WallContact>().max(size_of::<ShapeWallContact>()) + CONTACT_OUTPUT_BYTES;
+    let per_shape = size_of::<Option<ConvexPolyhedron>>();
     c.particles
         .checked_mul(per_particle)?
         .checked_add(c.sphere_pairs.checked_mul(per_pair)?)?
+        .checked_add(c.shape_pairs.checked_mul(per_shape_pair)?)?
         .checked_add(c.wall_contacts.checked_mul(per_wall)?)?
-        .checked_add(c.bins.checked_mul(size_of::<u32>())?)
+        .checked_add(c.bins.checked_mul(size_of::<u32>())?)?
+        .checked_add(c.shapes.checked_mul(per_shape)?)
 }
 
 /// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort) when the memory is
@@ -230,12 +246,7 @@ pub unsafe extern "C" fn shearcell_cell_add_sphere(
     })
 }
 
-// EXTENSION POINT (polyhedra): `shearcell_cell_add_shape(cell, const ShearcellShapeDef*,
-// uint32_t *shape_id)` (built-in tetrahedron/octahedron/cube or a user convex core with a
-// rounding radius) and `shearcell_cell_add_polyhedron(cell, const ShearcellPolyhedronDef*,
-// size_t *index)` go here, forwarding the kernel's shape table and `add_polyhedron`. Shape
-// ids are already reported by `shearcell_cell_shape_ids` (SHEARCELL_SHAPE_SPHERE = 0,
-// polyhedra 1 + table index).
+// Polyhedra (shape table, `shearcell_cell_add_polyhedron`): see `shape.rs`.
 
 /// Set the velocity (m/s) and angular velocity (rad/s, world frame) of particle `index`.
 /// `SHEARCELL_STATUS_NO_SUCH_OBJECT` when `index` >= the particle count.
@@ -333,10 +344,68 @@ pub unsafe extern "C" fn shearcell_cell_protocol_step(
     steps_done: *mut usize,
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_protocol_step", |c| {
-        if !steps_done.is_null() {
-            check_ptr(steps_done, "steps_done")?;
-        }
-        let count = step_count(count, "count")?;
+        drive(c, count, steps_done, true, None)
+    })
+}
+
+/// Which threads a run of steps uses.
+enum Threads<'a> {
+    /// The handle's own: its pool if `shearcell_cell_set_threads` made one, else serial.
+    Handle,
+    /// A host callback.
+    Host(HostPool<'a>),
+}
+
+/// Check a host's `ShearcellParallelFor` (NULL struct, NULL `run`, `threads` out of range).
+///
+/// # Safety
+/// `pool` is NULL or points to a readable `ShearcellParallelFor`.
+unsafe fn host_pool<'a>(
+    pool: *const ShearcellParallelFor,
+    flags: &'a std::sync::Mutex<Vec<std::sync::atomic::AtomicBool>>,
+) -> FfiResult<HostPool<'a>> {
+    // SAFETY: the caller's contract.
+    let p = unsafe { read(pool, "pool") }?;
+    if p.threads == 0 || p.threads > SHEARCELL_MAX_THREADS {
+        return Err(Failure::new(
+            ShearcellStatus::OutOfRange,
+            format!(
+                "pool->threads = {} is outside 1 ..= {SHEARCELL_MAX_THREADS}",
+                p.threads
+            ),
+        ));
+    }
+    HostPool::new(&p, flags)
+        .ok_or_else(|| Failure::new(ShearcellStatus::NullPointer, "pool->run is NULL"))
+}
+
+/// One step of the cell on `threads` (`None`: serially).
+fn step_once(cell: &mut ShearCell<Heap>, threads: Option<&dyn ParallelFor>) -> Result<(), Error> {
+    match threads {
+        Some(p) => cell.step_parallel(p),
+        None => cell.step(),
+    }
+}
+
+/// The body of the stepping calls: `count` steps, under the protocol when `protocol`, on the
+/// handle's threads or the host's.
+fn drive(
+    c: &mut Inner,
+    count: usize,
+    steps_done: *mut usize,
+    protocol: bool,
+    host: Option<*const ShearcellParallelFor>,
+) -> FfiResult {
+    if !steps_done.is_null() {
+        check_ptr(steps_done, "steps_done")?;
+    }
+    let count = step_count(count, "count")?;
+    let threads = match host {
+        // SAFETY: the caller's contract (documented on the exported functions).
+        Some(p) => Threads::Host(unsafe { host_pool(p, &c.task_flags) }?),
+        None => Threads::Handle,
+    };
+    if protocol {
         if c.protocol.is_none() {
             return Err(no_protocol());
         }
@@ -347,30 +416,43 @@ pub unsafe extern "C" fn shearcell_cell_protocol_step(
             ));
         }
         check_step_possible(&c.cell)?;
-        let mut done = 0;
-        let mut result = Ok(());
-        while done < count {
+    }
+    let pool: Option<&dyn ParallelFor> = match &threads {
+        Threads::Host(h) => Some(h),
+        Threads::Handle => c.pool.as_ref().map(|p| p as &dyn ParallelFor),
+    };
+    let mut done = 0;
+    let mut result = Ok(());
+    while done < count {
+        let r = if protocol {
             let Some(run) = c.protocol.as_mut() else {
                 break;
             };
-            let r = run.step(&mut c.cell);
-            c.remember_run();
-            if let Err(e) = r {
-                result = Err(Failure::from(e));
-                break;
+            let r = run
+                .update(&mut c.cell)
+                .and_then(|()| step_once(&mut c.cell, pool));
+            if let Some(run) = c.protocol {
+                remember(&mut c.seen_runs, run);
             }
-            done += 1;
+            r
+        } else {
+            step_once(&mut c.cell, pool)
+        };
+        if let Err(e) = r {
+            result = Err(Failure::from(e));
+            break;
         }
-        if !steps_done.is_null() {
-            // SAFETY: checked.
-            unsafe { write(steps_done, done) };
-        }
-        result.map_err(|f| {
-            Failure::new(
-                f.status,
-                format!("{} (after {done} of {count} steps)", f.message),
-            )
-        })
+        done += 1;
+    }
+    if !steps_done.is_null() {
+        // SAFETY: checked.
+        unsafe { write(steps_done, done) };
+    }
+    result.map_err(|f| {
+        Failure::new(
+            f.status,
+            format!("{} (after {done} of {count} steps)", f.message),
+        )
     })
 }
 
@@ -437,29 +519,111 @@ pub unsafe extern "C" fn shearcell_cell_step(
     steps_done: *mut usize,
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_step", |c| {
-        if !steps_done.is_null() {
-            check_ptr(steps_done, "steps_done")?;
+        drive(c, count, steps_done, false, None)
+    })
+}
+
+/// `shearcell_cell_step` on the host's threads: `pool->run` is called several times per
+/// step to run the step's work items (see `ShearcellParallelFor` for the contract). The
+/// result is bit-identical to `shearcell_cell_step` whatever the threads and the order the
+/// host runs the items in. `*steps_done` as for `shearcell_cell_step`.
+///
+/// Refused before anything changes: a NULL `pool` or `pool->run` (`NULL_POINTER`),
+/// `pool->threads` 0 or above SHEARCELL_MAX_THREADS (`OUT_OF_RANGE`), and everything
+/// `shearcell_cell_step` refuses. A host that breaks the contract (an item not run, run
+/// twice or an index >= count) leaves a step half done: the call returns
+/// `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
+///
+/// # Safety
+/// `cell` is NULL or a live handle; `pool` is NULL (refused) or points to a readable
+/// `ShearcellParallelFor` whose `run` keeps the contract; `steps_done` is NULL or points to
+/// a writable `size_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_step_parallel(
+    cell: *mut ShearcellCell,
+    count: usize,
+    pool: *const ShearcellParallelFor,
+    steps_done: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_step_parallel", |c| {
+        drive(c, count, steps_done, false, Some(pool))
+    })
+}
+
+/// `shearcell_cell_protocol_step` on the host's threads (as `shearcell_cell_step_parallel`).
+///
+/// # Safety
+/// As for `shearcell_cell_step_parallel`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_protocol_step_parallel(
+    cell: *mut ShearcellCell,
+    count: usize,
+    pool: *const ShearcellParallelFor,
+    steps_done: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_protocol_step_parallel", |c| {
+        drive(c, count, steps_done, true, Some(pool))
+    })
+}
+
+/// Give the handle a pool of `threads` threads in all (the calling thread and
+/// `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
+/// `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
+/// available parallelism of the machine; 1 removes the pool (serial stepping). Results are
+/// bit-identical to serial stepping whatever the count. The threads sleep between calls and
+/// are stopped by the next `shearcell_cell_set_threads` or `shearcell_cell_destroy`.
+///
+/// `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
+/// is `OUT_OF_MEMORY`. On failure the previous pool stays.
+///
+/// # Safety
+/// `cell` is NULL or a live handle.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_threads(
+    cell: *mut ShearcellCell,
+    threads: usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_threads", |c| {
+        if threads > SHEARCELL_MAX_THREADS {
+            return Err(Failure::new(
+                ShearcellStatus::OutOfRange,
+                format!(
+                    "threads = {threads} is above SHEARCELL_MAX_THREADS ({SHEARCELL_MAX_THREADS})"
+                ),
+            ));
         }
-        let count = step_count(count, "count")?;
-        let mut done = 0;
-        let mut result = Ok(());
-        while done < count {
-            if let Err(e) = c.cell.step() {
-                result = Err(Failure::from(e));
-                break;
-            }
-            done += 1;
-        }
-        if !steps_done.is_null() {
-            // SAFETY: checked.
-            unsafe { write(steps_done, done) };
-        }
-        result.map_err(|f| {
-            Failure::new(
-                f.status,
-                format!("{} (after {done} of {count} steps)", f.message),
-            )
-        })
+        let n = if threads == 0 {
+            std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .min(SHEARCELL_MAX_THREADS)
+        } else {
+            threads
+        };
+        let pool = if n > 1 {
+            Some(Pool::new(n).map_err(|e| Failure::new(ShearcellStatus::OutOfMemory, e))?)
+        } else {
+            None
+        };
+        c.pool = pool;
+        Ok(())
+    })
+}
+
+/// The number of threads the handle steps with (1 without a pool).
+///
+/// # Safety
+/// `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_threads(
+    cell: *const ShearcellCell,
+    out: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_threads", |c| {
+        check_ptr(out, "out")?;
+        let n = c.pool.as_ref().map_or(1, ParallelFor::threads);
+        // SAFETY: checked.
+        unsafe { write(out, n) };
+        Ok(())
     })
 }
 
@@ -1055,6 +1219,22 @@ pub unsafe extern "C" fn shearcell_cell_masses(
     })
 }
 
+/// Principal moments of inertia about each particle's body axes (kg m^2): 3 doubles per
+/// particle (equal for a sphere). `count` as for `shearcell_cell_positions`.
+///
+/// # Safety
+/// As for `shearcell_cell_positions`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_principal_inertias(
+    cell: *const ShearcellCell,
+    out: *mut f64,
+    count: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_principal_inertias", |c| {
+        copy_out::<f64, 3>(c, out, count, |k, i| Ok(k.props()[i].inertia.to_array()))
+    })
+}
+
 /// Particle shape ids: one `uint32_t` per particle, `SHEARCELL_SHAPE_SPHERE` (0) for a
 /// sphere, `1 + shape-table index` for a polyhedron. `count` as for
 /// `shearcell_cell_positions`.
@@ -1200,7 +1380,10 @@ pub unsafe extern "C" fn shearcell_cell_apply_strain_increment(
         c.cell.write_snapshot(&mut c.scratch)?;
         let run = (|| {
             c.cell.impose_velocity_gradient(l, affine)?;
-            c.cell.step_n(steps)?;
+            let pool = c.pool.as_ref().map(|p| p as &dyn ParallelFor);
+            for _ in 0..steps {
+                step_once(&mut c.cell, pool)?;
+            }
             c.cell.measure_cell()
         })();
         match run {
@@ -1226,9 +1409,4 @@ pub unsafe extern "C" fn shearcell_cell_apply_strain_increment(
     })
 }
 
-// EXTENSION POINT (continuum): the 2D Eulerian continuum stepper of the paper's Section 3
-// (`kernel/src/continuum/`) gets its own opaque handle, `ShearcellContinuum`, with
-// `shearcell_continuum_def_default`, `shearcell_continuum_create(def, out, message)`,
-// `shearcell_continuum_destroy`, `shearcell_continuum_step(n)`, `shearcell_continuum_last_error`
-// and field accessors into caller buffers, built on the same guard (`with_cell` generalised
-// over the inner type). Nothing is exported for it until the kernel has the stepper.
+// The continuum stepper has its own handle: see `continuum.rs`.

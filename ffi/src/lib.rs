@@ -30,15 +30,21 @@
 #![deny(unsafe_op_in_unsafe_fn)]
 
 mod cell;
+mod continuum;
 mod defaults;
 mod guard;
+mod parallel;
+mod shape;
 mod snapshot;
 mod status;
 mod types;
 
 pub use cell::*;
+pub use continuum::*;
 pub use defaults::*;
 pub use guard::ShearcellCell;
+pub use parallel::{SHEARCELL_MAX_THREADS, ShearcellParallelFor, ShearcellRunFn, ShearcellTaskFn};
+pub use shape::*;
 pub use snapshot::*;
 pub use status::{ShearcellStatus, shearcell_status_string};
 pub use types::*;

@@ -61,6 +61,21 @@ fn capacity(particles: usize) -> ShearcellCapacity {
     c
 }
 
+fn capacity_mixed(particles: usize) -> ShearcellCapacity {
+    let mut c = unsafe { std::mem::zeroed::<ShearcellCapacity>() };
+    assert_eq!(
+        unsafe { shearcell_capacity_mixed(particles, &mut c) },
+        S::Ok
+    );
+    c
+}
+
+fn polyhedron_def() -> ShearcellPolyhedronDef {
+    let mut d = unsafe { std::mem::zeroed::<ShearcellPolyhedronDef>() };
+    assert_eq!(unsafe { shearcell_polyhedron_def_default(&mut d) }, S::Ok);
+    d
+}
+
 fn sphere_def() -> ShearcellSphereDef {
     let mut d = unsafe { std::mem::zeroed::<ShearcellSphereDef>() };
     assert_eq!(unsafe { shearcell_sphere_def_default(&mut d) }, S::Ok);
@@ -265,6 +280,8 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
         assert_eq!(shearcell_cell_def_default(misaligned_f64), S::Misaligned);
         assert_eq!(shearcell_sphere_def_default(null_mut()), S::NullPointer);
         assert_eq!(shearcell_capacity_spheres(10, null_mut()), S::NullPointer);
+        assert_eq!(shearcell_capacity_mixed(10, null_mut()), S::NullPointer);
+        assert_eq!(shearcell_polyhedron_def_default(null_mut()), S::NullPointer);
         assert_eq!(shearcell_sample_def_default(0, null_mut()), S::NullPointer);
         let s = sample(10);
         let mut p = protocol(&s);
@@ -280,7 +297,19 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
             S::OutOfRange
         );
         assert_eq!(c, sentinel, "output untouched on failure");
+        assert_eq!(
+            unsafe { shearcell_capacity_mixed(n, &mut c) },
+            S::OutOfRange
+        );
+        assert_eq!(c, sentinel, "output untouched on failure");
     }
+    let mixed = capacity_mixed(7);
+    assert!(mixed.shapes > 0 && mixed.shape_pairs > 0, "{mixed:?}");
+    let p = polyhedron_def();
+    assert_eq!(
+        (p.shape, p.orientation, p.density),
+        (1, [0.0, 0.0, 0.0, 1.0], 2600.0)
+    );
     // Unknown scenario ids.
     let mut s = sample(10);
     let before = s;
@@ -453,6 +482,8 @@ fn cell_create_refuses_every_bad_input_with_a_message() {
         ("skin", |d| d.skin = 0.0),
         ("time_step", |d| d.time_step = -1e-6),
         ("side_walls", |d| d.side_walls = 2),
+        ("manifold", |d| d.manifold = 2),
+        ("manifold", |d| d.manifold = u32::MAX),
         ("damping_kind", |d| d.law.damping_kind = 2),
         ("wall_damping_kind", |d| d.law.wall_damping_kind = u32::MAX),
         ("clip_normal_force", |d| d.law.clip_normal_force = 7),
@@ -628,6 +659,13 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
     let mut r = region;
     let mut l9 = [0.0; 9];
     let mut count = 16usize;
+    let poly = polyhedron_def();
+    let host = ShearcellParallelFor {
+        run: Some(host_in_order),
+        threads: 2,
+        user: null_mut(),
+    };
+    let mut shape_info = unsafe { std::mem::zeroed::<ShearcellShapeInfo>() };
     unsafe {
         vec![
             ("shearcell_cell_destroy", shearcell_cell_destroy(cell)),
@@ -794,6 +832,46 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
             (
                 "shearcell_cell_state_hash",
                 shearcell_cell_state_hash(cell, &mut h),
+            ),
+            (
+                "shearcell_cell_step_parallel",
+                shearcell_cell_step_parallel(cell, 1, &host, &mut n),
+            ),
+            (
+                "shearcell_cell_protocol_step_parallel",
+                shearcell_cell_protocol_step_parallel(cell, 1, &host, &mut n),
+            ),
+            (
+                "shearcell_cell_set_threads",
+                shearcell_cell_set_threads(cell, 2),
+            ),
+            (
+                "shearcell_cell_threads",
+                shearcell_cell_threads(cell, &mut n),
+            ),
+            (
+                "shearcell_cell_principal_inertias",
+                shearcell_cell_principal_inertias(cell, buf.as_mut_ptr(), &mut count),
+            ),
+            (
+                "shearcell_cell_add_regular_shape",
+                shearcell_cell_add_regular_shape(cell, 0, 1e-3, 1e-4, &mut u),
+            ),
+            (
+                "shearcell_cell_add_convex_shape",
+                shearcell_cell_add_convex_shape(cell, buf.as_ptr(), 4, 1e-4, &mut u, null_mut()),
+            ),
+            (
+                "shearcell_cell_add_polyhedron",
+                shearcell_cell_add_polyhedron(cell, &poly, &mut n),
+            ),
+            (
+                "shearcell_cell_shape_info",
+                shearcell_cell_shape_info(cell, 1, &mut shape_info),
+            ),
+            (
+                "shearcell_cell_shape_vertices",
+                shearcell_cell_shape_vertices(cell, 1, buf.as_mut_ptr(), &mut count),
             ),
         ]
     }
@@ -2165,4 +2243,1011 @@ fn a_huge_cell_is_refused_not_overflowed() {
         unsafe { shearcell_cell_step(ok.ptr(), 1, null_mut()) },
         S::Ok
     );
+}
+
+// ----- polyhedra ---------------------------------------------------------------------------
+
+/// Core circumradius and rounding of the test tetrahedra (bounding radius 2.3 mm).
+const TETRA_CORE: f64 = 2.0e-3;
+const ROUNDING: f64 = 0.3e-3;
+
+/// An empty cell of `DIMS` with room for `particles` particles of any shape.
+fn mixed_cell(particles: usize) -> Handle {
+    let def = cell_def(DIMS);
+    let cap = capacity_mixed(particles);
+    let mut h = null_mut();
+    let mut m = unsafe { std::mem::zeroed::<ShearcellMessage>() };
+    let s = unsafe { shearcell_cell_create(&def, &cap, &mut h, &mut m) };
+    assert_eq!(s, S::Ok, "{}", message_text(&m));
+    Handle(h)
+}
+
+/// Two tetrahedra and a sphere in a mixed cell with room for one more particle, stepped.
+fn polyhedron_scene() -> (Handle, u32) {
+    let h = mixed_cell(4);
+    let mut id = 0;
+    assert_eq!(
+        unsafe {
+            shearcell_cell_add_regular_shape(
+                h.ptr(),
+                ShearcellShapeKind::Tetrahedron as u32,
+                TETRA_CORE,
+                ROUNDING,
+                &mut id,
+            )
+        },
+        S::Ok
+    );
+    assert_eq!(id, 1, "the first shape id");
+    let mut p = polyhedron_def();
+    p.shape = id;
+    for (k, x) in [0.5, 1.5].into_iter().enumerate() {
+        p.position = [x * SPACING, 0.5 * SPACING, 0.5 * SPACING];
+        p.velocity = [1e-3 * k as f64, 0.0, -1e-3];
+        p.orientation = [0.1 * k as f64, 0.2, 0.0, 1.0];
+        let mut index = usize::MAX;
+        assert_eq!(
+            unsafe { shearcell_cell_add_polyhedron(h.ptr(), &p, &mut index) },
+            S::Ok
+        );
+        assert_eq!(index, k);
+    }
+    let mut sphere = sphere_def();
+    sphere.radius = RADIUS;
+    sphere.position = [2.5 * SPACING, 0.5 * SPACING, 0.5 * SPACING];
+    let mut index = 0;
+    assert_eq!(
+        unsafe { shearcell_cell_add_sphere(h.ptr(), &sphere, &mut index) },
+        S::Ok
+    );
+    assert_eq!(
+        unsafe { shearcell_cell_step(h.ptr(), 3, null_mut()) },
+        S::Ok
+    );
+    (h, id)
+}
+
+#[test]
+fn shapes_refuse_bad_kinds_sizes_points_and_a_full_table() {
+    let (h, _) = polyhedron_scene();
+    let f = "shearcell_cell_add_regular_shape";
+    let mut id = 77u32;
+    refused(&h, S::NullPointer, f, "shape_id is NULL", || unsafe {
+        shearcell_cell_add_regular_shape(h.ptr(), 0, TETRA_CORE, ROUNDING, null_mut())
+    });
+    refused(&h, S::Misaligned, f, "shape_id", || unsafe {
+        shearcell_cell_add_regular_shape(
+            h.ptr(),
+            0,
+            TETRA_CORE,
+            ROUNDING,
+            std::ptr::without_provenance_mut::<u32>(2),
+        )
+    });
+    for kind in [3, 99, u32::MAX] {
+        refused(&h, S::OutOfRange, f, "kind", || unsafe {
+            shearcell_cell_add_regular_shape(h.ptr(), kind, TETRA_CORE, ROUNDING, &mut id)
+        });
+    }
+    for kind in 0..3 {
+        for (x, want) in BAD_FLOATS {
+            refused(&h, want, f, "core_size", || unsafe {
+                shearcell_cell_add_regular_shape(h.ptr(), kind, x, ROUNDING, &mut id)
+            });
+            refused(&h, want, f, "rounding", || unsafe {
+                shearcell_cell_add_regular_shape(h.ptr(), kind, TETRA_CORE, x, &mut id)
+            });
+        }
+        let needle = ["tetrahedron core", "octahedron core", "cube core half edge"][kind as usize];
+        for size in [0.0, -1e-3] {
+            refused(&h, S::OutOfRange, f, needle, || unsafe {
+                shearcell_cell_add_regular_shape(h.ptr(), kind, size, ROUNDING, &mut id)
+            });
+        }
+        refused(&h, S::OutOfRange, f, "rounding", || unsafe {
+            shearcell_cell_add_regular_shape(h.ptr(), kind, TETRA_CORE, -1e-4, &mut id)
+        });
+    }
+    assert_eq!(id, 77, "shape_id untouched on failure");
+    // A cell created for spheres has no shape table.
+    let spheres = lattice(DIMS, None);
+    refused(&spheres, S::CapacityExceeded, f, "shapes", || unsafe {
+        shearcell_cell_add_regular_shape(spheres.ptr(), 2, 1e-3, 0.0, &mut id)
+    });
+
+    // User cores.
+    let f = "shearcell_cell_add_convex_shape";
+    let offset = [0.01, 0.02, 0.03];
+    let mut cube = Vec::new();
+    for i in 0..8 {
+        for (a, o) in offset.iter().enumerate() {
+            let sign = if i & (1 << a) == 0 { -1.0 } else { 1.0 };
+            cube.push(o + sign * 1e-3);
+        }
+    }
+    let mut frame = unsafe { std::mem::zeroed::<ShearcellBodyFrame>() };
+    refused(&h, S::NullPointer, f, "vertices is NULL", || unsafe {
+        shearcell_cell_add_convex_shape(h.ptr(), null(), 8, ROUNDING, &mut id, &mut frame)
+    });
+    refused(&h, S::NullPointer, f, "shape_id is NULL", || unsafe {
+        shearcell_cell_add_convex_shape(h.ptr(), cube.as_ptr(), 8, ROUNDING, null_mut(), null_mut())
+    });
+    refused(&h, S::Misaligned, f, "frame", || unsafe {
+        shearcell_cell_add_convex_shape(
+            h.ptr(),
+            cube.as_ptr(),
+            8,
+            ROUNDING,
+            &mut id,
+            std::ptr::without_provenance_mut::<ShearcellBodyFrame>(4),
+        )
+    });
+    for n in [
+        0,
+        SHEARCELL_MAX_SHAPE_POINTS + 1,
+        usize::MAX,
+        -1isize as usize,
+    ] {
+        refused(&h, S::OutOfRange, f, "count", || unsafe {
+            shearcell_cell_add_convex_shape(
+                h.ptr(),
+                cube.as_ptr(),
+                n,
+                ROUNDING,
+                &mut id,
+                null_mut(),
+            )
+        });
+    }
+    for k in 0..cube.len() {
+        for (x, want) in BAD_FLOATS {
+            let mut bad = cube.clone();
+            bad[k] = x;
+            refused(&h, want, f, &format!("vertices[{k}]"), || unsafe {
+                shearcell_cell_add_convex_shape(
+                    h.ptr(),
+                    bad.as_ptr(),
+                    8,
+                    ROUNDING,
+                    &mut id,
+                    null_mut(),
+                )
+            });
+        }
+    }
+    for (x, want) in BAD_FLOATS {
+        refused(&h, want, f, "rounding", || unsafe {
+            shearcell_cell_add_convex_shape(h.ptr(), cube.as_ptr(), 8, x, &mut id, null_mut())
+        });
+    }
+    refused(&h, S::OutOfRange, f, "rounding", || unsafe {
+        shearcell_cell_add_convex_shape(h.ptr(), cube.as_ptr(), 8, -1e-4, &mut id, null_mut())
+    });
+    // Degenerate cores: the kernel's reason comes through.
+    let square = [
+        0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 1e-3, 1e-3, 0.0, 0.0, 1e-3, 0.0,
+    ];
+    let line = [
+        0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 2e-3, 0.0, 0.0, 3e-3, 0.0, 0.0,
+    ];
+    let point = [1e-3; 12];
+    let degenerate: [(&[f64], usize, &str); 4] = [
+        (&cube, 3, "at least 4 points"),
+        (&square, 4, "degenerate shape"),
+        (&line, 4, "degenerate shape"),
+        (&point, 4, "coincide"),
+    ];
+    for (points, n, needle) in degenerate {
+        refused(&h, S::DegenerateShape, f, needle, || unsafe {
+            shearcell_cell_add_convex_shape(
+                h.ptr(),
+                points.as_ptr(),
+                n,
+                ROUNDING,
+                &mut id,
+                null_mut(),
+            )
+        });
+    }
+    assert_eq!(id, 77, "shape_id untouched on failure");
+    // The good cube goes in; its frame is centred on the offset.
+    unsafe {
+        assert_eq!(
+            shearcell_cell_add_convex_shape(
+                h.ptr(),
+                cube.as_ptr(),
+                8,
+                ROUNDING,
+                &mut id,
+                &mut frame
+            ),
+            S::Ok
+        );
+    }
+    assert_eq!(id, 2);
+    for (t, o) in frame.translation.iter().zip(offset) {
+        assert!((t - o).abs() < 1e-12, "{frame:?}");
+    }
+    let norm: f64 = frame.rotation.iter().map(|q| q * q).sum();
+    assert!((norm - 1.0).abs() < 1e-12, "{frame:?}");
+    // Without a frame, and until the table is full (16 shapes in a mixed capacity).
+    let mut ids = vec![id];
+    loop {
+        let st = unsafe {
+            shearcell_cell_add_convex_shape(
+                h.ptr(),
+                cube.as_ptr(),
+                8,
+                ROUNDING,
+                &mut id,
+                null_mut(),
+            )
+        };
+        if st != S::Ok {
+            assert_eq!(st, S::CapacityExceeded);
+            assert!(last_error(&h).contains("shapes"), "{}", last_error(&h));
+            break;
+        }
+        ids.push(id);
+    }
+    assert_eq!(ids.len() + 1, capacity_mixed(4).shapes, "{ids:?}");
+    refused(&h, S::CapacityExceeded, f, "shapes", || unsafe {
+        shearcell_cell_add_convex_shape(h.ptr(), cube.as_ptr(), 8, ROUNDING, &mut id, null_mut())
+    });
+}
+
+#[test]
+fn polyhedra_refuse_bad_definitions_unknown_shapes_and_a_full_cell() {
+    let (h, id) = polyhedron_scene();
+    let f = "shearcell_cell_add_polyhedron";
+    let mut good = polyhedron_def();
+    good.shape = id;
+    good.position = [0.5 * SPACING, 1.5 * SPACING, 1.5 * SPACING];
+    let mut index = 99;
+    refused(&h, S::NullPointer, f, "def is NULL", || unsafe {
+        shearcell_cell_add_polyhedron(h.ptr(), null(), &mut index)
+    });
+    refused(&h, S::NullPointer, f, "index is NULL", || unsafe {
+        shearcell_cell_add_polyhedron(h.ptr(), &good, null_mut())
+    });
+    type Field = (&'static str, fn(&mut ShearcellPolyhedronDef) -> &mut f64);
+    let fields: Vec<Field> = vec![
+        ("def.position", |d| &mut d.position[0]),
+        ("def.position", |d| &mut d.position[2]),
+        ("def.orientation", |d| &mut d.orientation[0]),
+        ("def.orientation", |d| &mut d.orientation[3]),
+        ("def.density", |d| &mut d.density),
+        ("def.velocity", |d| &mut d.velocity[1]),
+        ("def.angular_velocity", |d| &mut d.angular_velocity[2]),
+    ];
+    for (name, field) in &fields {
+        for (x, want) in BAD_FLOATS {
+            let mut d = good;
+            *field(&mut d) = x;
+            refused(&h, want, f, name, || unsafe {
+                shearcell_cell_add_polyhedron(h.ptr(), &d, &mut index)
+            });
+        }
+    }
+    let ranges: Vec<(&str, fn(&mut ShearcellPolyhedronDef))> = vec![
+        ("orientation is zero", |d| d.orientation = [0.0; 4]),
+        ("orientation is zero", |d| {
+            d.orientation = [1e-200, 0.0, 0.0, 0.0]
+        }),
+        ("density", |d| d.density = 0.0),
+        ("density", |d| d.density = -2600.0),
+        ("outside the walls", |d| d.position[2] = -1.0),
+    ];
+    for (name, change) in ranges {
+        let mut d = good;
+        change(&mut d);
+        refused(&h, S::OutOfRange, f, name, || unsafe {
+            shearcell_cell_add_polyhedron(h.ptr(), &d, &mut index)
+        });
+    }
+    for shape in [SHEARCELL_SHAPE_SPHERE, 2, 17, u32::MAX] {
+        let d = ShearcellPolyhedronDef { shape, ..good };
+        refused(&h, S::NoSuchObject, f, "shape", || unsafe {
+            shearcell_cell_add_polyhedron(h.ptr(), &d, &mut index)
+        });
+    }
+    assert_eq!(index, 99, "index untouched on failure");
+    assert_eq!(
+        unsafe { shearcell_cell_add_polyhedron(h.ptr(), &good, &mut index) },
+        S::Ok
+    );
+    assert_eq!(index, 3);
+    refused(&h, S::CapacityExceeded, f, "particles", || unsafe {
+        shearcell_cell_add_polyhedron(h.ptr(), &good, &mut index)
+    });
+    // A cell with a shape table but no polyhedron pairs.
+    let cap = ShearcellCapacity {
+        shapes: 2,
+        shape_pairs: 0,
+        ..capacity(4)
+    };
+    let def = cell_def(DIMS);
+    let mut raw = null_mut();
+    assert_eq!(
+        unsafe { shearcell_cell_create(&def, &cap, &mut raw, null_mut()) },
+        S::Ok
+    );
+    let no_pairs = Handle(raw);
+    let mut sid = 0;
+    assert_eq!(
+        unsafe {
+            shearcell_cell_add_regular_shape(no_pairs.ptr(), 1, TETRA_CORE, ROUNDING, &mut sid)
+        },
+        S::Ok
+    );
+    let d = ShearcellPolyhedronDef { shape: sid, ..good };
+    refused(
+        &no_pairs,
+        S::CapacityExceeded,
+        f,
+        "polyhedron pairs",
+        || unsafe { shearcell_cell_add_polyhedron(no_pairs.ptr(), &d, &mut index) },
+    );
+}
+
+#[test]
+fn shape_info_and_vertices_report_the_kernel_shape_and_refuse_bad_ids_and_buffers() {
+    let (h, id) = polyhedron_scene();
+    let f = "shearcell_cell_shape_info";
+    let mut info = unsafe { std::mem::zeroed::<ShearcellShapeInfo>() };
+    refused(&h, S::NullPointer, f, "out is NULL", || unsafe {
+        shearcell_cell_shape_info(h.ptr(), id, null_mut())
+    });
+    for bad in [SHEARCELL_SHAPE_SPHERE, id + 1, u32::MAX] {
+        refused(&h, S::NoSuchObject, f, "shape_id", || unsafe {
+            shearcell_cell_shape_info(h.ptr(), bad, &mut info)
+        });
+    }
+    assert_eq!(
+        unsafe { shearcell_cell_shape_info(h.ptr(), id, &mut info) },
+        S::Ok
+    );
+    assert_eq!(
+        (info.vertex_count, info.face_count, info.edge_count),
+        (4, 4, 6)
+    );
+    assert_eq!(info.rounding, ROUNDING);
+    assert_eq!(info.bounding_radius, info.core_radius + info.rounding);
+    assert!((info.core_radius - TETRA_CORE).abs() < 1e-15, "{info:?}");
+    assert!(info.volume > info.core_volume && info.core_volume > 0.0);
+    // Particle data agree with the shape: radius, mass = density * volume, inertia.
+    let mut radii = [0.0; 3];
+    let mut masses = [0.0; 3];
+    let mut inertia = [0.0; 9];
+    let mut ids = [0u32; 3];
+    let mut count = 3;
+    unsafe {
+        assert_eq!(
+            shearcell_cell_radii(h.ptr(), radii.as_mut_ptr(), &mut count),
+            S::Ok
+        );
+        assert_eq!(
+            shearcell_cell_masses(h.ptr(), masses.as_mut_ptr(), &mut count),
+            S::Ok
+        );
+        assert_eq!(
+            shearcell_cell_shape_ids(h.ptr(), ids.as_mut_ptr(), &mut count),
+            S::Ok
+        );
+        assert_eq!(
+            shearcell_cell_principal_inertias(h.ptr(), inertia.as_mut_ptr(), &mut count),
+            S::Ok
+        );
+    }
+    assert_eq!(ids, [id, id, SHEARCELL_SHAPE_SPHERE]);
+    assert_eq!(radii[0], info.bounding_radius);
+    assert_eq!(masses[0], info.volume * 2600.0);
+    for a in 0..3 {
+        let want = info.unit_principal_inertia[a] * 2600.0;
+        assert!(
+            (inertia[a] - want).abs() <= 1e-9 * want,
+            "{inertia:?} {info:?}"
+        );
+    }
+    let f = "shearcell_cell_principal_inertias";
+    let mut two = 2;
+    refused(&h, S::BufferTooSmall, f, "holds 2 particles", || unsafe {
+        shearcell_cell_principal_inertias(h.ptr(), inertia.as_mut_ptr(), &mut two)
+    });
+    assert_eq!(two, 3, "the needed count");
+    refused(&h, S::NullPointer, f, "count is NULL", || unsafe {
+        shearcell_cell_principal_inertias(h.ptr(), inertia.as_mut_ptr(), null_mut())
+    });
+
+    let f = "shearcell_cell_shape_vertices";
+    let mut v = [7.0; 12];
+    let mut n = 3;
+    refused(&h, S::NullPointer, f, "count is NULL", || unsafe {
+        shearcell_cell_shape_vertices(h.ptr(), id, v.as_mut_ptr(), null_mut())
+    });
+    refused(&h, S::NullPointer, f, "out is NULL", || unsafe {
+        shearcell_cell_shape_vertices(h.ptr(), id, null_mut(), &mut n)
+    });
+    refused(&h, S::NoSuchObject, f, "shape_id", || unsafe {
+        shearcell_cell_shape_vertices(h.ptr(), 0, v.as_mut_ptr(), &mut n)
+    });
+    refused(&h, S::BufferTooSmall, f, "holds 3 vertices", || unsafe {
+        shearcell_cell_shape_vertices(h.ptr(), id, v.as_mut_ptr(), &mut n)
+    });
+    assert_eq!(n, 4, "the needed count");
+    assert_eq!(v, [7.0; 12], "buffer untouched when too small");
+    assert_eq!(
+        unsafe { shearcell_cell_shape_vertices(h.ptr(), id, v.as_mut_ptr(), &mut n) },
+        S::Ok
+    );
+    for p in v.chunks_exact(3) {
+        let r = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        assert!((r - TETRA_CORE).abs() < 1e-15, "{v:?}");
+    }
+}
+
+// ----- threads -----------------------------------------------------------------------------
+
+/// A host that runs every item in order on the calling thread.
+unsafe extern "C" fn host_in_order(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 0..count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+/// Hosts that break the contract: item 0 never runs / every item twice / an extra index.
+unsafe extern "C" fn host_skips_one(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 1..count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+unsafe extern "C" fn host_runs_twice(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in (0..count).chain(0..count) {
+        unsafe { task(ctx, k) };
+    }
+}
+
+unsafe extern "C" fn host_overruns(
+    _user: *mut std::ffi::c_void,
+    count: usize,
+    task: ShearcellTaskFn,
+    ctx: *mut std::ffi::c_void,
+) {
+    for k in 0..=count {
+        unsafe { task(ctx, k) };
+    }
+}
+
+#[test]
+fn parallel_steps_refuse_bad_callbacks_and_thread_counts() {
+    let h = stepped_lattice();
+    let good = ShearcellParallelFor {
+        run: Some(host_in_order),
+        threads: 2,
+        user: null_mut(),
+    };
+    for f in [
+        "shearcell_cell_step_parallel",
+        "shearcell_cell_protocol_step_parallel",
+    ] {
+        let call = |count: usize, pool: *const ShearcellParallelFor, done: *mut usize| unsafe {
+            if f == "shearcell_cell_step_parallel" {
+                shearcell_cell_step_parallel(h.ptr(), count, pool, done)
+            } else {
+                shearcell_cell_protocol_step_parallel(h.ptr(), count, pool, done)
+            }
+        };
+        let mut done = 77;
+        refused(&h, S::NullPointer, f, "pool is NULL", || {
+            call(1, null(), &mut done)
+        });
+        let no_run = ShearcellParallelFor { run: None, ..good };
+        refused(&h, S::NullPointer, f, "pool->run is NULL", || {
+            call(1, &no_run, &mut done)
+        });
+        for threads in [0, SHEARCELL_MAX_THREADS + 1, usize::MAX] {
+            let bad = ShearcellParallelFor { threads, ..good };
+            refused(&h, S::OutOfRange, f, "pool->threads", || {
+                call(1, &bad, &mut done)
+            });
+        }
+        for n in [0, SHEARCELL_MAX_STEPS_PER_CALL + 1, -1isize as usize] {
+            refused(&h, S::OutOfRange, f, "count", || call(n, &good, &mut done));
+        }
+        refused(&h, S::Misaligned, f, "steps_done", || {
+            call(1, &good, std::ptr::without_provenance_mut::<usize>(1))
+        });
+        refused(&h, S::Misaligned, f, "pool", || {
+            call(
+                1,
+                std::ptr::without_provenance::<ShearcellParallelFor>(4),
+                &mut done,
+            )
+        });
+        assert_eq!(done, 77, "steps_done untouched when refused up front");
+    }
+    refused(
+        &h,
+        S::InvalidState,
+        "shearcell_cell_protocol_step_parallel",
+        "no protocol",
+        || unsafe { shearcell_cell_protocol_step_parallel(h.ptr(), 1, &good, null_mut()) },
+    );
+    // A good host steps like the serial step.
+    let twin = stepped_lattice();
+    let mut done = 0;
+    unsafe {
+        assert_eq!(
+            shearcell_cell_step_parallel(h.ptr(), 5, &good, &mut done),
+            S::Ok
+        );
+        assert_eq!(done, 5);
+        assert_eq!(shearcell_cell_step(twin.ptr(), 5, null_mut()), S::Ok);
+    }
+    assert_eq!(hash(&h), hash(&twin));
+
+    // The handle's pool.
+    let f = "shearcell_cell_set_threads";
+    for n in [SHEARCELL_MAX_THREADS + 1, usize::MAX] {
+        refused(&h, S::OutOfRange, f, "threads", || unsafe {
+            shearcell_cell_set_threads(h.ptr(), n)
+        });
+    }
+    refused(
+        &h,
+        S::NullPointer,
+        "shearcell_cell_threads",
+        "out is NULL",
+        || unsafe { shearcell_cell_threads(h.ptr(), null_mut()) },
+    );
+    let threads = |h: &Handle| {
+        let mut n = 0;
+        assert_eq!(unsafe { shearcell_cell_threads(h.ptr(), &mut n) }, S::Ok);
+        n
+    };
+    assert_eq!(threads(&h), 1, "serial by default");
+    unsafe {
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 0), S::Ok);
+        assert!(threads(&h) >= 1);
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 3), S::Ok);
+        assert_eq!(threads(&h), 3);
+        assert_eq!(shearcell_cell_step(h.ptr(), 5, null_mut()), S::Ok);
+        assert_eq!(shearcell_cell_set_threads(h.ptr(), 1), S::Ok);
+        assert_eq!(threads(&h), 1);
+        assert_eq!(shearcell_cell_step(twin.ptr(), 5, null_mut()), S::Ok);
+    }
+    assert_eq!(hash(&h), hash(&twin), "the pool steps like the serial step");
+}
+
+#[test]
+fn a_host_that_breaks_the_contract_poisons_the_handle_instead_of_corrupting_memory() {
+    let cases: [(ShearcellRunFn, &str); 3] = [
+        (Some(host_skips_one), "items not run"),
+        (Some(host_runs_twice), "an item run twice"),
+        (Some(host_overruns), "an index >= count"),
+    ];
+    for (run, needle) in cases {
+        let h = stepped_lattice();
+        let pool = ShearcellParallelFor {
+            run,
+            threads: 2,
+            user: null_mut(),
+        };
+        let mut done = 77;
+        let s = unsafe { shearcell_cell_step_parallel(h.ptr(), 3, &pool, &mut done) };
+        assert_eq!(s, S::Panic, "{needle}");
+        let msg = last_error(&h);
+        assert!(
+            msg.starts_with("shearcell_cell_step_parallel: panic")
+                && msg.contains("broke its contract"),
+            "{msg}"
+        );
+        assert!(msg.contains(needle), "{msg}");
+        assert_eq!(
+            unsafe { shearcell_cell_step(h.ptr(), 1, null_mut()) },
+            S::Poisoned
+        );
+    }
+}
+
+// ----- continuum ---------------------------------------------------------------------------
+
+/// An owned continuum handle, destroyed on drop.
+struct Continuum(*mut ShearcellContinuum);
+
+impl Drop for Continuum {
+    fn drop(&mut self) {
+        assert_eq!(unsafe { shearcell_continuum_destroy(self.0) }, S::Ok);
+    }
+}
+
+fn continuum_params(case: ShearcellContinuumCase) -> ShearcellContinuumParams {
+    let mut p = unsafe { std::mem::zeroed::<ShearcellContinuumParams>() };
+    assert_eq!(
+        unsafe { shearcell_continuum_params_default(case as u32, &mut p) },
+        S::Ok
+    );
+    p
+}
+
+fn continuum_create_status(p: &ShearcellContinuumParams) -> (S, String) {
+    let sentinel = std::ptr::dangling_mut::<ShearcellContinuum>();
+    let mut h = sentinel;
+    let mut m = ShearcellMessage { text: [1; 256] };
+    let s = unsafe { shearcell_continuum_create(p, &mut h, &mut m) };
+    if s == S::Ok {
+        drop(Continuum(h));
+    } else {
+        assert_eq!(h, sentinel, "out untouched on failure");
+    }
+    (s, message_text(&m))
+}
+
+/// A continuum cell stepped a little.
+fn continuum() -> Continuum {
+    let p = continuum_params(ShearcellContinuumCase::Dense);
+    let mut h = null_mut();
+    assert_eq!(
+        unsafe { shearcell_continuum_create(&p, &mut h, null_mut()) },
+        S::Ok
+    );
+    let c = Continuum(h);
+    let mut done = 0;
+    assert_eq!(
+        unsafe { shearcell_continuum_step(c.0, 0.01, 3, &mut done) },
+        S::Ok
+    );
+    assert_eq!(done, 3);
+    c
+}
+
+fn continuum_error(c: &Continuum) -> String {
+    let mut buf = vec![0 as std::ffi::c_char; 1024];
+    let mut written = 0;
+    let s =
+        unsafe { shearcell_continuum_last_error(c.0, buf.as_mut_ptr(), buf.len(), &mut written) };
+    assert_eq!(s, S::Ok);
+    let text = unsafe { CStr::from_ptr(buf.as_ptr()) }
+        .to_str()
+        .unwrap()
+        .to_string();
+    assert_eq!(written, text.len() + 1);
+    text
+}
+
+fn continuum_state(c: &Continuum) -> String {
+    let mut hash = 0;
+    let mut info = unsafe { std::mem::zeroed::<ShearcellContinuumInfo>() };
+    unsafe {
+        assert_eq!(shearcell_continuum_state_hash(c.0, &mut hash), S::Ok);
+        assert_eq!(shearcell_continuum_info(c.0, &mut info), S::Ok);
+    }
+    format!("{hash:x} {info:?}")
+}
+
+/// As [`refused`], for a continuum handle.
+fn continuum_refused(c: &Continuum, want: S, func: &str, needle: &str, call: impl FnOnce() -> S) {
+    let before = continuum_state(c);
+    let got = call();
+    assert_eq!(got, want, "{func} ({needle})");
+    assert_eq!(
+        continuum_state(c),
+        before,
+        "{func} ({needle}) changed the state"
+    );
+    let msg = continuum_error(c);
+    assert!(msg.starts_with(&format!("{func}: ")), "{func}: {msg:?}");
+    assert!(
+        msg.contains(needle),
+        "{func}: message {msg:?} lacks {needle:?}"
+    );
+}
+
+#[test]
+fn continuum_defaults_and_creation_refuse_bad_input() {
+    let mut p = continuum_params(ShearcellContinuumCase::Loose);
+    let loose = p;
+    unsafe {
+        assert_eq!(
+            shearcell_continuum_params_default(0, null_mut()),
+            S::NullPointer
+        );
+        for case in [2, 99, u32::MAX] {
+            assert_eq!(
+                shearcell_continuum_params_default(case, &mut p),
+                S::OutOfRange
+            );
+            assert_eq!(p, loose, "output untouched on failure");
+        }
+    }
+    let dense = continuum_params(ShearcellContinuumCase::Dense);
+    assert_eq!((dense.eta0, loose.eta0), (0.494, 0.435));
+    assert_eq!((dense.columns, dense.rows, dense.mass_flux), (4, 11, 1));
+    let mut h = null_mut();
+    let mut m = ShearcellMessage { text: [0; 256] };
+    unsafe {
+        assert_eq!(
+            shearcell_continuum_create(null(), &mut h, &mut m),
+            S::NullPointer
+        );
+        assert!(message_text(&m).contains("params is NULL"));
+        assert_eq!(
+            shearcell_continuum_create(&dense, null_mut(), &mut m),
+            S::NullPointer
+        );
+        assert!(message_text(&m).contains("out is NULL"));
+        assert_eq!(
+            shearcell_continuum_create(null(), &mut h, null_mut()),
+            S::NullPointer
+        );
+    }
+    assert_eq!(continuum_create_status(&dense), (S::Ok, String::new()));
+    type Field = (&'static str, fn(&mut ShearcellContinuumParams) -> &mut f64);
+    let fields: Vec<Field> = vec![
+        ("cell_size", |p| &mut p.cell_size),
+        ("external_load", |p| &mut p.external_load),
+        ("shear_rate", |p| &mut p.shear_rate),
+        ("shear_start", |p| &mut p.shear_start),
+        ("youngs_modulus", |p| &mut p.youngs_modulus),
+        ("poisson_ratio", |p| &mut p.poisson_ratio),
+        ("cohesion", |p| &mut p.cohesion),
+        ("solid_density", |p| &mut p.solid_density),
+        ("friction", |p| &mut p.friction),
+        ("friction_slope", |p| &mut p.friction_slope),
+        ("friction_min", |p| &mut p.friction_min),
+        ("friction_max", |p| &mut p.friction_max),
+        ("damping_factor", |p| &mut p.damping_factor),
+        ("damping_time", |p| &mut p.damping_time),
+        ("n_str", |p| &mut p.n_str),
+        ("chi_x", |p| &mut p.chi_x),
+        ("chi_z", |p| &mut p.chi_z),
+        ("eta0", |p| &mut p.eta0),
+        ("eta_c", |p| &mut p.eta_c),
+        ("k0", |p| &mut p.k0),
+        ("initial_sigma_zz", |p| &mut p.initial_sigma_zz),
+        ("theta", |p| &mut p.theta),
+        ("tolerance", |p| &mut p.tolerance),
+    ];
+    for (name, field) in &fields {
+        for (x, want) in BAD_FLOATS {
+            let mut p = dense;
+            *field(&mut p) = x;
+            let (s, msg) = continuum_create_status(&p);
+            assert_eq!(s, want, "{name} = {x}: {msg}");
+            assert!(
+                msg.starts_with("shearcell_continuum_create: ") && msg.contains(name),
+                "{name}: {msg}"
+            );
+        }
+    }
+    let cases: Vec<(&str, fn(&mut ShearcellContinuumParams))> = vec![
+        ("columns", |p| p.columns = 0),
+        ("rows", |p| p.rows = 2),
+        ("boundary_rows", |p| p.boundary_rows = 0),
+        ("rows", |p| p.boundary_rows = usize::MAX),
+        ("mass_flux", |p| p.mass_flux = 2),
+        ("theta", |p| p.theta = 0.4),
+        ("max_iterations", |p| p.max_iterations = 0),
+        ("poisson_ratio", |p| p.poisson_ratio = 0.5),
+        ("eta0", |p| p.eta0 = 1.0),
+        ("k0", |p| p.k0 = 3.0),
+        ("cell_size", |p| p.cell_size = -0.1),
+        ("SHEARCELL_MAX_CONTINUUM_CELLS", |p| p.rows = usize::MAX),
+        ("SHEARCELL_MAX_CONTINUUM_CELLS", |p| {
+            p.columns = 4096;
+            p.rows = 4097
+        }),
+    ];
+    for (name, change) in cases {
+        let mut p = dense;
+        change(&mut p);
+        let (s, msg) = continuum_create_status(&p);
+        assert_eq!(s, S::OutOfRange, "{name}: {msg}");
+        assert!(msg.contains(name), "{name}: {msg}");
+    }
+}
+
+#[test]
+fn continuum_calls_refuse_bad_arguments_without_changing_the_state() {
+    let c = continuum();
+    let f = "shearcell_continuum_step";
+    let mut done = 77;
+    for (x, want) in BAD_FLOATS {
+        continuum_refused(&c, want, f, "dt", || unsafe {
+            shearcell_continuum_step(c.0, x, 1, &mut done)
+        });
+    }
+    for dt in [0.0, -0.01] {
+        continuum_refused(&c, S::OutOfRange, f, "dt", || unsafe {
+            shearcell_continuum_step(c.0, dt, 1, &mut done)
+        });
+    }
+    for n in [0, SHEARCELL_MAX_STEPS_PER_CALL + 1, -1isize as usize] {
+        continuum_refused(&c, S::OutOfRange, f, "count", || unsafe {
+            shearcell_continuum_step(c.0, 0.01, n, &mut done)
+        });
+    }
+    continuum_refused(&c, S::Misaligned, f, "steps_done", || unsafe {
+        shearcell_continuum_step(c.0, 0.01, 1, std::ptr::without_provenance_mut::<usize>(1))
+    });
+    assert_eq!(done, 77, "steps_done untouched when refused up front");
+    let f = "shearcell_continuum_set_external_load";
+    for (x, want) in BAD_FLOATS {
+        continuum_refused(&c, want, f, "load", || unsafe {
+            shearcell_continuum_set_external_load(c.0, x)
+        });
+    }
+    continuum_refused(&c, S::OutOfRange, f, "external_load", || unsafe {
+        shearcell_continuum_set_external_load(c.0, -1.0)
+    });
+    continuum_refused(
+        &c,
+        S::NullPointer,
+        "shearcell_continuum_measure",
+        "out is NULL",
+        || unsafe { shearcell_continuum_measure(c.0, null_mut()) },
+    );
+    continuum_refused(
+        &c,
+        S::NullPointer,
+        "shearcell_continuum_info",
+        "out is NULL",
+        || unsafe { shearcell_continuum_info(c.0, null_mut()) },
+    );
+    continuum_refused(
+        &c,
+        S::NullPointer,
+        "shearcell_continuum_state_hash",
+        "out is NULL",
+        || unsafe { shearcell_continuum_state_hash(c.0, null_mut()) },
+    );
+    // Profiles.
+    let f = "shearcell_continuum_profile";
+    let mut rows = [ShearcellContinuumRow::default(); 11];
+    let mut n = 11;
+    continuum_refused(&c, S::NullPointer, f, "count is NULL", || unsafe {
+        shearcell_continuum_profile(c.0, 0, rows.as_mut_ptr(), null_mut())
+    });
+    continuum_refused(&c, S::NullPointer, f, "out is NULL", || unsafe {
+        shearcell_continuum_profile(c.0, 0, null_mut(), &mut n)
+    });
+    for col in [4, usize::MAX] {
+        continuum_refused(&c, S::NoSuchObject, f, "column", || unsafe {
+            shearcell_continuum_profile(c.0, col, rows.as_mut_ptr(), &mut n)
+        });
+    }
+    let mut small = 10;
+    continuum_refused(&c, S::BufferTooSmall, f, "holds 10 rows", || unsafe {
+        shearcell_continuum_profile(c.0, 0, rows.as_mut_ptr(), &mut small)
+    });
+    assert_eq!(small, 11, "the needed count");
+    assert_eq!(rows, [ShearcellContinuumRow::default(); 11], "untouched");
+    assert_eq!(
+        unsafe { shearcell_continuum_profile(c.0, 3, rows.as_mut_ptr(), &mut n) },
+        S::Ok
+    );
+    assert!(
+        rows.iter().all(|r| r.sigma_zz > 0.0 && r.eta > 0.4),
+        "{rows:?}"
+    );
+    assert!((rows[10].z - 1.05).abs() < 1e-12);
+    let f = "shearcell_continuum_face_velocities";
+    let mut ux = [9.0; 12];
+    let mut uz = [9.0; 12];
+    let mut faces = 12;
+    continuum_refused(&c, S::NullPointer, f, "count is NULL", || unsafe {
+        shearcell_continuum_face_velocities(c.0, 0, ux.as_mut_ptr(), uz.as_mut_ptr(), null_mut())
+    });
+    continuum_refused(&c, S::NullPointer, f, "u_x is NULL", || unsafe {
+        shearcell_continuum_face_velocities(c.0, 0, null_mut(), uz.as_mut_ptr(), &mut faces)
+    });
+    continuum_refused(&c, S::NullPointer, f, "u_z is NULL", || unsafe {
+        shearcell_continuum_face_velocities(c.0, 0, ux.as_mut_ptr(), null_mut(), &mut faces)
+    });
+    continuum_refused(&c, S::NoSuchObject, f, "column", || unsafe {
+        shearcell_continuum_face_velocities(c.0, 4, ux.as_mut_ptr(), uz.as_mut_ptr(), &mut faces)
+    });
+    let mut eleven = 11;
+    continuum_refused(&c, S::BufferTooSmall, f, "hold 11 faces", || unsafe {
+        shearcell_continuum_face_velocities(c.0, 0, ux.as_mut_ptr(), uz.as_mut_ptr(), &mut eleven)
+    });
+    assert_eq!(eleven, 12);
+    assert_eq!((ux, uz), ([9.0; 12], [9.0; 12]), "untouched");
+    assert_eq!(
+        unsafe {
+            shearcell_continuum_face_velocities(
+                c.0,
+                0,
+                ux.as_mut_ptr(),
+                uz.as_mut_ptr(),
+                &mut faces,
+            )
+        },
+        S::Ok
+    );
+    assert!(ux.iter().chain(&uz).all(|v| v.is_finite()));
+    // Last error: NULLs and truncation.
+    let full = continuum_error(&c);
+    let mut written = 0;
+    let mut chars = [7 as std::ffi::c_char; 8];
+    unsafe {
+        assert_eq!(
+            shearcell_continuum_last_error(c.0, null_mut(), 8, &mut written),
+            S::NullPointer
+        );
+        assert_eq!(
+            shearcell_continuum_last_error(c.0, chars.as_mut_ptr(), 8, null_mut()),
+            S::NullPointer
+        );
+        assert_eq!(
+            shearcell_continuum_last_error(c.0, chars.as_mut_ptr(), 8, &mut written),
+            S::BufferTooSmall
+        );
+    }
+    assert_eq!(written, full.len() + 1);
+    // A measurement before shear: at rest, no principal strain-rate direction.
+    let mut m = unsafe { std::mem::zeroed::<ShearcellContinuumMeasurement>() };
+    assert_eq!(unsafe { shearcell_continuum_measure(c.0, &mut m) }, S::Ok);
+    assert!(m.sigma_zz > 0.0 && m.stress_ratio_valid == 1, "{m:?}");
+    assert!((m.time - 0.03).abs() < 1e-12);
+}
+
+#[test]
+fn every_continuum_function_refuses_a_null_or_misaligned_handle() {
+    for handle in [
+        null_mut(),
+        std::ptr::without_provenance_mut::<ShearcellContinuum>(4),
+    ] {
+        let want = if handle.is_null() {
+            S::NullPointer
+        } else {
+            S::Misaligned
+        };
+        let mut n = 11usize;
+        let mut h = 0u64;
+        let mut d = [0.0f64; 12];
+        let mut e = [0.0f64; 12];
+        let mut rows = [ShearcellContinuumRow::default(); 11];
+        let mut chars = [0 as std::ffi::c_char; 16];
+        let mut m = unsafe { std::mem::zeroed::<ShearcellContinuumMeasurement>() };
+        let mut info = unsafe { std::mem::zeroed::<ShearcellContinuumInfo>() };
+        let results = unsafe {
+            [
+                shearcell_continuum_destroy(handle),
+                shearcell_continuum_last_error(handle, chars.as_mut_ptr(), 16, &mut n),
+                shearcell_continuum_step(handle, 0.01, 1, &mut n),
+                shearcell_continuum_set_external_load(handle, 1.0),
+                shearcell_continuum_measure(handle, &mut m),
+                shearcell_continuum_info(handle, &mut info),
+                shearcell_continuum_profile(handle, 0, rows.as_mut_ptr(), &mut n),
+                shearcell_continuum_face_velocities(
+                    handle,
+                    0,
+                    d.as_mut_ptr(),
+                    e.as_mut_ptr(),
+                    &mut n,
+                ),
+                shearcell_continuum_state_hash(handle, &mut h),
+            ]
+        };
+        for (k, s) in results.iter().enumerate() {
+            assert_eq!(*s, want, "continuum function {k}");
+        }
+    }
 }
