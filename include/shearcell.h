@@ -2213,7 +2213,7 @@ ShearcellStatus shearcell_version(struct ShearcellVersion *out);
 
 /*
  The contact law of the paper's Table 1 with the project's choices for what it leaves
- open: k_n = 1e4 N/m, k_t = 2/7 k_n, restitution 0.5 for pairs and walls, friction 0.6
+ open: k_n = 4e4 N/m, k_t = 2/7 k_n, restitution 0.5 for pairs and walls, friction 0.6
  (particles) and 0.9 (walls), rolling friction 0.005 with damping ratio 0.3, normal force
  floored at zero.
 

@@ -12,7 +12,7 @@ use std::ptr::null_mut;
 
 type S = ShearcellStatus;
 
-const STEPS: usize = if cfg!(miri) { 2 } else { 1500 };
+const STEPS: usize = if cfg!(miri) { 2 } else { 3000 };
 const SIDE: f64 = 0.024;
 const ROUNDING: f64 = 0.3e-3;
 
