@@ -336,9 +336,13 @@ fn try_sphere_polyhedron(u: &mut Unstructured) -> Result<bool> {
         (None, None) => {}
         (Some(x), Some(y)) => {
             assert!((x.overlap - y.overlap).abs() <= tol, "{what}: overlap");
+            // The contact point sits on the normal between core and centre, so a normal
+            // difference within its own tolerance moves it by that much times the lever
+            // (fuzzing found a 1e-9 core where warm and cold picked neighbouring features).
+            let lever = radius + reach + d.abs();
             assert!(
-                (x.position - y.position).length() <= tol,
-                "{what}: position"
+                (x.position - y.position).length() <= tol + (x.normal - y.normal).length() * lever,
+                "{what}: position {x:?} vs {y:?}"
             );
             assert!(
                 (x.normal - y.normal).length() <= 1e-6 || d <= tol,
