@@ -7,9 +7,9 @@
 //! `shearcell_cell_last_error`, as documented per function.
 
 use crate::guard::{
-    Inner, ShearcellCell, check_ptr, copy_c_string, destroy, finite, finite_all, read,
-    read_doubles, remember, slice, slice_mut, step_count, with_cell, with_cell_unpoisoned,
-    with_message, write,
+    Inner, ShearcellCell, check_ptr, destroy, finite, finite_all, read, read_doubles, remember,
+    slice, slice_mut, step_count, with_cell, with_cell_unpoisoned, with_message, write,
+    write_last_error,
 };
 use crate::parallel::{HostPool, Pool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
 use crate::status::{Failure, FfiResult, ShearcellStatus};
@@ -203,19 +203,8 @@ pub unsafe extern "C" fn shearcell_cell_last_error(
     written: *mut usize,
 ) -> ShearcellStatus {
     with_cell_unpoisoned(cell, |c| {
-        check_ptr(written, "written")?;
         // SAFETY: the caller's contract.
-        let out = unsafe { slice_mut(buffer, length, "buffer") }?;
-        let needed = c.last_error.len() + 1;
-        if !out.is_empty() {
-            copy_c_string(&c.last_error, out);
-        }
-        // SAFETY: checked.
-        unsafe { write(written, needed) };
-        if length < needed {
-            return Err(Failure::new(ShearcellStatus::BufferTooSmall, ""));
-        }
-        Ok(())
+        unsafe { write_last_error(&c.last_error, buffer, length, written) }
     })
 }
 

@@ -4,8 +4,8 @@
 //! then); this file checks, converts and forwards.
 
 use crate::guard::{
-    Guarded, HandleState, check_ptr, copy_c_string, destroy, finite, read, slice_mut, step_count,
-    with_cell_unpoisoned, with_handle, with_message, write,
+    Guarded, HandleState, check_ptr, destroy, finite, read, slice_mut, step_count,
+    with_cell_unpoisoned, with_handle, with_message, write, write_last_error,
 };
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{ShearcellMessage, flag};
@@ -480,19 +480,8 @@ pub unsafe extern "C" fn shearcell_continuum_last_error(
     written: *mut usize,
 ) -> ShearcellStatus {
     with_cell_unpoisoned(continuum, |c| {
-        check_ptr(written, "written")?;
         // SAFETY: the caller's contract.
-        let out = unsafe { slice_mut(buffer, length, "buffer") }?;
-        let needed = c.last_error.len() + 1;
-        if !out.is_empty() {
-            copy_c_string(&c.last_error, out);
-        }
-        // SAFETY: checked.
-        unsafe { write(written, needed) };
-        if length < needed {
-            return Err(Failure::new(ShearcellStatus::BufferTooSmall, ""));
-        }
-        Ok(())
+        unsafe { write_last_error(&c.last_error, buffer, length, written) }
     })
 }
 

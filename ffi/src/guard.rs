@@ -300,6 +300,34 @@ where
     .unwrap_or(ShearcellStatus::Panic)
 }
 
+/// The `*_last_error` contract shared by every handle type: copy `text` (NUL-terminated,
+/// truncated to fit) into `buffer` and its full size including the NUL into `*written`;
+/// `BufferTooSmall` when it did not fit.
+///
+/// # Safety
+/// `buffer` is NULL (refused unless `length` is 0) or points to `length` writable bytes;
+/// `written` is NULL (refused) or points to a writable `size_t`.
+pub(crate) unsafe fn write_last_error(
+    text: &str,
+    buffer: *mut c_char,
+    length: usize,
+    written: *mut usize,
+) -> FfiResult {
+    check_ptr(written, "written")?;
+    // SAFETY: the caller's contract.
+    let out = unsafe { slice_mut(buffer, length, "buffer") }?;
+    let needed = text.len() + 1;
+    if !out.is_empty() {
+        copy_c_string(text, out);
+    }
+    // SAFETY: checked.
+    unsafe { write(written, needed) };
+    if length < needed {
+        return Err(Failure::new(ShearcellStatus::BufferTooSmall, ""));
+    }
+    Ok(())
+}
+
 /// Copy `text` into `out` NUL-terminated, truncated at a character boundary to fit; returns
 /// the bytes copied excluding the NUL. `out` must not be empty.
 pub(crate) fn copy_c_string(text: &str, out: &mut [c_char]) -> usize {
