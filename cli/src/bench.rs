@@ -8,6 +8,7 @@
 use crate::cputime::process_cpu_seconds;
 use crate::pool::RayonPool;
 use clap::Args;
+use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::law::ContactLaw;
 use shearcell_kernel::{
     Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
@@ -87,6 +88,8 @@ struct Variant {
     /// Threads of the parallel step (1: the serial step; 0: the parallel path on the
     /// calling thread).
     threads: usize,
+    /// Contact manifold of polyhedra (None: the sample's, multi-point).
+    manifold: Option<ManifoldMode>,
 }
 
 /// The parallel step's decomposition run on the calling thread (a pool that claims two
@@ -126,6 +129,9 @@ fn time_variant(
         .map_err(|e| e.to_string())?;
     if let Some(law) = v.law {
         s.cell.set_law(law).map_err(|e| e.to_string())?;
+    }
+    if let Some(mode) = v.manifold {
+        s.cell.set_manifold_mode(mode);
     }
     let region = s.cell.central_region(0.8).map_err(|e| e.to_string())?;
     let pool = pools.iter().find(|(n, _)| *n == v.threads).map(|(_, p)| p);
@@ -198,6 +204,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            manifold: None,
         });
         variants.push(Variant {
             label: "mix (1/3 tetra, 1/3 octa)".into(),
@@ -205,6 +212,15 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            manifold: None,
+        });
+        variants.push(Variant {
+            label: "mix, single-point manifold".into(),
+            sample: 1,
+            law: None,
+            measure_every: None,
+            threads: 1,
+            manifold: Some(ManifoldMode::SinglePoint),
         });
     }
     if suites.contains(&"features") {
@@ -214,6 +230,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            manifold: None,
         });
         variants.push(Variant {
             label: "spheres, no rolling resistance".into(),
@@ -224,6 +241,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             }),
             measure_every: None,
             threads: 1,
+            manifold: None,
         });
         variants.push(Variant {
             label: "spheres, frictionless".into(),
@@ -237,6 +255,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             }),
             measure_every: None,
             threads: 1,
+            manifold: None,
         });
         variants.push(Variant {
             label: "spheres, measured every 1000 steps".into(),
@@ -244,6 +263,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: Some(1000),
             threads: 1,
+            manifold: None,
         });
         variants.push(Variant {
             label: "spheres, measured every step".into(),
@@ -251,6 +271,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: Some(1),
             threads: 1,
+            manifold: None,
         });
     }
     let threaded = suites.contains(&"threads");
@@ -268,6 +289,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                     law: None,
                     measure_every: None,
                     threads,
+                    manifold: None,
                 });
             }
         }
