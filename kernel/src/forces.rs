@@ -695,6 +695,54 @@ pub(crate) struct ShapeScene<'a> {
     pub mode: ManifoldMode,
 }
 
+/// One polyhedron pair's contact this step: its manifold, then the law over its points
+/// (shared by the serial loop and the parallel store).
+#[inline(always)]
+fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool>(
+    pair: &mut ShapePair,
+    scene: &ShapeScene<'_>,
+    p: &LoopParams,
+    manifold: &mut Manifold,
+    point_forces: &mut [DVec3; MAX_MANIFOLD_POINTS],
+) -> Option<ManifoldForce> {
+    let single = scene.mode == ManifoldMode::SinglePoint;
+    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
+    shape_pair_manifold(
+        pair,
+        bi,
+        bj,
+        scene.props[i].shape,
+        scene.props[j].shape,
+        scene.orientations[i],
+        scene.orientations[j],
+        scene.shapes,
+        scene.mode,
+        p.lx,
+        manifold,
+    );
+    let xj = DVec3::new(
+        bj.position.x + pair.image * p.lx,
+        bj.position.y,
+        bj.position.z,
+    );
+    let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
+    manifold_contact::<FRICTION, ROLLING, true>(
+        manifold,
+        &mut pair.history,
+        &mut pair.points,
+        single,
+        &mut pair.rolling,
+        &a,
+        &b,
+        pair.damping,
+        pair.effective_mass,
+        p.friction,
+        p,
+        point_forces,
+    )
+}
+
 /// All shape pairs of a step; forces and torques are added to `wrenches`.
 pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
     pairs: &mut [ShapePair],
@@ -705,46 +753,17 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
     let mut stats = LoopStats::default();
     let mut manifold = Manifold::new();
     let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
-    let single = scene.mode == ManifoldMode::SinglePoint;
     for pair in pairs.iter_mut() {
         let (i, j) = (pair.i as usize, pair.j as usize);
-        let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
-        shape_pair_manifold(
+        if let Some(c) = shape_pair_contact::<FRICTION, ROLLING>(
             pair,
-            bi,
-            bj,
-            scene.props[i].shape,
-            scene.props[j].shape,
-            scene.orientations[i],
-            scene.orientations[j],
-            scene.shapes,
-            scene.mode,
-            p.lx,
-            &mut manifold,
-        );
-        let xj = DVec3::new(
-            bj.position.x + pair.image * p.lx,
-            bj.position.y,
-            bj.position.z,
-        );
-        let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
-        if let Some(c) = manifold_contact::<FRICTION, ROLLING, true>(
-            &manifold,
-            &mut pair.history,
-            &mut pair.points,
-            single,
-            &mut pair.rolling,
-            &a,
-            &b,
-            pair.damping,
-            pair.effective_mass,
-            p.friction,
+            scene,
             p,
+            &mut manifold,
             &mut point_forces,
         ) {
             stats.contacts += 1;
             stats.max_overlap = stats.max_overlap.max(c.max_overlap);
-            {}
             wrenches[i].force += c.force;
             wrenches[j].force -= c.force;
             wrenches[i].torque += c.torque_a;
@@ -938,41 +957,12 @@ pub(crate) fn shape_pairs_store<const FRICTION: bool, const ROLLING: bool>(
     let mut stats = LoopStats::default();
     let mut manifold = Manifold::new();
     let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
-    let single = scene.mode == ManifoldMode::SinglePoint;
     for (k, pair) in pairs.iter_mut().enumerate() {
-        let (i, j) = (pair.i as usize, pair.j as usize);
-        let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
-        shape_pair_manifold(
+        out[k] = match shape_pair_contact::<FRICTION, ROLLING>(
             pair,
-            bi,
-            bj,
-            scene.props[i].shape,
-            scene.props[j].shape,
-            scene.orientations[i],
-            scene.orientations[j],
-            scene.shapes,
-            scene.mode,
-            p.lx,
-            &mut manifold,
-        );
-        let xj = DVec3::new(
-            bj.position.x + pair.image * p.lx,
-            bj.position.y,
-            bj.position.z,
-        );
-        let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
-        out[k] = match manifold_contact::<FRICTION, ROLLING, true>(
-            &manifold,
-            &mut pair.history,
-            &mut pair.points,
-            single,
-            &mut pair.rolling,
-            &a,
-            &b,
-            pair.damping,
-            pair.effective_mass,
-            p.friction,
+            scene,
             p,
+            &mut manifold,
             &mut point_forces,
         ) {
             Some(c) => {
