@@ -84,6 +84,12 @@ fn check(scenario: Scenario, n: usize, steps: usize) {
             cell.neighbour_builds() > builds,
             "the window includes rebuilds"
         );
+        let layout = cell.block_layout();
+        assert!(
+            layout.sy >= 3 && layout.sz >= 3,
+            "the cell is cut into blocks along y and z: {layout:?}"
+        );
+        assert_eq!(cell.block_colouring_conflicts(), 0);
         hashes.push(cell.state_hash());
     }
     assert!(
@@ -99,5 +105,64 @@ fn spheres_parallel_step_is_bit_identical_to_serial() {
 
 #[test]
 fn mixture_parallel_step_is_bit_identical_to_serial() {
-    check(Scenario::MixDense, 240, 300);
+    check(Scenario::MixDense, 600, 200);
+}
+
+/// A small cell cut into several blocks, stepped across rebuilds on 1 and 3 threads (small
+/// enough for Miri, which checks the parallel phases for data races:
+/// `cargo +nightly miri test -p shearcell-tests --test threads small`).
+#[test]
+fn small_cell_with_blocks_is_bit_identical_on_threads() {
+    use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
+    let def = CellDef {
+        length_x: 0.008,
+        length_y: 0.0105,
+        top_z: 0.0105,
+        skin: 2e-5,
+        law: ContactLaw::PAPER,
+        ..CellDef::default()
+    };
+    let cap = Capacity {
+        particles: 75,
+        sphere_pairs: 600,
+        shape_pairs: 0,
+        wall_contacts: 300,
+        bins: 64,
+        shapes: 0,
+    };
+    let mut hashes = Vec::new();
+    for threads in [1usize, 3] {
+        let mut c = shearcell_tests::cell(&def, cap);
+        for k in 0..75u32 {
+            let (ix, iy, iz) = (k % 3, (k / 3) % 5, k / 15);
+            let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
+            c.add_sphere(&SphereDef {
+                position: DVec3::new(
+                    0.0012 + 0.00205 * ix as f64,
+                    0.0011 + 0.00205 * iy as f64,
+                    0.0011 + 0.00205 * iz as f64,
+                ),
+                radius: 1e-3,
+                velocity: DVec3::new(0.3 * wobble, -0.2 * wobble, 0.25 * wobble),
+                ..SphereDef::default()
+            })
+            .unwrap();
+        }
+        c.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
+        let pool = ScopedPool { threads };
+        for _ in 0..if cfg!(miri) { 12 } else { 200 } {
+            if threads == 1 {
+                c.step().unwrap();
+            } else {
+                c.step_parallel(&pool).unwrap();
+            }
+        }
+        let layout = c.block_layout();
+        assert!(layout.count() >= 9, "{layout:?}");
+        assert_eq!(c.block_colouring_conflicts(), 0);
+        assert!(c.neighbour_builds() > 1);
+        assert!(c.diagnostics().pair_contacts > 0);
+        hashes.push(c.state_hash());
+    }
+    assert_eq!(hashes[0], hashes[1]);
 }

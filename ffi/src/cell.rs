@@ -21,6 +21,7 @@ use crate::types::{
 };
 use core::ffi::c_char;
 use shearcell_kernel::ParallelFor;
+use shearcell_kernel::cell::ChunkStats;
 use shearcell_kernel::neighbour::{
     RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
 };
@@ -33,10 +34,6 @@ use shearcell_kernel::{
 
 // ----- creation ----------------------------------------------------------------------------
 
-/// Bytes of the kernel's per-entry record of a parallel contact force (`ContactOutput`: three
-/// vectors and two words; the type is private to the kernel).
-const CONTACT_OUTPUT_BYTES: usize = 80;
-
 /// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel, the
 /// parallel-step buffers included).
 fn buffer_bytes(c: &Capacity) -> Option<usize> {
@@ -45,19 +42,20 @@ fn buffer_bytes(c: &Capacity) -> Option<usize> {
         + size_of::<DQuat>()
         + size_of::<Wrench>()
         + size_of::<DVec3>()
-        + 9 * size_of::<u32>();
-    let per_pair =
-        2 * (size_of::<SpherePair>() + size_of::<RollingState>()) + CONTACT_OUTPUT_BYTES + 4;
-    let per_shape_pair = 2 * size_of::<ShapePair>() + CONTACT_OUTPUT_BYTES + 4;
-    let per_wall =
-        2 * size_of::<WallContact>().max(size_of::<ShapeWallContact>()) + CONTACT_OUTPUT_BYTES;
+        + 2 * size_of::<u32>();
+    let per_pair = 2 * (size_of::<SpherePair>() + size_of::<RollingState>()) + 4;
+    let per_shape_pair = 2 * size_of::<ShapePair>() + 4;
+    let per_wall = 2 * size_of::<WallContact>().max(size_of::<ShapeWallContact>());
     let per_shape = size_of::<Option<ConvexPolyhedron>>();
     c.particles
         .checked_mul(per_particle)?
         .checked_add(c.sphere_pairs.checked_mul(per_pair)?)?
         .checked_add(c.shape_pairs.checked_mul(per_shape_pair)?)?
         .checked_add(c.wall_contacts.checked_mul(per_wall)?)?
-        .checked_add(c.bins.checked_mul(size_of::<u32>())?)?
+        .checked_add(
+            c.bins
+                .checked_mul(3 * size_of::<u32>() + size_of::<ChunkStats>())?,
+        )?
         .checked_add(c.shapes.checked_mul(per_shape)?)
 }
 

@@ -4,10 +4,11 @@
 //! when needed), contact forces, half kick. Measurements ([`crate::measure`]) read the state
 //! and never change it; they cost nothing unless asked for.
 
+use crate::blocks::{self, BlockLayout, COLOURS};
 use crate::contact::ManifoldMode;
 use crate::contact::Plane;
 use crate::error::{Error, Result, finite, finite_vec, non_negative, positive};
-use crate::forces::{self, Adjacency, ContactOutput, LoopParams, LoopStats, Outputs, ShapeScene};
+use crate::forces::{self, LoopParams, LoopStats, ShapeScene, SharedWrenches, WrenchSink};
 use crate::integrate;
 use crate::law::ContactLaw;
 use crate::neighbour::{
@@ -133,62 +134,46 @@ pub struct Buffers<S: Storage> {
     pub shape_walls_spare: S::Slab<ShapeWallContact>,
     /// The shape table (`None` = free slot).
     pub shapes: S::Slab<Option<ConvexPolyhedron>>,
+    /// Scratch of a neighbour build, one per sphere pair.
+    pub sphere_order: S::Slab<u32>,
+    /// Scratch of a neighbour build, one per polyhedron pair.
+    pub shape_order: S::Slab<u32>,
+    /// Scratch of a neighbour build, one per particle.
+    pub particle_scratch: S::Slab<u32>,
+    /// End of each block's sphere pairs (block order, see [`crate::blocks`]), one per bin.
+    pub sphere_block_end: S::Slab<u32>,
+    /// End of each block's polyhedron pairs, one per bin.
+    pub shape_block_end: S::Slab<u32>,
     /// Buffers of the parallel step (`None`: the cell steps serially only).
     pub parallel: Option<ParallelBuffers<S>>,
 }
 
-/// Per-chunk results of a parallel phase.
+/// Per-task results of a parallel phase.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
 pub struct ChunkStats {
-    /// Contacts counted by the chunk.
+    /// Contacts counted by the task.
     pub contacts: usize,
-    /// A maximum (displacement, overlap ratio) or flag of the chunk.
+    /// A maximum (displacement, overlap) or flag of the task.
     pub max: f64,
+    /// Forces the task's contacts exert on each wall, N.
+    pub wall_force: [DVec3; WALL_COUNT],
+    /// Ranges of the wall-contact lists the task works on (sphere start, end, polyhedron
+    /// start, end).
+    pub entries: [u32; 4],
 }
 
-/// What the parallel step needs besides the serial buffers: the stored force of every contact
-/// entry, the per-particle index of its entries, and per-chunk results. Lengths: `*_out` and
-/// `*_in` as their lists, `*_end` one per particle, `chunk_stats` at least the number of
-/// chunks of a step ([`ParallelBuffers::chunk_capacity`]).
+/// What the parallel step needs besides the serial buffers: one result slot per task of a
+/// phase, at least [`ParallelBuffers::chunk_capacity`] of them.
 pub struct ParallelBuffers<S: Storage> {
-    /// Stored forces of the sphere pairs.
-    pub sphere_pairs_out: S::Slab<ContactOutput>,
-    /// Stored forces of the sphere–wall contacts.
-    pub sphere_walls_out: S::Slab<ContactOutput>,
-    /// Stored forces of the polyhedron pairs.
-    pub shape_pairs_out: S::Slab<ContactOutput>,
-    /// Stored forces of the polyhedron–wall contacts.
-    pub shape_walls_out: S::Slab<ContactOutput>,
-    /// End of each particle's incoming sphere pairs in `sphere_in`.
-    pub sphere_in_end: S::Slab<u32>,
-    /// Sphere pairs by their second particle.
-    pub sphere_in: S::Slab<u32>,
-    /// End of each particle's outgoing sphere pairs.
-    pub sphere_out_end: S::Slab<u32>,
-    /// End of each particle's incoming polyhedron pairs in `shape_in`.
-    pub shape_in_end: S::Slab<u32>,
-    /// Polyhedron pairs by their second particle.
-    pub shape_in: S::Slab<u32>,
-    /// End of each particle's outgoing polyhedron pairs.
-    pub shape_out_end: S::Slab<u32>,
-    /// End of each particle's sphere–wall entries.
-    pub wall_end: S::Slab<u32>,
-    /// End of each particle's polyhedron–wall entries.
-    pub shape_wall_end: S::Slab<u32>,
-    /// Per-chunk results.
+    /// Per-task results.
     pub chunk_stats: S::Slab<ChunkStats>,
 }
 
 impl<S: Storage> ParallelBuffers<S> {
-    /// Chunks a step can need for the given capacity.
+    /// Tasks a phase can need for the given capacity (particle chunks or pair blocks).
     pub fn chunk_capacity(c: &Capacity) -> usize {
-        let k = parallel::CONTACT_CHUNK;
-        parallel::chunks(c.particles, parallel::PARTICLE_CHUNK).max(
-            parallel::chunks(c.sphere_pairs, k)
-                + 2 * parallel::chunks(c.wall_contacts, k)
-                + parallel::chunks(c.shape_pairs, k),
-        ) + 4
+        parallel::chunks(c.particles, parallel::PARTICLE_CHUNK).max(c.bins.max(3)) + 4
     }
 }
 
@@ -253,6 +238,38 @@ impl<S: Storage> Buffers<S> {
                 given: self.bin_head.len(),
             });
         }
+        if self.sphere_order.len() != p || self.shape_order.len() != q {
+            return Err(Error::BufferSize {
+                what: "sphere_order / shape_order (must equal their pair lists)",
+                needed: p,
+                given: self.sphere_order.len(),
+            });
+        }
+        if self.particle_scratch.len() != n {
+            return Err(Error::BufferSize {
+                what: "particle_scratch (must equal bodies.len())",
+                needed: n,
+                given: self.particle_scratch.len(),
+            });
+        }
+        let bins = self.bin_head.len();
+        if self.sphere_block_end.len() != bins || self.shape_block_end.len() != bins {
+            return Err(Error::BufferSize {
+                what: "sphere_block_end / shape_block_end (must equal bin_head.len())",
+                needed: bins,
+                given: self.sphere_block_end.len().min(self.shape_block_end.len()),
+            });
+        }
+        if let Some(par) = &self.parallel {
+            let need = parallel::chunks(n, parallel::PARTICLE_CHUNK).max(bins.max(3)) + 4;
+            if par.chunk_stats.len() < need {
+                return Err(Error::BufferSize {
+                    what: "parallel chunk_stats",
+                    needed: need,
+                    given: par.chunk_stats.len(),
+                });
+            }
+        }
         Ok(Capacity {
             particles: n,
             sphere_pairs: p,
@@ -300,19 +317,12 @@ impl Buffers<crate::storage::Heap> {
             shape_walls: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
             shape_walls_spare: vec![ShapeWallContact::default(); qw].into_boxed_slice(),
             shapes: vec![None; capacity.shapes].into_boxed_slice(),
+            sphere_order: vec![0u32; p].into_boxed_slice(),
+            shape_order: vec![0u32; q].into_boxed_slice(),
+            particle_scratch: vec![0u32; n].into_boxed_slice(),
+            sphere_block_end: vec![0u32; capacity.bins.max(3)].into_boxed_slice(),
+            shape_block_end: vec![0u32; capacity.bins.max(3)].into_boxed_slice(),
             parallel: Some(ParallelBuffers {
-                sphere_pairs_out: vec![ContactOutput::default(); p].into_boxed_slice(),
-                sphere_walls_out: vec![ContactOutput::default(); w].into_boxed_slice(),
-                shape_pairs_out: vec![ContactOutput::default(); q].into_boxed_slice(),
-                shape_walls_out: vec![ContactOutput::default(); qw].into_boxed_slice(),
-                sphere_in_end: vec![0u32; n].into_boxed_slice(),
-                sphere_in: vec![0u32; p].into_boxed_slice(),
-                sphere_out_end: vec![0u32; n].into_boxed_slice(),
-                shape_in_end: vec![0u32; n].into_boxed_slice(),
-                shape_in: vec![0u32; q].into_boxed_slice(),
-                shape_out_end: vec![0u32; n].into_boxed_slice(),
-                wall_end: vec![0u32; n].into_boxed_slice(),
-                shape_wall_end: vec![0u32; n].into_boxed_slice(),
                 chunk_stats: vec![
                     ChunkStats::default();
                     ParallelBuffers::<crate::storage::Heap>::chunk_capacity(capacity)
@@ -355,6 +365,11 @@ pub struct FixedBuffers<
     shape_walls: [ShapeWallContact; QW],
     shape_walls_spare: [ShapeWallContact; QW],
     shapes: [Option<ConvexPolyhedron>; K],
+    sphere_order: [u32; P],
+    shape_order: [u32; Q],
+    particle_scratch: [u32; N],
+    sphere_block_end: [u32; B],
+    shape_block_end: [u32; B],
 }
 
 impl<
@@ -387,6 +402,11 @@ impl<
             shape_walls: [ShapeWallContact::default(); QW],
             shape_walls_spare: [ShapeWallContact::default(); QW],
             shapes: core::array::from_fn(|_| None),
+            sphere_order: [0; P],
+            shape_order: [0; Q],
+            particle_scratch: [0; N],
+            sphere_block_end: [0; B],
+            shape_block_end: [0; B],
         }
     }
 }
@@ -422,6 +442,11 @@ impl<
             shape_walls: &mut self.shape_walls,
             shape_walls_spare: &mut self.shape_walls_spare,
             shapes: &mut self.shapes,
+            sphere_order: &mut self.sphere_order,
+            shape_order: &mut self.shape_order,
+            particle_scratch: &mut self.particle_scratch,
+            sphere_block_end: &mut self.sphere_block_end,
+            shape_block_end: &mut self.shape_block_end,
             parallel: None,
         }
     }
@@ -473,6 +498,8 @@ pub struct ShearCell<S: Storage> {
     pub(crate) imposed_gradient: Option<DMat3>,
     /// `L_x` at the last neighbour build.
     pub(crate) lx_at_build: f64,
+    /// Blocks of the pair lists at the last build.
+    pub(crate) blocks: BlockLayout,
 }
 
 impl<S: Storage> ShearCell<S> {
@@ -531,6 +558,7 @@ impl<S: Storage> ShearCell<S> {
             last: StepDiagnostics::default(),
             imposed_gradient: None,
             lx_at_build: def.length_x,
+            blocks: BlockLayout::SINGLE,
         })
     }
 
@@ -1375,13 +1403,18 @@ impl<S: Storage> ShearCell<S> {
         let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
         let bodies = SharedSlice::new(&mut b.bodies[..n]);
         let orientations = SharedSlice::new(&mut b.orientations[..n]);
-        let (props, wrenches, reference) =
-            (&b.props[..n], &b.wrenches[..n], &b.reference_positions[..n]);
+        let wrenches = SharedSlice::new(&mut b.wrenches[..n]);
+        let (props, reference) = (&b.props[..n], &b.reference_positions[..n]);
         pool.run(tasks, &|k| {
             let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
             // SAFETY: chunk ranges (and the one-element stats range k) are disjoint.
-            let (bodies, stat) =
-                unsafe { (bodies.range(r.clone()), &mut stats.range(k..k + 1)[0]) };
+            let (bodies, wrenches, stat) = unsafe {
+                (
+                    bodies.range(r.clone()),
+                    wrenches.range(r.clone()),
+                    &mut stats.range(k..k + 1)[0],
+                )
+            };
             stat.max = if mixed {
                 // SAFETY: as above.
                 let q = unsafe { orientations.range(r.clone()) };
@@ -1389,7 +1422,7 @@ impl<S: Storage> ShearCell<S> {
                     bodies,
                     &props[r.clone()],
                     q,
-                    &wrenches[r.clone()],
+                    wrenches,
                     &reference[r],
                     dt,
                     g,
@@ -1398,12 +1431,14 @@ impl<S: Storage> ShearCell<S> {
                 integrate::kick_drift_spheres(
                     bodies,
                     &props[r.clone()],
-                    &wrenches[r.clone()],
+                    wrenches,
                     &reference[r],
                     dt,
                     g,
                 )
             };
+            // The accumulators are read; clear them for this step's forces.
+            wrenches.fill(Wrench::default());
         });
         par.chunk_stats[..tasks]
             .iter()
@@ -1441,279 +1476,215 @@ impl<S: Storage> ShearCell<S> {
         par.chunk_stats[..tasks].iter().all(|s| s.max == 0.0)
     }
 
-    /// The force phase on the host's threads: every contact entry stores its force, then
-    /// every particle sums its entries in list order (bit-identical to the serial loops).
+    /// The force phase on the host's threads: one colour of blocks at a time, the blocks of
+    /// a colour concurrently (they touch disjoint particles), then the wall contacts by
+    /// particle chunk. Every particle receives its forces in the order of the serial step.
     fn compute_forces_parallel(
         &mut self,
         pool: &dyn ParallelFor,
     ) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
         let n = self.n;
-        let p = LoopParams::new(&self.law, self.dt, self.lx);
-        let friction = self.law.has_friction();
-        let wall_friction = self.law.has_wall_friction();
-        let rolling = self.law.has_rolling();
+        let layout = self.blocks;
         let (np, nw, nq, nqw) = (
             self.n_sphere_pairs,
             self.n_wall_contacts,
             self.n_shape_pairs,
             self.n_shape_walls,
         );
-        let b = &mut self.buf;
-        let par = b.parallel.as_mut().expect("checked by step_parallel");
-        let c = parallel::CONTACT_CHUNK;
-        let (t1, t2, t3, t4) = (
-            parallel::chunks(np, c),
-            parallel::chunks(nw, c),
-            parallel::chunks(nq, c),
-            parallel::chunks(nqw, c),
-        );
-        let tasks = t1 + t2 + t3 + t4;
-        {
-            let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
-            let sphere_pairs = SharedSlice::new(&mut b.sphere_pairs[..np]);
-            let rolling_state = SharedSlice::new(&mut b.rolling[..np]);
-            let walls_list = SharedSlice::new(&mut b.wall_contacts[..nw]);
-            let shape_pairs = SharedSlice::new(&mut b.shape_pairs[..nq]);
-            let shape_walls = SharedSlice::new(&mut b.shape_walls[..nqw]);
-            let out_sp = SharedSlice::new(&mut par.sphere_pairs_out[..np]);
-            let out_w = SharedSlice::new(&mut par.sphere_walls_out[..nw]);
-            let out_q = SharedSlice::new(&mut par.shape_pairs_out[..nq]);
-            let out_qw = SharedSlice::new(&mut par.shape_walls_out[..nqw]);
-            let bodies = &b.bodies[..n];
-            let scene = ShapeScene {
-                bodies,
-                props: &b.props[..n],
-                orientations: &b.orientations[..n],
-                shapes: &b.shapes,
+        // Split borrows: the scene reads bodies, the tasks write lists and accumulators.
+        let Buffers {
+            bodies,
+            props,
+            orientations,
+            shapes,
+            wrenches,
+            sphere_pairs,
+            rolling,
+            shape_pairs,
+            wall_contacts,
+            shape_walls,
+            sphere_block_end,
+            shape_block_end,
+            parallel,
+            ..
+        } = &mut self.buf;
+        let scene = ForceScene {
+            shapes: ShapeScene {
+                bodies: &bodies[..n],
+                props: &props[..n],
+                orientations: &orientations[..n],
+                shapes,
                 mode: self.manifold,
-            };
-            let walls = &self.walls;
-            pool.run(tasks, &|task| {
-                // SAFETY (every range below): chunks of one list are disjoint, each task owns
-                // one chunk of one list and one stats slot.
-                let stat = unsafe { &mut stats.range(task..task + 1)[0] };
-                let s = if task < t1 {
-                    let r = parallel::chunk_range(task, np, c);
-                    let (pairs, roll, out) = unsafe {
+            },
+            walls: &self.walls,
+            p: LoopParams::new(&self.law, self.dt, self.lx),
+            friction: self.law.has_friction(),
+            wall_friction: self.law.has_wall_friction(),
+            rolling: self.law.has_rolling(),
+            polyhedra: self.n_polyhedra > 0,
+        };
+        let par = parallel.as_mut().expect("checked by step_parallel");
+        let mut pair_stats = LoopStats::default();
+        {
+            let (sphere_ends, shape_ends) = (&sphere_block_end[..], &shape_block_end[..]);
+            let sphere_pairs = SharedSlice::new(&mut sphere_pairs[..np]);
+            let rolling = SharedSlice::new(&mut rolling[..np]);
+            let shape_pairs = SharedSlice::new(&mut shape_pairs[..nq]);
+            // SAFETY: during these phases the accumulators are reached only through `sink`,
+            // and concurrent tasks touch disjoint particles: the blocks of one colour have
+            // disjoint footprints (see `crate::blocks`).
+            let sink = unsafe { SharedWrenches::new(&mut wrenches[..n]) };
+            for colour in 0..COLOURS {
+                let slots = layout.colour_slots(colour);
+                if slots.is_empty() {
+                    continue;
+                }
+                let stats = SharedSlice::new(&mut par.chunk_stats[..slots.len()]);
+                pool.run(slots.len(), &|t| {
+                    let slot = slots.start + t;
+                    let (rs, rq) = (
+                        blocks::slot_range(sphere_ends, slot),
+                        blocks::slot_range(shape_ends, slot),
+                    );
+                    // SAFETY: slots are disjoint ranges of the lists; one stats slot per task.
+                    let (pairs, roll, shapes, stat) = unsafe {
                         (
-                            sphere_pairs.range(r.clone()),
-                            rolling_state.range(r.clone()),
-                            out_sp.range(r),
+                            sphere_pairs.range(rs.clone()),
+                            rolling.range(rs),
+                            shape_pairs.range(rq),
+                            &mut stats.range(t..t + 1)[0],
                         )
                     };
-                    match (friction, rolling) {
-                        (false, false) => {
-                            forces::sphere_pairs_store::<false, false>(pairs, roll, bodies, out, &p)
-                        }
-                        (true, false) => {
-                            forces::sphere_pairs_store::<true, false>(pairs, roll, bodies, out, &p)
-                        }
-                        (false, true) => {
-                            forces::sphere_pairs_store::<false, true>(pairs, roll, bodies, out, &p)
-                        }
-                        (true, true) => {
-                            forces::sphere_pairs_store::<true, true>(pairs, roll, bodies, out, &p)
-                        }
-                    }
-                } else if task < t1 + t2 {
-                    let r = parallel::chunk_range(task - t1, nw, c);
-                    let (list, out) = unsafe { (walls_list.range(r.clone()), out_w.range(r)) };
-                    match (wall_friction, rolling) {
-                        (false, false) => {
-                            forces::sphere_walls_store::<false, false>(list, bodies, walls, out, &p)
-                        }
-                        (true, false) => {
-                            forces::sphere_walls_store::<true, false>(list, bodies, walls, out, &p)
-                        }
-                        (false, true) => {
-                            forces::sphere_walls_store::<false, true>(list, bodies, walls, out, &p)
-                        }
-                        (true, true) => {
-                            forces::sphere_walls_store::<true, true>(list, bodies, walls, out, &p)
-                        }
-                    }
-                } else if task < t1 + t2 + t3 {
-                    let r = parallel::chunk_range(task - t1 - t2, nq, c);
-                    let (list, out) = unsafe { (shape_pairs.range(r.clone()), out_q.range(r)) };
-                    match (friction, rolling) {
-                        (false, false) => {
-                            forces::shape_pairs_store::<false, false>(list, &scene, out, &p)
-                        }
-                        (true, false) => {
-                            forces::shape_pairs_store::<true, false>(list, &scene, out, &p)
-                        }
-                        (false, true) => {
-                            forces::shape_pairs_store::<false, true>(list, &scene, out, &p)
-                        }
-                        (true, true) => {
-                            forces::shape_pairs_store::<true, true>(list, &scene, out, &p)
-                        }
-                    }
-                } else {
-                    let r = parallel::chunk_range(task - t1 - t2 - t3, nqw, c);
-                    let (list, out) = unsafe { (shape_walls.range(r.clone()), out_qw.range(r)) };
-                    match (wall_friction, rolling) {
-                        (false, false) => {
-                            forces::shape_walls_store::<false, false>(list, &scene, walls, out, &p)
-                        }
-                        (true, false) => {
-                            forces::shape_walls_store::<true, false>(list, &scene, walls, out, &p)
-                        }
-                        (false, true) => {
-                            forces::shape_walls_store::<false, true>(list, &scene, walls, out, &p)
-                        }
-                        (true, true) => {
-                            forces::shape_walls_store::<true, true>(list, &scene, walls, out, &p)
-                        }
-                    }
-                };
-                stat.contacts = s.contacts;
-                stat.max = s.max_overlap;
-            });
-        }
-        let mut pair_stats = LoopStats::default();
-        let mut wall_stats = LoopStats::default();
-        for (k, st) in par.chunk_stats[..tasks].iter().enumerate() {
-            let target = if k < t1 || (t1 + t2..t1 + t2 + t3).contains(&k) {
-                &mut pair_stats
-            } else {
-                &mut wall_stats
-            };
-            target.contacts += st.contacts;
-            target.max_overlap = target.max_overlap.max(st.max);
-        }
-        // Sum per particle.
-        {
-            let adj = Adjacency {
-                sphere_in_end: &par.sphere_in_end[..n],
-                sphere_in: &par.sphere_in[..np],
-                sphere_out_end: &par.sphere_out_end[..n],
-                shape_in_end: &par.shape_in_end[..n],
-                shape_in: &par.shape_in[..nq],
-                shape_out_end: &par.shape_out_end[..n],
-                wall_end: &par.wall_end[..n],
-                shape_wall_end: &par.shape_wall_end[..n],
-            };
-            let outs = Outputs {
-                sphere_pairs: &par.sphere_pairs_out[..np],
-                sphere_walls: &par.sphere_walls_out[..nw],
-                shape_pairs: &par.shape_pairs_out[..nq],
-                shape_walls: &par.shape_walls_out[..nqw],
-            };
-            let wrenches = SharedSlice::new(&mut b.wrenches[..n]);
-            let (st, wt) = (friction || rolling, wall_friction || rolling);
-            pool.run(parallel::chunks(n, parallel::PARTICLE_CHUNK), &|k| {
-                let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
-                // SAFETY: chunk ranges are disjoint.
-                let w = unsafe { wrenches.range(r.clone()) };
-                forces::gather(r.start, w, &adj, &outs, st, wt);
-            });
-        }
-        // Forces on the walls, in list order as the serial loops sum them.
-        let mut on_walls = [DVec3::ZERO; WALL_COUNT];
-        for (c, o) in b.wall_contacts[..nw]
-            .iter()
-            .zip(&par.sphere_walls_out[..nw])
-        {
-            if o.active != 0 {
-                on_walls[c.wall as usize] -= o.force;
-            }
-        }
-        if self.n_polyhedra > 0 {
-            let mut shape_on = [DVec3::ZERO; WALL_COUNT];
-            for (c, o) in b.shape_walls[..nqw].iter().zip(&par.shape_walls_out[..nqw]) {
-                if o.active != 0 {
-                    shape_on[c.wall as usize] -= o.force;
+                    let mut sink = sink;
+                    let s = scene.pair_block(pairs, roll, shapes, &mut sink);
+                    stat.contacts = s.contacts;
+                    stat.max = s.max_overlap;
+                });
+                for st in &par.chunk_stats[..slots.len()] {
+                    pair_stats.contacts += st.contacts;
+                    pair_stats.max_overlap = pair_stats.max_overlap.max(st.max);
                 }
             }
-            for (w, f) in on_walls.iter_mut().zip(shape_on) {
+        }
+        // Wall contacts by particle chunk; their lists are sorted by particle.
+        let tasks = parallel::chunks(n, parallel::PARTICLE_CHUNK);
+        for (k, st) in par.chunk_stats[..tasks].iter_mut().enumerate() {
+            let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+            let rw = particle_span(&wall_contacts[..nw], r.clone(), |c| c.particle);
+            let rq = particle_span(&shape_walls[..nqw], r, |c| c.particle);
+            st.entries = [rw.start, rw.end, rq.start, rq.end].map(|v| v as u32);
+        }
+        {
+            let walls_list = SharedSlice::new(&mut wall_contacts[..nw]);
+            let shape_walls = SharedSlice::new(&mut shape_walls[..nqw]);
+            // SAFETY: as above; chunks own disjoint particle ranges.
+            let sink = unsafe { SharedWrenches::new(&mut wrenches[..n]) };
+            let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
+            pool.run(tasks, &|k| {
+                // SAFETY: one stats slot per task; chunks own disjoint particle ranges, hence
+                // disjoint ranges of the lists.
+                let stat = unsafe { &mut stats.range(k..k + 1)[0] };
+                let [a, b, c, d] = stat.entries.map(|v| v as usize);
+                // SAFETY: as above.
+                let (list, shape_list) =
+                    unsafe { (walls_list.range(a..b), shape_walls.range(c..d)) };
+                let mut sink = sink;
+                let (on, s) = scene.wall_chunk(list, shape_list, &mut sink);
+                stat.contacts = s.contacts;
+                stat.max = s.max_overlap;
+                stat.wall_force = on;
+            });
+        }
+        let mut wall_stats = LoopStats::default();
+        let mut on_walls = [DVec3::ZERO; WALL_COUNT];
+        for st in &par.chunk_stats[..tasks] {
+            wall_stats.contacts += st.contacts;
+            wall_stats.max_overlap = wall_stats.max_overlap.max(st.max);
+            for (w, f) in on_walls.iter_mut().zip(st.wall_force) {
                 *w += f;
             }
         }
         (pair_stats, wall_stats, on_walls)
     }
 
-    /// Zero the accumulators and run the force loops chosen for this scene.
+    /// Zero the accumulators and run the force loops, block by block in colour order, then
+    /// the wall contacts chunk by chunk (the order the parallel step uses).
     fn compute_forces(&mut self) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
         let n = self.n;
-        let p = LoopParams::new(&self.law, self.dt, self.lx);
-        let b = &mut self.buf;
-        b.wrenches[..n].fill(Wrench::default());
-        let pairs = &mut b.sphere_pairs[..self.n_sphere_pairs];
-        let rolling = &mut b.rolling[..self.n_sphere_pairs];
-        let bodies = &b.bodies[..n];
-        let wrenches = &mut b.wrenches[..n];
-        let friction = self.law.has_friction();
-        let rolling_on = self.law.has_rolling();
-        let pair_stats = match (friction, rolling_on) {
-            (false, false) => {
-                forces::sphere_pairs::<false, false>(pairs, rolling, bodies, wrenches, &p)
-            }
-            (true, false) => {
-                forces::sphere_pairs::<true, false>(pairs, rolling, bodies, wrenches, &p)
-            }
-            (false, true) => {
-                forces::sphere_pairs::<false, true>(pairs, rolling, bodies, wrenches, &p)
-            }
-            (true, true) => {
-                forces::sphere_pairs::<true, true>(pairs, rolling, bodies, wrenches, &p)
-            }
-        };
-        let contacts = &mut b.wall_contacts[..self.n_wall_contacts];
-        let wall_friction = self.law.has_wall_friction();
-        let walls = &self.walls;
-        let (mut on_walls, mut wall_stats) = match (wall_friction, rolling_on) {
-            (false, false) => {
-                forces::sphere_walls::<false, false>(contacts, bodies, walls, wrenches, &p)
-            }
-            (true, false) => {
-                forces::sphere_walls::<true, false>(contacts, bodies, walls, wrenches, &p)
-            }
-            (false, true) => {
-                forces::sphere_walls::<false, true>(contacts, bodies, walls, wrenches, &p)
-            }
-            (true, true) => {
-                forces::sphere_walls::<true, true>(contacts, bodies, walls, wrenches, &p)
-            }
-        };
-        let mut pair_stats = pair_stats;
-        if self.n_polyhedra > 0 {
-            let scene = ShapeScene {
-                bodies,
-                props: &b.props[..n],
-                orientations: &b.orientations[..n],
-                shapes: &b.shapes,
+        let layout = self.blocks;
+        let (np, nw, nq, nqw) = (
+            self.n_sphere_pairs,
+            self.n_wall_contacts,
+            self.n_shape_pairs,
+            self.n_shape_walls,
+        );
+        let Buffers {
+            bodies,
+            props,
+            orientations,
+            shapes,
+            wrenches,
+            sphere_pairs,
+            rolling,
+            shape_pairs,
+            wall_contacts,
+            shape_walls,
+            sphere_block_end,
+            shape_block_end,
+            parallel,
+            ..
+        } = &mut self.buf;
+        let scene = ForceScene {
+            shapes: ShapeScene {
+                bodies: &bodies[..n],
+                props: &props[..n],
+                orientations: &orientations[..n],
+                shapes,
                 mode: self.manifold,
-            };
-            let pairs = &mut b.shape_pairs[..self.n_shape_pairs];
-            let s = match (friction, rolling_on) {
-                (false, false) => forces::shape_pairs::<false, false>(pairs, &scene, wrenches, &p),
-                (true, false) => forces::shape_pairs::<true, false>(pairs, &scene, wrenches, &p),
-                (false, true) => forces::shape_pairs::<false, true>(pairs, &scene, wrenches, &p),
-                (true, true) => forces::shape_pairs::<true, true>(pairs, &scene, wrenches, &p),
-            };
-            pair_stats.contacts += s.contacts;
-            pair_stats.max_overlap = pair_stats.max_overlap.max(s.max_overlap);
-            let contacts = &mut b.shape_walls[..self.n_shape_walls];
-            let (forces_on, s) = match (wall_friction, rolling_on) {
-                (false, false) => {
-                    forces::shape_walls::<false, false>(contacts, &scene, walls, wrenches, &p)
-                }
-                (true, false) => {
-                    forces::shape_walls::<true, false>(contacts, &scene, walls, wrenches, &p)
-                }
-                (false, true) => {
-                    forces::shape_walls::<false, true>(contacts, &scene, walls, wrenches, &p)
-                }
-                (true, true) => {
-                    forces::shape_walls::<true, true>(contacts, &scene, walls, wrenches, &p)
-                }
-            };
-            for (w, f) in on_walls.iter_mut().zip(forces_on) {
-                *w += f;
+            },
+            walls: &self.walls,
+            p: LoopParams::new(&self.law, self.dt, self.lx),
+            friction: self.law.has_friction(),
+            wall_friction: self.law.has_wall_friction(),
+            rolling: self.law.has_rolling(),
+            polyhedra: self.n_polyhedra > 0,
+        };
+        let _ = parallel;
+        let wrenches = &mut wrenches[..n];
+        wrenches.fill(Wrench::default());
+        let mut pair_stats = LoopStats::default();
+        let (pairs, rolling, shapes) = (
+            &mut sphere_pairs[..np],
+            &mut rolling[..np],
+            &mut shape_pairs[..nq],
+        );
+        for colour in 0..COLOURS {
+            for slot in layout.colour_slots(colour) {
+                let rs = blocks::slot_range(sphere_block_end, slot);
+                let rq = blocks::slot_range(shape_block_end, slot);
+                let s = scene.pair_block(
+                    &mut pairs[rs.clone()],
+                    &mut rolling[rs],
+                    &mut shapes[rq],
+                    wrenches,
+                );
+                pair_stats.contacts += s.contacts;
+                pair_stats.max_overlap = pair_stats.max_overlap.max(s.max_overlap);
             }
+        }
+        let mut wall_stats = LoopStats::default();
+        let mut on_walls = [DVec3::ZERO; WALL_COUNT];
+        let (list, shape_list) = (&mut wall_contacts[..nw], &mut shape_walls[..nqw]);
+        for k in 0..parallel::chunks(n, parallel::PARTICLE_CHUNK) {
+            let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+            let rw = particle_span(list, r.clone(), |c| c.particle);
+            let rq = particle_span(shape_list, r, |c| c.particle);
+            let (on, s) = scene.wall_chunk(&mut list[rw], &mut shape_list[rq], wrenches);
             wall_stats.contacts += s.contacts;
             wall_stats.max_overlap = wall_stats.max_overlap.max(s.max_overlap);
+            for (w, f) in on_walls.iter_mut().zip(on) {
+                *w += f;
+            }
         }
         (pair_stats, wall_stats, on_walls)
     }
@@ -1749,6 +1720,7 @@ impl<S: Storage> ShearCell<S> {
     /// On failure the previous lists and positions are kept.
     pub fn rebuild(&mut self) -> Result<()> {
         let n = self.n;
+        let (np, nq) = (self.n_sphere_pairs, self.n_shape_pairs);
         let input = BuildInput {
             lx: self.lx,
             skin: self.skin,
@@ -1757,10 +1729,22 @@ impl<S: Storage> ShearCell<S> {
             walls: &self.walls,
         };
         let b = &mut self.buf;
+        // The current pair lists are in block order: index them in (i, j) order for the
+        // merge of histories.
+        {
+            let pairs = &b.sphere_pairs[..np];
+            let key = |k: usize| (pairs[k].i, pairs[k].j);
+            blocks::sort_by_key(key, np, n, &mut b.particle_scratch, &mut b.sphere_order);
+            let pairs = &b.shape_pairs[..nq];
+            let key = |k: usize| (pairs[k].i, pairs[k].j);
+            blocks::sort_by_key(key, nq, n, &mut b.particle_scratch, &mut b.shape_order);
+        }
         let old = OldLists {
-            sphere_pairs: &b.sphere_pairs[..self.n_sphere_pairs],
-            rolling: &b.rolling[..self.n_sphere_pairs],
-            shape_pairs: &b.shape_pairs[..self.n_shape_pairs],
+            sphere_pairs: &b.sphere_pairs[..np],
+            sphere_order: &b.sphere_order[..np],
+            rolling: &b.rolling[..np],
+            shape_pairs: &b.shape_pairs[..nq],
+            shape_order: &b.shape_order[..nq],
             walls: &b.wall_contacts[..self.n_wall_contacts],
             shape_walls: &b.shape_walls[..self.n_shape_walls],
         };
@@ -1780,23 +1764,70 @@ impl<S: Storage> ShearCell<S> {
             &old,
             &mut new,
         )?;
-        core::mem::swap(&mut b.sphere_pairs, &mut b.sphere_pairs_spare);
-        core::mem::swap(&mut b.rolling, &mut b.rolling_spare);
-        core::mem::swap(&mut b.shape_pairs, &mut b.shape_pairs_spare);
         core::mem::swap(&mut b.wall_contacts, &mut b.wall_contacts_spare);
         core::mem::swap(&mut b.shape_walls, &mut b.shape_walls_spare);
         self.n_sphere_pairs = out.sphere_pairs;
         self.n_shape_pairs = out.shape_pairs;
         self.n_wall_contacts = out.wall_contacts;
         self.n_shape_walls = out.shape_wall_contacts;
+        let (mut y0, mut y1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for (body, r) in b.bodies[..n]
             .iter_mut()
             .zip(b.reference_positions[..n].iter_mut())
         {
             body.position.x = neighbour::wrap_x(body.position.x, self.lx);
             *r = body.position;
+            y0 = y0.min(r.y);
+            y1 = y1.max(r.y);
+            z0 = z0.min(r.z);
+            z1 = z1.max(r.z);
         }
-        self.index_lists();
+        // Block order of the new pair lists (built in (i, j) order into the spare halves).
+        let cutoff = 2.0 * self.max_radius + self.skin;
+        let mut layout = if n == 0 {
+            BlockLayout::SINGLE
+        } else {
+            BlockLayout::new((y0, y1), (z0, z1), cutoff, b.sphere_block_end.len())
+        };
+        let refs = &b.reference_positions[..n];
+        let (np, nq) = (out.sphere_pairs, out.shape_pairs);
+        loop {
+            let spare = &b.sphere_pairs_spare[..np];
+            let ok = blocks::block_order(
+                &layout,
+                refs,
+                |k| (spare[k].i, spare[k].j),
+                np,
+                &mut b.sphere_block_end,
+                &mut b.sphere_order,
+            ) && {
+                let spare = &b.shape_pairs_spare[..nq];
+                blocks::block_order(
+                    &layout,
+                    refs,
+                    |k| (spare[k].i, spare[k].j),
+                    nq,
+                    &mut b.shape_block_end,
+                    &mut b.shape_order,
+                )
+            };
+            if ok {
+                break;
+            }
+            // A pair reaching across more than one block (cannot happen for pairs within
+            // the cut-off; kept as a guard): one block is always valid.
+            layout = BlockLayout::SINGLE;
+        }
+        for k in 0..np {
+            let to = b.sphere_order[k] as usize;
+            b.sphere_pairs[to] = b.sphere_pairs_spare[k];
+            b.rolling[to] = b.rolling_spare[k];
+        }
+        for k in 0..nq {
+            let to = b.shape_order[k] as usize;
+            b.shape_pairs[to] = b.shape_pairs_spare[k];
+        }
+        self.blocks = layout;
         for (o, w) in self.wall_offsets_at_build.iter_mut().zip(&self.walls) {
             *o = w.plane.offset;
         }
@@ -1806,38 +1837,71 @@ impl<S: Storage> ShearCell<S> {
         Ok(())
     }
 
-    /// Rebuild the per-particle index of the lists the parallel step sums by.
-    pub(crate) fn index_lists(&mut self) {
+    /// The blocks the pair lists are ordered by since the last build (see [`crate::blocks`]).
+    pub fn block_layout(&self) -> BlockLayout {
+        self.blocks
+    }
+
+    /// Self-check of the block colouring: the number of particles that two blocks of one
+    /// colour would both touch (0 for a valid layout; a non-zero count would be a data race
+    /// in the parallel step). For tests.
+    #[cfg(feature = "alloc")]
+    #[doc(hidden)]
+    pub fn block_colouring_conflicts(&self) -> usize {
+        let mut owner = alloc::vec![usize::MAX; self.n];
+        let mut conflicts = 0;
+        for colour in 0..COLOURS {
+            owner.fill(usize::MAX);
+            for slot in self.blocks.colour_slots(colour) {
+                let rs = blocks::slot_range(&self.buf.sphere_block_end, slot);
+                let rq = blocks::slot_range(&self.buf.shape_block_end, slot);
+                let sphere = self.buf.sphere_pairs[rs].iter().map(|p| (p.i, p.j));
+                let shape = self.buf.shape_pairs[rq].iter().map(|p| (p.i, p.j));
+                for (i, j) in sphere.chain(shape) {
+                    for p in [i as usize, j as usize] {
+                        if owner[p] != usize::MAX && owner[p] != slot {
+                            conflicts += 1;
+                        }
+                        owner[p] = slot;
+                    }
+                }
+            }
+        }
+        conflicts
+    }
+
+    /// Recount the block ends of the pair lists (stored in block order) from the positions
+    /// at the last build, e.g. after restoring a snapshot.
+    pub(crate) fn recount_blocks(&mut self) {
         let n = self.n;
         let b = &mut self.buf;
-        if let Some(par) = b.parallel.as_mut() {
-            let sp = &b.sphere_pairs[..self.n_sphere_pairs];
-            let sp = sp.iter().map(|p| (p.i, p.j));
-            index_pairs(
-                sp,
-                n,
-                &mut par.sphere_in_end,
-                &mut par.sphere_in,
-                &mut par.sphere_out_end,
+        let refs = &b.reference_positions[..n];
+        let layout = self.blocks;
+        let valid = layout.is_valid(b.sphere_block_end.len());
+        let pairs = &b.sphere_pairs[..self.n_sphere_pairs];
+        let ok = valid
+            && blocks::count_blocks(
+                &layout,
+                refs,
+                |k| (pairs[k].i, pairs[k].j),
+                pairs.len(),
+                &mut b.sphere_block_end,
             );
-            let qp = b.shape_pairs[..self.n_shape_pairs]
-                .iter()
-                .map(|p| (p.i, p.j));
-            index_pairs(
-                qp,
-                n,
-                &mut par.shape_in_end,
-                &mut par.shape_in,
-                &mut par.shape_out_end,
+        let shapes = &b.shape_pairs[..self.n_shape_pairs];
+        let ok = ok
+            && blocks::count_blocks(
+                &layout,
+                refs,
+                |k| (shapes[k].i, shapes[k].j),
+                shapes.len(),
+                &mut b.shape_block_end,
             );
-            let w = b.wall_contacts[..self.n_wall_contacts]
-                .iter()
-                .map(|c| c.particle);
-            index_entries(w, n, &mut par.wall_end);
-            let qw = b.shape_walls[..self.n_shape_walls]
-                .iter()
-                .map(|c| c.particle);
-            index_entries(qw, n, &mut par.shape_wall_end);
+        if !ok {
+            // Not in block order: rebuild before the next step.
+            self.lists_valid = false;
+            self.blocks = BlockLayout::SINGLE;
+            b.sphere_block_end[0] = self.n_sphere_pairs as u32;
+            b.shape_block_end[0] = self.n_shape_pairs as u32;
         }
     }
 
@@ -1867,45 +1931,95 @@ impl<S: Storage> ShearCell<S> {
     }
 }
 
-/// Per-particle index of a pair list sorted by `(i, j)`: for each particle the end of its
-/// incoming pairs (as `j`) in `in_list`, the pair indices grouped by particle in increasing
-/// order, and the end of its outgoing pairs (as `i`) in the list itself.
-fn index_pairs(
-    pairs: impl Iterator<Item = (u32, u32)> + Clone,
-    n: usize,
-    in_end: &mut [u32],
-    in_list: &mut [u32],
-    out_end: &mut [u32],
-) {
-    in_end[..n].fill(0);
-    out_end[..n].fill(0);
-    for (i, j) in pairs.clone() {
-        in_end[j as usize] += 1;
-        out_end[i as usize] += 1;
+/// What every force task of a step reads, and the feature choices hoisted out of its loops.
+struct ForceScene<'a> {
+    shapes: ShapeScene<'a>,
+    walls: &'a [Wall; WALL_COUNT],
+    p: LoopParams,
+    friction: bool,
+    wall_friction: bool,
+    rolling: bool,
+    polyhedra: bool,
+}
+
+impl ForceScene<'_> {
+    /// The pairs of one block: sphere pairs, then polyhedron pairs.
+    fn pair_block(
+        &self,
+        pairs: &mut [SpherePair],
+        rolling: &mut [RollingState],
+        shapes: &mut [ShapePair],
+        sink: &mut (impl WrenchSink + ?Sized),
+    ) -> LoopStats {
+        let (bodies, p) = (self.shapes.bodies, &self.p);
+        let mut stats = match (self.friction, self.rolling) {
+            (false, false) => forces::sphere_pairs::<false, false>(pairs, rolling, bodies, sink, p),
+            (true, false) => forces::sphere_pairs::<true, false>(pairs, rolling, bodies, sink, p),
+            (false, true) => forces::sphere_pairs::<false, true>(pairs, rolling, bodies, sink, p),
+            (true, true) => forces::sphere_pairs::<true, true>(pairs, rolling, bodies, sink, p),
+        };
+        if self.polyhedra && !shapes.is_empty() {
+            let scene = &self.shapes;
+            let s = match (self.friction, self.rolling) {
+                (false, false) => forces::shape_pairs::<false, false>(shapes, scene, sink, p),
+                (true, false) => forces::shape_pairs::<true, false>(shapes, scene, sink, p),
+                (false, true) => forces::shape_pairs::<false, true>(shapes, scene, sink, p),
+                (true, true) => forces::shape_pairs::<true, true>(shapes, scene, sink, p),
+            };
+            stats.contacts += s.contacts;
+            stats.max_overlap = stats.max_overlap.max(s.max_overlap);
+        }
+        stats
     }
-    let (mut a, mut b) = (0u32, 0u32);
-    for p in 0..n {
-        a += in_end[p];
-        in_end[p] = a - in_end[p]; // start, for filling
-        b += out_end[p];
-        out_end[p] = b;
-    }
-    for (k, (_, j)) in pairs.enumerate() {
-        let slot = &mut in_end[j as usize];
-        in_list[*slot as usize] = k as u32;
-        *slot += 1; // ends up at the end of the group
+
+    /// The wall contacts of one chunk of particles: sphere contacts, then polyhedron
+    /// contacts; returns the force on each wall and the statistics.
+    fn wall_chunk(
+        &self,
+        list: &mut [WallContact],
+        shape_list: &mut [ShapeWallContact],
+        sink: &mut (impl WrenchSink + ?Sized),
+    ) -> ([DVec3; WALL_COUNT], LoopStats) {
+        let (bodies, walls, p) = (self.shapes.bodies, self.walls, &self.p);
+        let (mut on, mut stats) = match (self.wall_friction, self.rolling) {
+            (false, false) => forces::sphere_walls::<false, false>(list, bodies, walls, sink, p),
+            (true, false) => forces::sphere_walls::<true, false>(list, bodies, walls, sink, p),
+            (false, true) => forces::sphere_walls::<false, true>(list, bodies, walls, sink, p),
+            (true, true) => forces::sphere_walls::<true, true>(list, bodies, walls, sink, p),
+        };
+        if self.polyhedra && !shape_list.is_empty() {
+            let scene = &self.shapes;
+            let (q_on, s) = match (self.wall_friction, self.rolling) {
+                (false, false) => {
+                    forces::shape_walls::<false, false>(shape_list, scene, walls, sink, p)
+                }
+                (true, false) => {
+                    forces::shape_walls::<true, false>(shape_list, scene, walls, sink, p)
+                }
+                (false, true) => {
+                    forces::shape_walls::<false, true>(shape_list, scene, walls, sink, p)
+                }
+                (true, true) => {
+                    forces::shape_walls::<true, true>(shape_list, scene, walls, sink, p)
+                }
+            };
+            for (w, f) in on.iter_mut().zip(q_on) {
+                *w += f;
+            }
+            stats.contacts += s.contacts;
+            stats.max_overlap = stats.max_overlap.max(s.max_overlap);
+        }
+        (on, stats)
     }
 }
 
-/// Per-particle end of the entries of a list sorted by particle.
-fn index_entries(particles: impl Iterator<Item = u32>, n: usize, end: &mut [u32]) {
-    end[..n].fill(0);
-    for p in particles {
-        end[p as usize] += 1;
-    }
-    let mut a = 0u32;
-    for e in &mut end[..n] {
-        a += *e;
-        *e = a;
-    }
+/// Range of the entries of particles `r` in a list sorted by particle.
+fn particle_span<T>(
+    list: &[T],
+    r: core::ops::Range<usize>,
+    particle: impl Fn(&T) -> u32,
+) -> core::ops::Range<usize> {
+    let start = list.partition_point(|e| (particle(e) as usize) < r.start);
+    let end = start + list[start..].partition_point(|e| (particle(e) as usize) < r.end);
+    start..end
 }

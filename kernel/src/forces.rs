@@ -62,6 +62,84 @@ pub(crate) struct LoopStats {
     pub max_overlap: f64,
 }
 
+/// Where the force loops add forces and torques, by particle index: a plain slice on one
+/// thread, or [`SharedWrenches`] in a parallel phase.
+pub(crate) trait WrenchSink {
+    /// `force` of particle `i` += `f`.
+    fn add_force(&mut self, i: usize, f: DVec3);
+    /// `force` of particle `i` -= `f`.
+    fn sub_force(&mut self, i: usize, f: DVec3);
+    /// `torque` of particle `i` += `t`.
+    fn add_torque(&mut self, i: usize, t: DVec3);
+}
+
+impl WrenchSink for [Wrench] {
+    #[inline(always)]
+    fn add_force(&mut self, i: usize, f: DVec3) {
+        self[i].force += f;
+    }
+    #[inline(always)]
+    fn sub_force(&mut self, i: usize, f: DVec3) {
+        self[i].force -= f;
+    }
+    #[inline(always)]
+    fn add_torque(&mut self, i: usize, t: DVec3) {
+        self[i].torque += t;
+    }
+}
+
+/// The particles' accumulators, written by concurrent tasks of which no two touch the same
+/// particle (the block colouring guarantees it; see [`crate::blocks`]).
+#[derive(Clone, Copy)]
+pub(crate) struct SharedWrenches<'a> {
+    ptr: *mut Wrench,
+    len: usize,
+    _marker: core::marker::PhantomData<&'a mut [Wrench]>,
+}
+
+// SAFETY: access goes through `WrenchSink`, whose callers (by the contract of `new`) never
+// touch one particle from two threads at once; `Wrench` is plain data.
+unsafe impl Sync for SharedWrenches<'_> {}
+// SAFETY: as above.
+unsafe impl Send for SharedWrenches<'_> {}
+
+impl<'a> SharedWrenches<'a> {
+    /// Share `wrenches` for one parallel phase.
+    ///
+    /// # Safety
+    /// While the result or a copy of it lives, `wrenches` is accessed only through them, and
+    /// no particle index is used by two threads concurrently.
+    pub(crate) unsafe fn new(wrenches: &'a mut [Wrench]) -> Self {
+        SharedWrenches {
+            ptr: wrenches.as_mut_ptr(),
+            len: wrenches.len(),
+            _marker: core::marker::PhantomData,
+        }
+    }
+
+    #[inline(always)]
+    fn at(&mut self, i: usize) -> &mut Wrench {
+        assert!(i < self.len);
+        // SAFETY: in bounds; exclusive for this thread by the contract of `new`.
+        unsafe { &mut *self.ptr.add(i) }
+    }
+}
+
+impl WrenchSink for SharedWrenches<'_> {
+    #[inline(always)]
+    fn add_force(&mut self, i: usize, f: DVec3) {
+        self.at(i).force += f;
+    }
+    #[inline(always)]
+    fn sub_force(&mut self, i: usize, f: DVec3) {
+        self.at(i).force -= f;
+    }
+    #[inline(always)]
+    fn add_torque(&mut self, i: usize, t: DVec3) {
+        self.at(i).torque += t;
+    }
+}
+
 /// One evaluated sphere contact.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SphereContactForce {
@@ -236,7 +314,7 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
     pairs: &mut [SpherePair],
     rolling: &mut [RollingState],
     bodies: &[Body],
-    wrenches: &mut [Wrench],
+    wrenches: &mut (impl WrenchSink + ?Sized),
     p: &LoopParams,
 ) -> LoopStats {
     let mut stats = LoopStats::default();
@@ -248,12 +326,11 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
             stats.contacts += usize::from(c.overlap > 0.0);
             stats.max_overlap = stats.max_overlap.max(c.overlap);
-            {}
-            wrenches[i].force += c.force;
-            wrenches[j].force -= c.force;
+            wrenches.add_force(i, c.force);
+            wrenches.sub_force(j, c.force);
             if FRICTION || ROLLING {
-                wrenches[i].torque += c.torque_i;
-                wrenches[j].torque += c.torque_j;
+                wrenches.add_torque(i, c.torque_i);
+                wrenches.add_torque(j, c.torque_j);
             }
         }
     }
@@ -397,7 +474,7 @@ pub(crate) fn sphere_walls<const FRICTION: bool, const ROLLING: bool>(
     contacts: &mut [WallContact],
     bodies: &[Body],
     walls: &[Wall; WALL_COUNT],
-    wrenches: &mut [Wrench],
+    wrenches: &mut (impl WrenchSink + ?Sized),
     p: &LoopParams,
 ) -> ([DVec3; WALL_COUNT], LoopStats) {
     let mut on_walls = [DVec3::ZERO; WALL_COUNT];
@@ -408,9 +485,9 @@ pub(crate) fn sphere_walls<const FRICTION: bool, const ROLLING: bool>(
         if let Some(f) = sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
             stats.contacts += usize::from(f.overlap > 0.0);
             stats.max_overlap = stats.max_overlap.max(f.overlap);
-            wrenches[i].force += f.force;
+            wrenches.add_force(i, f.force);
             if FRICTION || ROLLING {
-                wrenches[i].torque += f.torque;
+                wrenches.add_torque(i, f.torque);
             }
             on_walls[w] -= f.force;
         }
@@ -696,7 +773,7 @@ pub(crate) struct ShapeScene<'a> {
 }
 
 /// One polyhedron pair's contact this step: its manifold, then the law over its points
-/// (shared by the serial loop and the parallel store).
+/// (shared by every force loop).
 #[inline(always)]
 fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool>(
     pair: &mut ShapePair,
@@ -747,7 +824,7 @@ fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool>(
 pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
     pairs: &mut [ShapePair],
     scene: &ShapeScene<'_>,
-    wrenches: &mut [Wrench],
+    wrenches: &mut (impl WrenchSink + ?Sized),
     p: &LoopParams,
 ) -> LoopStats {
     let mut stats = LoopStats::default();
@@ -764,10 +841,10 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
         ) {
             stats.contacts += 1;
             stats.max_overlap = stats.max_overlap.max(c.max_overlap);
-            wrenches[i].force += c.force;
-            wrenches[j].force -= c.force;
-            wrenches[i].torque += c.torque_a;
-            wrenches[j].torque += c.torque_b;
+            wrenches.add_force(i, c.force);
+            wrenches.sub_force(j, c.force);
+            wrenches.add_torque(i, c.torque_a);
+            wrenches.add_torque(j, c.torque_b);
         }
     }
     stats
@@ -803,7 +880,7 @@ pub(crate) fn shape_walls<const FRICTION: bool, const ROLLING: bool>(
     contacts: &mut [ShapeWallContact],
     scene: &ShapeScene<'_>,
     walls: &[Wall; WALL_COUNT],
-    wrenches: &mut [Wrench],
+    wrenches: &mut (impl WrenchSink + ?Sized),
     p: &LoopParams,
 ) -> ([DVec3; WALL_COUNT], LoopStats) {
     let mut on_walls = [DVec3::ZERO; WALL_COUNT];
@@ -841,299 +918,10 @@ pub(crate) fn shape_walls<const FRICTION: bool, const ROLLING: bool>(
         ) {
             stats.contacts += 1;
             stats.max_overlap = stats.max_overlap.max(f.max_overlap);
-            {}
-            wrenches[i].force += f.force;
-            wrenches[i].torque += f.torque_a;
+            wrenches.add_force(i, f.force);
+            wrenches.add_torque(i, f.torque_a);
             on_walls[w] -= f.force;
         }
     }
     (on_walls, stats)
-}
-
-// ----- stored forces for the parallel step -------------------------------------------------
-
-/// The force of one contact entry, stored by the parallel force phase and summed per particle
-/// afterwards in neighbour-list order.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[repr(C)]
-pub struct ContactOutput {
-    /// Force on A (the first particle; the particle of a wall contact), N.
-    pub force: DVec3,
-    /// Torque on A, N·m.
-    pub torque_a: DVec3,
-    /// Torque on B (unused for walls), N·m.
-    pub torque_b: DVec3,
-    /// Whether the entry produced a force this step.
-    pub active: u32,
-    /// Padding (kept zero).
-    pub reserved: u32,
-}
-
-impl ContactOutput {
-    const NONE: ContactOutput = ContactOutput {
-        force: DVec3::ZERO,
-        torque_a: DVec3::ZERO,
-        torque_b: DVec3::ZERO,
-        active: 0,
-        reserved: 0,
-    };
-}
-
-/// Sphere pairs of one chunk: evaluate and store (see [`sphere_pairs`]).
-pub(crate) fn sphere_pairs_store<const FRICTION: bool, const ROLLING: bool>(
-    pairs: &mut [SpherePair],
-    rolling: &mut [RollingState],
-    bodies: &[Body],
-    out: &mut [ContactOutput],
-    p: &LoopParams,
-) -> LoopStats {
-    let mut stats = LoopStats::default();
-    let mut dummy = RollingState::default();
-    for (k, pair) in pairs.iter_mut().enumerate() {
-        let (bi, bj) = (&bodies[pair.i as usize], &bodies[pair.j as usize]);
-        let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
-        out[k] = match sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
-            Some(c) => {
-                stats.contacts += usize::from(c.overlap > 0.0);
-                stats.max_overlap = stats.max_overlap.max(c.overlap);
-                ContactOutput {
-                    force: c.force,
-                    torque_a: c.torque_i,
-                    torque_b: c.torque_j,
-                    active: 1,
-                    reserved: 0,
-                }
-            }
-            None => ContactOutput::NONE,
-        };
-    }
-    stats
-}
-
-/// Sphere–wall contacts of one chunk: evaluate and store.
-pub(crate) fn sphere_walls_store<const FRICTION: bool, const ROLLING: bool>(
-    contacts: &mut [WallContact],
-    bodies: &[Body],
-    walls: &[Wall; WALL_COUNT],
-    out: &mut [ContactOutput],
-    p: &LoopParams,
-) -> LoopStats {
-    let mut stats = LoopStats::default();
-    for (k, c) in contacts.iter_mut().enumerate() {
-        let i = c.particle as usize;
-        let w = c.wall as usize;
-        out[k] = match sphere_wall::<FRICTION, ROLLING, true>(c, &bodies[i], &walls[w], p) {
-            Some(f) => {
-                stats.contacts += usize::from(f.overlap > 0.0);
-                stats.max_overlap = stats.max_overlap.max(f.overlap);
-                ContactOutput {
-                    force: f.force,
-                    torque_a: f.torque,
-                    ..ContactOutput::NONE
-                }
-                .activated()
-            }
-            None => ContactOutput::NONE,
-        };
-    }
-    stats
-}
-
-impl ContactOutput {
-    #[inline]
-    fn activated(mut self) -> Self {
-        self.active = 1;
-        self
-    }
-}
-
-/// Shape pairs of one chunk: evaluate and store.
-pub(crate) fn shape_pairs_store<const FRICTION: bool, const ROLLING: bool>(
-    pairs: &mut [ShapePair],
-    scene: &ShapeScene<'_>,
-    out: &mut [ContactOutput],
-    p: &LoopParams,
-) -> LoopStats {
-    let mut stats = LoopStats::default();
-    let mut manifold = Manifold::new();
-    let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
-    for (k, pair) in pairs.iter_mut().enumerate() {
-        out[k] = match shape_pair_contact::<FRICTION, ROLLING>(
-            pair,
-            scene,
-            p,
-            &mut manifold,
-            &mut point_forces,
-        ) {
-            Some(c) => {
-                stats.contacts += 1;
-                stats.max_overlap = stats.max_overlap.max(c.max_overlap);
-                ContactOutput {
-                    force: c.force,
-                    torque_a: c.torque_a,
-                    torque_b: c.torque_b,
-                    active: 1,
-                    reserved: 0,
-                }
-            }
-            None => ContactOutput::NONE,
-        };
-    }
-    stats
-}
-
-/// Polyhedron–wall contacts of one chunk: evaluate and store.
-pub(crate) fn shape_walls_store<const FRICTION: bool, const ROLLING: bool>(
-    contacts: &mut [ShapeWallContact],
-    scene: &ShapeScene<'_>,
-    walls: &[Wall; WALL_COUNT],
-    out: &mut [ContactOutput],
-    p: &LoopParams,
-) -> LoopStats {
-    let mut stats = LoopStats::default();
-    let mut manifold = Manifold::new();
-    let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
-    let single = scene.mode == ManifoldMode::SinglePoint;
-    for (k, c) in contacts.iter_mut().enumerate() {
-        let i = c.particle as usize;
-        let w = c.wall as usize;
-        let b = &scene.bodies[i];
-        shape_wall_manifold(
-            b,
-            scene.props[i].shape,
-            scene.orientations[i],
-            scene.shapes,
-            &walls[w],
-            scene.mode,
-            &mut manifold,
-        );
-        let (a, wall_side) = (Side::body(b, b.position), Side::wall(&walls[w]));
-        out[k] = match manifold_contact::<FRICTION, ROLLING, true>(
-            &manifold,
-            &mut c.history,
-            &mut c.points,
-            single,
-            &mut c.rolling,
-            &a,
-            &wall_side,
-            c.damping,
-            c.effective_mass,
-            p.wall_friction[w],
-            p,
-            &mut point_forces,
-        ) {
-            Some(f) => {
-                stats.contacts += 1;
-                stats.max_overlap = stats.max_overlap.max(f.max_overlap);
-                ContactOutput {
-                    force: f.force,
-                    torque_a: f.torque_a,
-                    ..ContactOutput::NONE
-                }
-                .activated()
-            }
-            None => ContactOutput::NONE,
-        };
-    }
-    stats
-}
-
-/// Per-particle views of the stored outputs: for each particle, where its entries are.
-pub(crate) struct Adjacency<'a> {
-    /// End (exclusive) of particle `p`'s incoming sphere pairs in `sphere_in`.
-    pub sphere_in_end: &'a [u32],
-    /// Sphere-pair indices with `j == p`, grouped by `p`, increasing.
-    pub sphere_in: &'a [u32],
-    /// End of particle `p`'s outgoing sphere pairs (pairs are sorted by `i`).
-    pub sphere_out_end: &'a [u32],
-    /// As above for shape pairs.
-    pub shape_in_end: &'a [u32],
-    /// As above for shape pairs.
-    pub shape_in: &'a [u32],
-    /// As above for shape pairs.
-    pub shape_out_end: &'a [u32],
-    /// End of particle `p`'s sphere-wall entries.
-    pub wall_end: &'a [u32],
-    /// End of particle `p`'s polyhedron-wall entries.
-    pub shape_wall_end: &'a [u32],
-}
-
-#[inline]
-fn span(ends: &[u32], p: usize) -> core::ops::Range<usize> {
-    let start = if p == 0 { 0 } else { ends[p - 1] as usize };
-    start..ends[p] as usize
-}
-
-/// The stored outputs of a step.
-pub(crate) struct Outputs<'a> {
-    pub sphere_pairs: &'a [ContactOutput],
-    pub sphere_walls: &'a [ContactOutput],
-    pub shape_pairs: &'a [ContactOutput],
-    pub shape_walls: &'a [ContactOutput],
-}
-
-/// Sum the stored forces of particles `first..first + wrenches.len()`, each in the order the
-/// serial step adds them (sphere pairs, sphere walls, shape pairs, shape walls; within pairs
-/// the particle as `j` before as `i`, each in list order), so that the result is bit-identical.
-pub(crate) fn gather(
-    first: usize,
-    wrenches: &mut [Wrench],
-    adj: &Adjacency<'_>,
-    out: &Outputs<'_>,
-    sphere_torque: bool,
-    wall_torque: bool,
-) {
-    for (offset, w) in wrenches.iter_mut().enumerate() {
-        let p = first + offset;
-        let mut f = DVec3::ZERO;
-        let mut t = DVec3::ZERO;
-        for &k in &adj.sphere_in[span(adj.sphere_in_end, p)] {
-            let o = &out.sphere_pairs[k as usize];
-            if o.active != 0 {
-                f -= o.force;
-                if sphere_torque {
-                    t += o.torque_b;
-                }
-            }
-        }
-        for o in &out.sphere_pairs[span(adj.sphere_out_end, p)] {
-            if o.active != 0 {
-                f += o.force;
-                if sphere_torque {
-                    t += o.torque_a;
-                }
-            }
-        }
-        for o in &out.sphere_walls[span(adj.wall_end, p)] {
-            if o.active != 0 {
-                f += o.force;
-                if wall_torque {
-                    t += o.torque_a;
-                }
-            }
-        }
-        for &k in &adj.shape_in[span(adj.shape_in_end, p)] {
-            let o = &out.shape_pairs[k as usize];
-            if o.active != 0 {
-                f -= o.force;
-                t += o.torque_b;
-            }
-        }
-        for o in &out.shape_pairs[span(adj.shape_out_end, p)] {
-            if o.active != 0 {
-                f += o.force;
-                t += o.torque_a;
-            }
-        }
-        for o in &out.shape_walls[span(adj.shape_wall_end, p)] {
-            if o.active != 0 {
-                f += o.force;
-                t += o.torque_a;
-            }
-        }
-        *w = Wrench {
-            force: f,
-            torque: t,
-        };
-    }
 }

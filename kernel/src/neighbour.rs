@@ -261,11 +261,14 @@ pub(crate) struct Lists<'a> {
     pub shape_walls: &'a mut [ShapeWallContact],
 }
 
-/// The current lists, read only (their valid prefixes).
+/// The current lists, read only (their valid prefixes). The pair lists are in block order
+/// ([`crate::blocks`]); `*_order` lists their entries in `(i, j)` order.
 pub(crate) struct OldLists<'a> {
     pub sphere_pairs: &'a [SpherePair],
+    pub sphere_order: &'a [u32],
     pub rolling: &'a [RollingState],
     pub shape_pairs: &'a [ShapePair],
+    pub shape_order: &'a [u32],
     pub walls: &'a [WallContact],
     pub shape_walls: &'a [ShapeWallContact],
 }
@@ -295,18 +298,19 @@ fn rolling_props(b: &Body, p: &BodyProps) -> (f64, f64) {
     (r, i + p.mass * r * r)
 }
 
-/// Advance `cursor` through the sorted `old` list to the entry with key `key`, if any.
+/// Advance `cursor` through the `len` keys of an old list, in increasing order (`key_at`),
+/// to the one equal to `key`, if any; returns that position in the order.
 #[inline]
-fn find_sorted<T>(
-    old: &[T],
+fn find_sorted(
+    len: usize,
     cursor: &mut usize,
     key: (u32, u32),
-    key_of: impl Fn(&T) -> (u32, u32),
+    key_at: impl Fn(usize) -> (u32, u32),
 ) -> Option<usize> {
-    while *cursor < old.len() && key_of(&old[*cursor]) < key {
+    while *cursor < len && key_at(*cursor) < key {
         *cursor += 1;
     }
-    (*cursor < old.len() && key_of(&old[*cursor]) == key).then_some(*cursor)
+    (*cursor < len && key_at(*cursor) == key).then_some(*cursor)
 }
 
 /// Build every neighbour list into `new`, carrying history over from `old`. Pairs of two
@@ -445,8 +449,13 @@ pub(crate) fn build(
                     touching: 0,
                 };
                 let mut rolling = rolling;
-                if let Some(k) =
-                    find_sorted(old.sphere_pairs, &mut sphere_cursor, key, |p| (p.i, p.j))
+                let sphere_key = |k: usize| {
+                    let p = &old.sphere_pairs[old.sphere_order[k] as usize];
+                    (p.i, p.j)
+                };
+                let len = old.sphere_pairs.len();
+                if let Some(k) = find_sorted(len, &mut sphere_cursor, key, sphere_key)
+                    .map(|k| old.sphere_order[k] as usize)
                 {
                     entry.tangential = old.sphere_pairs[k].tangential;
                     entry.touching = old.sphere_pairs[k].touching;
@@ -470,8 +479,13 @@ pub(crate) fn build(
                     rolling,
                     ..ShapePair::default()
                 };
-                if let Some(k) =
-                    find_sorted(old.shape_pairs, &mut shape_cursor, key, |p| (p.i, p.j))
+                let shape_key = |k: usize| {
+                    let p = &old.shape_pairs[old.shape_order[k] as usize];
+                    (p.i, p.j)
+                };
+                let len = old.shape_pairs.len();
+                if let Some(k) = find_sorted(len, &mut shape_cursor, key, shape_key)
+                    .map(|k| old.shape_order[k] as usize)
                 {
                     let o = &old.shape_pairs[k];
                     entry.cache = o.cache;
@@ -532,9 +546,8 @@ pub(crate) fn build(
                     touching: 0,
                     rolling,
                 };
-                if let Some(k) =
-                    find_sorted(old.walls, &mut wall_cursor, key, |c| (c.particle, c.wall))
-                {
+                let wall_key = |k: usize| (old.walls[k].particle, old.walls[k].wall);
+                if let Some(k) = find_sorted(old.walls.len(), &mut wall_cursor, key, wall_key) {
                     let o = &old.walls[k];
                     entry.tangential = o.tangential;
                     entry.touching = o.touching;
@@ -556,9 +569,10 @@ pub(crate) fn build(
                     rolling,
                     ..ShapeWallContact::default()
                 };
-                if let Some(k) = find_sorted(old.shape_walls, &mut shape_wall_cursor, key, |c| {
-                    (c.particle, c.wall)
-                }) {
+                let shape_wall_key =
+                    |k: usize| (old.shape_walls[k].particle, old.shape_walls[k].wall);
+                let len = old.shape_walls.len();
+                if let Some(k) = find_sorted(len, &mut shape_wall_cursor, key, shape_wall_key) {
                     let o = &old.shape_walls[k];
                     entry.points = o.points;
                     entry.history = o.history;

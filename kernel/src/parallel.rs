@@ -1,13 +1,12 @@
 //! Host-supplied parallelism. The kernel spawns nothing: like Box2D v3's task callbacks, the
 //! host hands [`ShearCell::step_parallel`](crate::ShearCell::step_parallel) something that
 //! runs a range of work items on its threads ([`ParallelFor`]), and the kernel splits each
-//! phase of a step (contact forces, their per-particle sums, integration) into fixed-size
-//! chunks of work.
+//! phase of a step into work items: integration and wall contacts by fixed-size chunks of
+//! particles, pair forces by the blocks of one colour at a time ([`crate::blocks`]).
 //!
-//! Chunks depend only on the sizes of the lists, never on the number of threads, and every
-//! sum is taken in a fixed order (each pair's force is stored, then each particle adds the
-//! forces of its pairs in neighbour-list order — the order the serial step uses). So 1, 2 or
-//! N threads, and the serial step, give the same bits.
+//! Work items depend only on the state, never on the number of threads, no two concurrent
+//! items touch the same particle, and every sum is taken in a fixed order (the order the
+//! serial step uses). So 1, 2 or N threads, and the serial step, give the same bits.
 
 use core::marker::PhantomData;
 use core::ops::Range;
@@ -39,8 +38,6 @@ impl ParallelFor for Serial {
 
 /// Particles per integration or summation chunk.
 pub const PARTICLE_CHUNK: usize = 512;
-/// Contacts per force chunk.
-pub const CONTACT_CHUNK: usize = 1024;
 
 /// Number of chunks of `chunk` items covering `len` items.
 #[inline]

@@ -25,7 +25,7 @@ use glam::{DMat3, DQuat, DVec3};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"SHEARCL\0");
 /// Version of the snapshot format.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// Bytes of the header: magic, version, five counts, payload length, checksum, shape-table
 /// fingerprint.
 pub const HEADER_BYTES: usize = 8 * 10;
@@ -407,6 +407,12 @@ impl<S: Storage> ShearCell<S> {
         self.min_mass.save(s);
         self.last.save(s);
         self.lx_at_build.save(s);
+        self.blocks.sy.save(s);
+        self.blocks.sz.save(s);
+        self.blocks.y0.save(s);
+        self.blocks.inv_y.save(s);
+        self.blocks.z0.save(s);
+        self.blocks.inv_z.save(s);
         self.imposed_gradient.is_some().save(s);
         for c in self.imposed_gradient.unwrap_or(DMat3::ZERO).to_cols_array() {
             c.save(s);
@@ -447,6 +453,12 @@ impl<S: Storage> ShearCell<S> {
         self.min_mass = Persist::load(r);
         self.last = Persist::load(r);
         self.lx_at_build = Persist::load(r);
+        self.blocks.sy = Persist::load(r);
+        self.blocks.sz = Persist::load(r);
+        self.blocks.y0 = Persist::load(r);
+        self.blocks.inv_y = Persist::load(r);
+        self.blocks.z0 = Persist::load(r);
+        self.blocks.inv_z = Persist::load(r);
         let imposed: bool = Persist::load(r);
         let mut cols = [0.0f64; 9];
         for c in &mut cols {
@@ -633,7 +645,7 @@ impl<S: Storage> ShearCell<S> {
             self.buf.shape_walls[k] = Persist::load(&mut r);
         }
         debug_assert_eq!(r.pos, data.len());
-        self.index_lists();
+        self.recount_blocks();
         Ok(())
     }
 
