@@ -110,7 +110,7 @@ fn mixture_parallel_step_is_bit_identical_to_serial() {
 
 /// A small cell cut into several blocks, stepped across rebuilds on 1 and 3 threads (small
 /// enough for Miri, which checks the parallel phases for data races:
-/// `cargo +nightly miri test -p shearcell-tests --test threads small`).
+/// `cargo +nightly miri test -p shearcell-tests --features soft-floats --test threads small`).
 #[test]
 fn small_cell_with_blocks_is_bit_identical_on_threads() {
     use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
@@ -118,7 +118,7 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
         length_x: 0.008,
         length_y: 0.0105,
         top_z: 0.0105,
-        skin: 2e-5,
+        skin: 1e-5,
         law: ContactLaw::PAPER,
         ..CellDef::default()
     };
@@ -138,19 +138,19 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
             let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
             c.add_sphere(&SphereDef {
                 position: DVec3::new(
-                    0.0012 + 0.00205 * ix as f64,
-                    0.0011 + 0.00205 * iy as f64,
-                    0.0011 + 0.00205 * iz as f64,
+                    0.0012 + 0.001999 * ix as f64,
+                    0.0011 + 0.001999 * iy as f64,
+                    0.0011 + 0.001999 * iz as f64,
                 ),
                 radius: 1e-3,
-                velocity: DVec3::new(0.3 * wobble, -0.2 * wobble, 0.25 * wobble),
+                velocity: DVec3::new(0.9 * wobble, -0.6 * wobble, 0.75 * wobble),
                 ..SphereDef::default()
             })
             .unwrap();
         }
         c.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
         let pool = ScopedPool { threads };
-        for _ in 0..if cfg!(miri) { 12 } else { 200 } {
+        for _ in 0..if cfg!(miri) { 40 } else { 200 } {
             if threads == 1 {
                 c.step().unwrap();
             } else {

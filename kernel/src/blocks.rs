@@ -16,19 +16,30 @@
 //!
 //! Blocks run along the periodic `x` (the shear direction, along which particles travel
 //! furthest), and [`crate::ShearCell::reorder_for_locality`] numbers particles with `z`
-//! slowest, then `y`: a block's particles are then close in memory.
+//! slowest, then `y`: a block's particles are then close in memory. When that gives fewer
+//! than [`TARGET_BLOCKS_PER_COLOUR`] blocks per colour (large particles in a small cell, where
+//! a few uneven blocks would leave threads idle), the bars are also cut along `x` into an even
+//! number `S_x ≥ 4` of blocks, with the minimum taken cyclically, and the colours become eight
+//! (parities of `(b_x, b_y, b_z)`).
 
 use core::ops::Range;
 
 use glam::DVec3;
 
-/// Colours of the block colouring.
-pub const COLOURS: usize = 4;
+/// Colours of the block colouring (the last four are empty unless `x` is cut).
+pub const COLOURS: usize = 8;
+
+/// Blocks per colour below which the bars are also cut along `x`.
+pub const TARGET_BLOCKS_PER_COLOUR: usize = 24;
 
 /// The blocks of the last neighbour build.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C)]
 pub struct BlockLayout {
+    /// Blocks along the periodic `x` (1, or even and ≥ 4).
+    pub sx: u32,
+    /// Blocks per metre along `x`.
+    pub inv_x: f64,
     /// Blocks along `y`.
     pub sy: u32,
     /// Blocks along `z`.
@@ -52,6 +63,8 @@ impl Default for BlockLayout {
 impl BlockLayout {
     /// One block holding everything (the serial order of a plain pair list).
     pub const SINGLE: BlockLayout = BlockLayout {
+        sx: 1,
+        inv_x: 0.0,
         sy: 1,
         sz: 1,
         y0: 0.0,
@@ -60,8 +73,10 @@ impl BlockLayout {
         inv_z: 0.0,
     };
 
-    /// Blocks at least `cutoff` wide over `[y0, y1] × [z0, z1]`, at most `max_blocks`.
+    /// Blocks at least `cutoff` wide over `[0, lx) × [y0, y1] × [z0, z1]`, at most
+    /// `max_blocks`.
     pub fn new(
+        lx: f64,
         (y0, y1): (f64, f64),
         (z0, z1): (f64, f64),
         cutoff: f64,
@@ -84,7 +99,29 @@ impl BlockLayout {
                 sy -= 1;
             }
         }
+        // Cut along x too when the bars are too few to keep threads busy.
+        let mut sx = 1u32;
+        let max_x = if lx.is_finite() && lx > 0.0 {
+            fit(lx) & !1
+        } else {
+            0
+        };
+        let bars = sy as usize * sz as usize;
+        if bars / 4 < TARGET_BLOCKS_PER_COLOUR && max_x >= 4 {
+            let mut x = 4u32;
+            while x < max_x && (x as usize * bars) / 8 < TARGET_BLOCKS_PER_COLOUR {
+                x += 2;
+            }
+            while x >= 4 && x as usize * bars > max_blocks {
+                x -= 2;
+            }
+            if x >= 4 {
+                sx = x;
+            }
+        }
         BlockLayout {
+            sx,
+            inv_x: if sx > 1 { sx as f64 / lx } else { 0.0 },
             sy,
             sz,
             y0,
@@ -96,7 +133,9 @@ impl BlockLayout {
 
     /// Whether the layout is usable with at most `max_blocks` blocks.
     pub fn is_valid(&self, max_blocks: usize) -> bool {
-        self.sy >= 1
+        (self.sx == 1 || (self.sx >= 4 && self.sx.is_multiple_of(2)))
+            && self.inv_x.is_finite()
+            && self.sy >= 1
             && self.sz >= 1
             && self.count() <= max_blocks
             && self.y0.is_finite()
@@ -108,51 +147,69 @@ impl BlockLayout {
     /// Number of blocks.
     #[inline]
     pub fn count(&self) -> usize {
-        self.sy as usize * self.sz as usize
+        self.sx as usize * self.sy as usize * self.sz as usize
     }
 
-    /// Block coordinates `(b_y, b_z)` of a position.
+    /// Block coordinates `(b_x, b_y, b_z)` of a position whose `x` is wrapped into `[0, L_x)`.
     #[inline]
-    pub fn coords(&self, p: DVec3) -> (u32, u32) {
+    pub fn coords(&self, p: DVec3) -> (u32, u32, u32) {
+        let bx = ((p.x * self.inv_x) as i64).clamp(0, self.sx as i64 - 1) as u32;
         let by = (((p.y - self.y0) * self.inv_y) as i64).clamp(0, self.sy as i64 - 1) as u32;
         let bz = (((p.z - self.z0) * self.inv_z) as i64).clamp(0, self.sz as i64 - 1) as u32;
-        (by, bz)
+        (bx, by, bz)
     }
 
-    /// Blocks of `colour` along `y` and `z` (its parities are `colour & 1`, `colour >> 1`).
+    /// Blocks of `colour` along `x`, `y` and `z` (its parities are bits 2, 0 and 1).
     #[inline]
-    fn colour_size(&self, colour: usize) -> (u32, u32) {
-        let (py, pz) = ((colour & 1) as u32, (colour >> 1) as u32);
-        ((self.sy + 1 - py) / 2, (self.sz + 1 - pz) / 2)
+    fn colour_size(&self, colour: usize) -> (u32, u32, u32) {
+        let (py, pz, px) = (
+            (colour & 1) as u32,
+            ((colour >> 1) & 1) as u32,
+            (colour >> 2) as u32,
+        );
+        (
+            (self.sx + 1 - px) / 2,
+            (self.sy + 1 - py) / 2,
+            (self.sz + 1 - pz) / 2,
+        )
     }
 
     /// Slots (positions in list order) of the blocks of `colour`.
     pub fn colour_slots(&self, colour: usize) -> Range<usize> {
-        let mut start = 0usize;
-        for c in 0..colour {
-            let (a, b) = self.colour_size(c);
-            start += a as usize * b as usize;
-        }
-        let (a, b) = self.colour_size(colour);
-        start..start + a as usize * b as usize
+        let size = |c: usize| {
+            let (a, b, d) = self.colour_size(c);
+            a as usize * b as usize * d as usize
+        };
+        let start: usize = (0..colour).map(size).sum();
+        start..start + size(colour)
     }
 
-    /// Slot of block `(by, bz)`.
+    /// Slot of block `(bx, by, bz)`.
     #[inline]
-    fn slot(&self, by: u32, bz: u32) -> usize {
-        let colour = ((bz & 1) * 2 + (by & 1)) as usize;
-        let (ny, _) = self.colour_size(colour);
-        self.colour_slots(colour).start + (bz >> 1) as usize * ny as usize + (by >> 1) as usize
+    fn slot(&self, bx: u32, by: u32, bz: u32) -> usize {
+        let colour = ((bx & 1) * 4 + (bz & 1) * 2 + (by & 1)) as usize;
+        let (nx, ny, _) = self.colour_size(colour);
+        let (nx, ny) = (nx as usize, ny as usize);
+        self.colour_slots(colour).start
+            + ((bz >> 1) as usize * ny + (by >> 1) as usize) * nx
+            + (bx >> 1) as usize
     }
 
     /// Slot of the pair of particles in blocks `a` and `b`, or `None` if they are not
     /// adjacent (then the layout cannot colour the list).
     #[inline]
-    pub fn pair_slot(&self, a: (u32, u32), b: (u32, u32)) -> Option<usize> {
-        if a.0.abs_diff(b.0) > 1 || a.1.abs_diff(b.1) > 1 {
+    pub fn pair_slot(&self, a: (u32, u32, u32), b: (u32, u32, u32)) -> Option<usize> {
+        let bx = if a.0 == b.0 || (a.0 + 1) % self.sx == b.0 {
+            a.0
+        } else if (b.0 + 1) % self.sx == a.0 {
+            b.0
+        } else {
+            return None;
+        };
+        if a.1.abs_diff(b.1) > 1 || a.2.abs_diff(b.2) > 1 {
             return None;
         }
-        Some(self.slot(a.0.min(b.0), a.1.min(b.1)))
+        Some(self.slot(bx, a.1.min(b.1), a.2.min(b.2)))
     }
 }
 
@@ -283,8 +340,10 @@ pub(crate) fn count_blocks(
 mod tests {
     use super::*;
 
-    fn layout(sy: u32, sz: u32) -> BlockLayout {
+    fn layout(sx: u32, sy: u32, sz: u32) -> BlockLayout {
         BlockLayout {
+            sx,
+            inv_x: 1.0,
             sy,
             sz,
             y0: 0.0,
@@ -296,33 +355,49 @@ mod tests {
 
     #[test]
     fn colours_partition_the_blocks_and_footprints_are_disjoint() {
-        for (sy, sz) in [(1u32, 1u32), (1, 5), (4, 1), (6, 7), (8, 8), (3, 14)] {
-            let l = layout(sy, sz);
+        for (sx, sy, sz) in [
+            (1u32, 1u32, 1u32),
+            (1, 1, 5),
+            (1, 4, 1),
+            (1, 6, 7),
+            (4, 3, 3),
+            (6, 5, 4),
+            (8, 1, 3),
+        ] {
+            let l = layout(sx, sy, sz);
             let mut seen = std::vec![false; l.count()];
-            for by in 0..sy {
-                for bz in 0..sz {
-                    let s = l.slot(by, bz);
-                    assert!(!seen[s], "slot {s} twice");
-                    seen[s] = true;
-                    let colour = ((bz & 1) * 2 + (by & 1)) as usize;
-                    assert!(l.colour_slots(colour).contains(&s));
+            let colour_of =
+                |bx: u32, by: u32, bz: u32| ((bx & 1) * 4 + (bz & 1) * 2 + (by & 1)) as usize;
+            for bx in 0..sx {
+                for by in 0..sy {
+                    for bz in 0..sz {
+                        let s = l.slot(bx, by, bz);
+                        assert!(!seen[s], "slot {s} twice");
+                        seen[s] = true;
+                        assert!(l.colour_slots(colour_of(bx, by, bz)).contains(&s));
+                    }
                 }
             }
             assert!(seen.iter().all(|&x| x));
             // Footprints of distinct blocks of one colour never share a block.
             for colour in 0..COLOURS {
                 let mut owner = std::vec![usize::MAX; l.count()];
-                for by in 0..sy {
-                    for bz in 0..sz {
-                        if ((bz & 1) * 2 + (by & 1)) as usize != colour {
-                            continue;
-                        }
-                        let me = l.slot(by, bz);
-                        for dy in 0..2.min(sy - by) {
-                            for dz in 0..2.min(sz - bz) {
-                                let f = ((bz + dz) * sy + by + dy) as usize;
-                                assert!(owner[f] == usize::MAX || owner[f] == me);
-                                owner[f] = me;
+                for bx in 0..sx {
+                    for by in 0..sy {
+                        for bz in 0..sz {
+                            if colour_of(bx, by, bz) != colour {
+                                continue;
+                            }
+                            let me = l.slot(bx, by, bz);
+                            for dx in 0..2.min(sx) {
+                                for dy in 0..2.min(sy - by) {
+                                    for dz in 0..2.min(sz - bz) {
+                                        let x = (bx + dx) % sx;
+                                        let f = (((bz + dz) * sy + by + dy) * sx + x) as usize;
+                                        assert!(owner[f] == usize::MAX || owner[f] == me);
+                                        owner[f] = me;
+                                    }
+                                }
                             }
                         }
                     }
@@ -332,28 +407,42 @@ mod tests {
     }
 
     #[test]
-    fn pair_slots_take_the_minimum_block() {
-        let l = layout(6, 4);
-        assert_eq!(l.pair_slot((5, 1), (4, 2)), Some(l.slot(4, 1)));
-        assert_eq!(l.pair_slot((4, 2), (5, 1)), Some(l.slot(4, 1)));
-        assert_eq!(l.pair_slot((2, 0), (3, 0)), Some(l.slot(2, 0)));
-        assert_eq!(l.pair_slot((2, 0), (4, 0)), None);
-        assert_eq!(l.pair_slot((2, 0), (2, 2)), None);
+    fn pair_slots_take_the_minimum_block_cyclically_in_x() {
+        let l = layout(6, 6, 4);
+        assert_eq!(l.pair_slot((0, 5, 1), (0, 4, 2)), Some(l.slot(0, 4, 1)));
+        assert_eq!(l.pair_slot((0, 4, 2), (0, 5, 1)), Some(l.slot(0, 4, 1)));
+        assert_eq!(l.pair_slot((5, 2, 0), (0, 3, 0)), Some(l.slot(5, 2, 0)));
+        assert_eq!(l.pair_slot((0, 3, 0), (5, 2, 0)), Some(l.slot(5, 2, 0)));
+        assert_eq!(l.pair_slot((1, 2, 0), (3, 2, 0)), None);
+        assert_eq!(l.pair_slot((0, 2, 0), (0, 4, 0)), None);
+        assert_eq!(l.pair_slot((0, 2, 0), (0, 2, 2)), None);
     }
 
     #[test]
     fn layouts_respect_the_cut_off_and_the_capacity() {
-        let l = BlockLayout::new((0.0, 0.085), (0.0, 0.08), 0.0055, 10_000);
-        assert_eq!((l.sy, l.sz), (15, 14));
+        // Many bars: no cut along x.
+        let l = BlockLayout::new(0.085, (0.0, 0.085), (0.0, 0.08), 0.0055, 10_000);
+        assert_eq!((l.sx, l.sy, l.sz), (1, 15, 14));
         assert!(0.085 / l.sy as f64 >= 0.0055 && 0.08 / l.sz as f64 >= 0.0055);
-        let l = BlockLayout::new((0.0, 0.085), (0.0, 0.08), 0.0055, 50);
+        // Few bars: cut along x into an even number of blocks at least the cut-off long.
+        let l = BlockLayout::new(0.0626, (0.0, 0.06), (0.0, 0.042), 0.0099, 10_000);
+        assert_eq!((l.sy, l.sz), (6, 4));
+        assert_eq!(l.sx, 6);
+        assert!(0.0626 / l.sx as f64 >= 0.0099);
+        let l = BlockLayout::new(0.085, (0.0, 0.085), (0.0, 0.08), 0.0055, 50);
         assert!(l.count() <= 50 && l.count() >= 40);
-        let l = BlockLayout::new((0.0, 0.004), (0.0, 0.004), 0.0055, 10_000);
+        let l = BlockLayout::new(0.02, (0.0, 0.004), (0.0, 0.004), 0.0055, 10_000);
         assert_eq!(l.count(), 1);
         assert_eq!(
-            BlockLayout::new((0.0, f64::NAN), (0.0, 1.0), 0.1, 100),
+            BlockLayout::new(0.1, (0.0, f64::NAN), (0.0, 1.0), 0.1, 100),
             BlockLayout::SINGLE
         );
+        for l in [
+            BlockLayout::new(0.05, (0.0, 0.03), (0.0, 0.03), 0.006, 10_000),
+            BlockLayout::new(0.05, (0.0, 0.03), (0.0, 0.03), 0.006, 40),
+        ] {
+            assert!(l.is_valid(10_000), "{l:?}");
+        }
     }
 
     #[test]

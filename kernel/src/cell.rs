@@ -1787,7 +1787,13 @@ impl<S: Storage> ShearCell<S> {
         let mut layout = if n == 0 {
             BlockLayout::SINGLE
         } else {
-            BlockLayout::new((y0, y1), (z0, z1), cutoff, b.sphere_block_end.len())
+            BlockLayout::new(
+                self.lx,
+                (y0, y1),
+                (z0, z1),
+                cutoff,
+                b.sphere_block_end.len(),
+            )
         };
         let refs = &b.reference_positions[..n];
         let (np, nq) = (out.sphere_pairs, out.shape_pairs);

@@ -37,7 +37,7 @@ impl ParallelFor for Serial {
 }
 
 /// Particles per integration or summation chunk.
-pub const PARTICLE_CHUNK: usize = 512;
+pub const PARTICLE_CHUNK: usize = 128;
 
 /// Number of chunks of `chunk` items covering `len` items.
 #[inline]

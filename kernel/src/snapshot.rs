@@ -407,6 +407,8 @@ impl<S: Storage> ShearCell<S> {
         self.min_mass.save(s);
         self.last.save(s);
         self.lx_at_build.save(s);
+        self.blocks.sx.save(s);
+        self.blocks.inv_x.save(s);
         self.blocks.sy.save(s);
         self.blocks.sz.save(s);
         self.blocks.y0.save(s);
@@ -453,6 +455,8 @@ impl<S: Storage> ShearCell<S> {
         self.min_mass = Persist::load(r);
         self.last = Persist::load(r);
         self.lx_at_build = Persist::load(r);
+        self.blocks.sx = Persist::load(r);
+        self.blocks.inv_x = Persist::load(r);
         self.blocks.sy = Persist::load(r);
         self.blocks.sz = Persist::load(r);
         self.blocks.y0 = Persist::load(r);
