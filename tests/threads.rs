@@ -108,14 +108,15 @@ fn mixture_parallel_step_is_bit_identical_to_serial() {
     check(Scenario::MixDense, 600, 200);
 }
 
-/// A small cell cut into several blocks, stepped across rebuilds on 1 and 3 threads (small
+/// A small cell cut into blocks along x, y and z (eight colours), stepped across rebuilds on
+/// 1 and 3 threads (small
 /// enough for Miri, which checks the parallel phases for data races:
 /// `cargo +nightly miri test -p shearcell-tests --features soft-floats --test threads small`).
 #[test]
 fn small_cell_with_blocks_is_bit_identical_on_threads() {
     use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
     let def = CellDef {
-        length_x: 0.008,
+        length_x: 0.0085,
         length_y: 0.0105,
         top_z: 0.0105,
         skin: 1e-5,
@@ -123,18 +124,18 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
         ..CellDef::default()
     };
     let cap = Capacity {
-        particles: 75,
-        sphere_pairs: 600,
+        particles: 100,
+        sphere_pairs: 800,
         shape_pairs: 0,
-        wall_contacts: 300,
+        wall_contacts: 400,
         bins: 64,
         shapes: 0,
     };
     let mut hashes = Vec::new();
     for threads in [1usize, 3] {
         let mut c = shearcell_tests::cell(&def, cap);
-        for k in 0..75u32 {
-            let (ix, iy, iz) = (k % 3, (k / 3) % 5, k / 15);
+        for k in 0..100u32 {
+            let (ix, iy, iz) = (k % 4, (k / 4) % 5, k / 20);
             let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
             c.add_sphere(&SphereDef {
                 position: DVec3::new(
@@ -158,7 +159,7 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
             }
         }
         let layout = c.block_layout();
-        assert!(layout.count() >= 9, "{layout:?}");
+        assert!(layout.sx == 4 && layout.sy >= 3 && layout.sz >= 3, "{layout:?}");
         assert_eq!(c.block_colouring_conflicts(), 0);
         assert!(c.neighbour_builds() > 1);
         assert!(c.diagnostics().pair_contacts > 0);
