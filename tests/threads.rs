@@ -159,7 +159,10 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
             }
         }
         let layout = c.block_layout();
-        assert!(layout.sx == 4 && layout.sy >= 3 && layout.sz >= 3, "{layout:?}");
+        assert!(
+            layout.sx == 4 && layout.sy >= 3 && layout.sz >= 3,
+            "{layout:?}"
+        );
         assert_eq!(c.block_colouring_conflicts(), 0);
         assert!(c.neighbour_builds() > 1);
         assert!(c.diagnostics().pair_contacts > 0);

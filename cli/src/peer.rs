@@ -197,10 +197,7 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     println!("state_hash={:016x}", cell.state_hash());
     println!("neighbour_builds={}", cell.neighbour_builds());
     let layout = cell.block_layout();
-    println!(
-        "pair_blocks={}x{}x{}",
-        layout.sx, layout.sy, layout.sz
-    );
+    println!("pair_blocks={}x{}x{}", layout.sx, layout.sy, layout.sz);
     println!(
         "half_list_pairs_per_particle={:.3}",
         cell.sphere_pair_count() as f64 / n as f64
