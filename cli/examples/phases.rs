@@ -31,9 +31,51 @@ impl ParallelFor for Timed {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
+    let steps: usize = args.get(3).map_or(200, |s| s.parse().unwrap());
+    if args.get(1).is_some_and(|a| a.ends_with(".csv")) {
+        // A packing CSV (x,y,z,r) in the peer scene's box (0.13 m cube): the peer-scene setup.
+        let text = std::fs::read_to_string(&args[1]).unwrap();
+        let rows: Vec<Vec<f64>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
+            .collect();
+        let def = shearcell_kernel::CellDef {
+            length_x: 0.13,
+            length_y: 0.13,
+            bottom_z: 0.0,
+            top_z: 0.13215866,
+            law: shearcell_kernel::ContactLaw::PEER_SCENE,
+            skin: 0.001,
+            time_step: 0.0,
+            ..Default::default()
+        };
+        let mut cell =
+            ShearCell::new(&def, Buffers::allocate(&Capacity::spheres(rows.len()))).unwrap();
+        for r in &rows {
+            cell.add_sphere(&shearcell_kernel::SphereDef {
+                position: shearcell_kernel::DVec3::new(r[0], r[1], r[2]),
+                radius: r[3],
+                density: 2600.0,
+                ..Default::default()
+            })
+            .unwrap();
+        }
+        cell.reorder_for_locality().unwrap();
+        cell.set_time_step(6e-5).unwrap();
+        let vw = 0.1 * 0.13215866 / 2.0;
+        use shearcell_kernel::{WallControl, WallId};
+        cell.set_wall_control(WallId::Bottom, WallControl::Kinematic)
+            .unwrap();
+        cell.set_wall_velocity(WallId::Bottom, shearcell_kernel::DVec3::new(vw, 0.0, 0.0))
+            .unwrap();
+        cell.set_wall_velocity(WallId::Top, shearcell_kernel::DVec3::new(-vw, 0.0, 0.0))
+            .unwrap();
+        measure(&mut cell, steps);
+        return;
+    }
     let scenario = Scenario::from_name(args.get(1).map_or("mix-dense", |s| s)).unwrap();
     let n: usize = args.get(2).map_or(2000, |s| s.parse().unwrap());
-    let steps: usize = args.get(3).map_or(200, |s| s.parse().unwrap());
     let mut def = SampleDef::paper(scenario);
     def.particles = n;
     def.cell_length *= (n as f64 / 5000.0).cbrt();
@@ -55,6 +97,11 @@ fn main() {
     while cell.time() < 0.4 || run.stage() != Stage::Shear {
         run.step(&mut cell).unwrap();
     }
+    measure(&mut cell, steps);
+}
+
+/// Time `steps` steps on pools of 1 and 2 threads (twice each), phase by phase.
+fn measure(cell: &mut ShearCell<shearcell_kernel::Heap>, steps: usize) {
     println!("layout {:?}", cell.block_layout());
     for threads in [1usize, 2, 1, 2] {
         let pool = Timed {
