@@ -8,10 +8,14 @@ use shearcell_kernel::{
 use shearcell_tests::cell;
 
 fn loaded_cell(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
+    loaded_cell_with(n, Capacity::spheres(n))
+}
+
+fn loaded_cell_with(n: usize, capacity: Capacity) -> (ShearCell<Heap>, ProtocolRun) {
     let mut def = SampleDef::paper(Scenario::SpheresLoose);
     def.particles = n;
     def.cell_length = 0.08 * (n as f64 / 5000.0).cbrt();
-    let mut c = cell(&def.cell_def(), Capacity::spheres(n));
+    let mut c = cell(&def.cell_def(), capacity);
     def.populate(&mut c).unwrap();
     let protocol = ShearProtocol {
         shear_start_time: 0.4,
@@ -55,6 +59,34 @@ fn restoring_a_snapshot_replays_the_same_bits() {
     other.step().unwrap();
     other.restore_snapshot(&buf).unwrap();
     assert_eq!(other.state_hash(), h0);
+}
+
+/// A snapshot restored into a cell of twice the capacity continues bit for bit across
+/// neighbour rebuilds: the order of force summation (the block layout of the pair lists)
+/// depends on the state, not on the capacity.
+#[test]
+fn a_larger_cell_continues_a_snapshot_bit_for_bit() {
+    let (mut c, mut run) = loaded_cell(200);
+    c.set_skin(0.02 * c.skin()).unwrap();
+    let mut buf = vec![0u8; c.snapshot_size()];
+    c.write_snapshot(&mut buf).unwrap();
+    let saved = run;
+    let builds = c.neighbour_builds();
+    for _ in 0..300 {
+        run.step(&mut c).unwrap();
+    }
+    assert!(
+        c.neighbour_builds() > builds + 2,
+        "the window includes rebuilds"
+    );
+    let (mut big, _) = loaded_cell_with(200, Capacity::spheres(400));
+    big.restore_snapshot(&buf).unwrap();
+    let mut run = saved;
+    for _ in 0..300 {
+        run.step(&mut big).unwrap();
+    }
+    assert_eq!(big.block_layout(), c.block_layout());
+    assert_eq!(big.state_hash(), c.state_hash());
 }
 
 #[test]
