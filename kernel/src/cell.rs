@@ -1476,22 +1476,10 @@ impl<S: Storage> ShearCell<S> {
         par.chunk_stats[..tasks].iter().all(|s| s.max == 0.0)
     }
 
-    /// The force phase on the host's threads: one colour of blocks at a time, the blocks of
-    /// a colour concurrently (they touch disjoint particles), then the wall contacts by
-    /// particle chunk. Every particle receives its forces in the order of the serial step.
-    fn compute_forces_parallel(
-        &mut self,
-        pool: &dyn ParallelFor,
-    ) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
+    /// The scene the force tasks read and the lists they write (valid prefixes), borrowed
+    /// apart.
+    fn split_for_forces(&mut self) -> (ForceScene<'_>, ForceLists<'_, S>) {
         let n = self.n;
-        let layout = self.blocks;
-        let (np, nw, nq, nqw) = (
-            self.n_sphere_pairs,
-            self.n_wall_contacts,
-            self.n_shape_pairs,
-            self.n_shape_walls,
-        );
-        // Split borrows: the scene reads bodies, the tasks write lists and accumulators.
         let Buffers {
             bodies,
             props,
@@ -1523,17 +1511,53 @@ impl<S: Storage> ShearCell<S> {
             rolling: self.law.has_rolling(),
             polyhedra: self.n_polyhedra > 0,
         };
-        let par = parallel.as_mut().expect("checked by step_parallel");
+        let lists = ForceLists {
+            wrenches: &mut wrenches[..n],
+            sphere_pairs: &mut sphere_pairs[..self.n_sphere_pairs],
+            rolling: &mut rolling[..self.n_sphere_pairs],
+            shape_pairs: &mut shape_pairs[..self.n_shape_pairs],
+            wall_contacts: &mut wall_contacts[..self.n_wall_contacts],
+            shape_walls: &mut shape_walls[..self.n_shape_walls],
+            sphere_block_end,
+            shape_block_end,
+            parallel: parallel.as_mut(),
+        };
+        (scene, lists)
+    }
+
+    /// The force phase on the host's threads: one colour of blocks at a time, the blocks of
+    /// a colour concurrently (they touch disjoint particles), then the wall contacts by
+    /// particle chunk. Every particle receives its forces in the order of the serial step.
+    fn compute_forces_parallel(
+        &mut self,
+        pool: &dyn ParallelFor,
+    ) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
+        let (n, layout) = (self.n, self.blocks);
+        let (
+            scene,
+            ForceLists {
+                wrenches,
+                sphere_pairs,
+                rolling,
+                shape_pairs,
+                wall_contacts,
+                shape_walls,
+                sphere_block_end,
+                shape_block_end,
+                parallel,
+            },
+        ) = self.split_for_forces();
+        let par = parallel.expect("checked by step_parallel");
         let mut pair_stats = LoopStats::default();
         {
-            let (sphere_ends, shape_ends) = (&sphere_block_end[..], &shape_block_end[..]);
-            let sphere_pairs = SharedSlice::new(&mut sphere_pairs[..np]);
-            let rolling = SharedSlice::new(&mut rolling[..np]);
-            let shape_pairs = SharedSlice::new(&mut shape_pairs[..nq]);
+            let (sphere_ends, shape_ends) = (sphere_block_end, shape_block_end);
+            let sphere_pairs = SharedSlice::new(sphere_pairs);
+            let rolling = SharedSlice::new(rolling);
+            let shape_pairs = SharedSlice::new(shape_pairs);
             // SAFETY: during these phases the accumulators are reached only through `sink`,
             // and concurrent tasks touch disjoint particles: the blocks of one colour have
             // disjoint footprints (see `crate::blocks`).
-            let sink = unsafe { SharedWrenches::new(&mut wrenches[..n]) };
+            let sink = unsafe { SharedWrenches::new(wrenches) };
             for colour in 0..COLOURS {
                 let slots = layout.colour_slots(colour);
                 if slots.is_empty() {
@@ -1570,15 +1594,15 @@ impl<S: Storage> ShearCell<S> {
         let tasks = parallel::chunks(n, parallel::PARTICLE_CHUNK);
         for (k, st) in par.chunk_stats[..tasks].iter_mut().enumerate() {
             let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
-            let rw = particle_span(&wall_contacts[..nw], r.clone(), |c| c.particle);
-            let rq = particle_span(&shape_walls[..nqw], r, |c| c.particle);
+            let rw = particle_span(wall_contacts, r.clone(), |c| c.particle);
+            let rq = particle_span(shape_walls, r, |c| c.particle);
             st.entries = [rw.start, rw.end, rq.start, rq.end].map(|v| v as u32);
         }
         {
-            let walls_list = SharedSlice::new(&mut wall_contacts[..nw]);
-            let shape_walls = SharedSlice::new(&mut shape_walls[..nqw]);
+            let walls_list = SharedSlice::new(wall_contacts);
+            let shape_walls = SharedSlice::new(shape_walls);
             // SAFETY: as above; chunks own disjoint particle ranges.
-            let sink = unsafe { SharedWrenches::new(&mut wrenches[..n]) };
+            let sink = unsafe { SharedWrenches::new(wrenches) };
             let stats = SharedSlice::new(&mut par.chunk_stats[..tasks]);
             pool.run(tasks, &|k| {
                 // SAFETY: one stats slot per task; chunks own disjoint particle ranges, hence
@@ -1610,62 +1634,31 @@ impl<S: Storage> ShearCell<S> {
     /// Zero the accumulators and run the force loops, block by block in colour order, then
     /// the wall contacts chunk by chunk (the order the parallel step uses).
     fn compute_forces(&mut self) -> (LoopStats, LoopStats, [DVec3; WALL_COUNT]) {
-        let n = self.n;
-        let layout = self.blocks;
-        let (np, nw, nq, nqw) = (
-            self.n_sphere_pairs,
-            self.n_wall_contacts,
-            self.n_shape_pairs,
-            self.n_shape_walls,
-        );
-        let Buffers {
-            bodies,
-            props,
-            orientations,
-            shapes,
-            wrenches,
-            sphere_pairs,
-            rolling,
-            shape_pairs,
-            wall_contacts,
-            shape_walls,
-            sphere_block_end,
-            shape_block_end,
-            parallel,
-            ..
-        } = &mut self.buf;
-        let scene = ForceScene {
-            shapes: ShapeScene {
-                bodies: &bodies[..n],
-                props: &props[..n],
-                orientations: &orientations[..n],
-                shapes,
-                mode: self.manifold,
+        let (n, layout) = (self.n, self.blocks);
+        let (
+            scene,
+            ForceLists {
+                wrenches,
+                sphere_pairs,
+                rolling,
+                shape_pairs,
+                wall_contacts,
+                shape_walls,
+                sphere_block_end,
+                shape_block_end,
+                ..
             },
-            walls: &self.walls,
-            p: LoopParams::new(&self.law, self.dt, self.lx),
-            friction: self.law.has_friction(),
-            wall_friction: self.law.has_wall_friction(),
-            rolling: self.law.has_rolling(),
-            polyhedra: self.n_polyhedra > 0,
-        };
-        let _ = parallel;
-        let wrenches = &mut wrenches[..n];
+        ) = self.split_for_forces();
         wrenches.fill(Wrench::default());
         let mut pair_stats = LoopStats::default();
-        let (pairs, rolling, shapes) = (
-            &mut sphere_pairs[..np],
-            &mut rolling[..np],
-            &mut shape_pairs[..nq],
-        );
         for colour in 0..COLOURS {
             for slot in layout.colour_slots(colour) {
                 let rs = blocks::slot_range(sphere_block_end, slot);
                 let rq = blocks::slot_range(shape_block_end, slot);
                 let s = scene.pair_block(
-                    &mut pairs[rs.clone()],
+                    &mut sphere_pairs[rs.clone()],
                     &mut rolling[rs],
-                    &mut shapes[rq],
+                    &mut shape_pairs[rq],
                     wrenches,
                 );
                 pair_stats.contacts += s.contacts;
@@ -1674,7 +1667,7 @@ impl<S: Storage> ShearCell<S> {
         }
         let mut wall_stats = LoopStats::default();
         let mut on_walls = [DVec3::ZERO; WALL_COUNT];
-        let (list, shape_list) = (&mut wall_contacts[..nw], &mut shape_walls[..nqw]);
+        let (list, shape_list) = (wall_contacts, shape_walls);
         for k in 0..parallel::chunks(n, parallel::PARTICLE_CHUNK) {
             let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
             let rw = particle_span(list, r.clone(), |c| c.particle);
@@ -1935,6 +1928,19 @@ impl<S: Storage> ShearCell<S> {
     pub(crate) fn walls(&self) -> &[Wall; WALL_COUNT] {
         &self.walls
     }
+}
+
+/// What the force tasks of a step write: accumulators and lists (valid prefixes).
+struct ForceLists<'a, S: Storage> {
+    wrenches: &'a mut [Wrench],
+    sphere_pairs: &'a mut [SpherePair],
+    rolling: &'a mut [RollingState],
+    shape_pairs: &'a mut [ShapePair],
+    wall_contacts: &'a mut [WallContact],
+    shape_walls: &'a mut [ShapeWallContact],
+    sphere_block_end: &'a [u32],
+    shape_block_end: &'a [u32],
+    parallel: Option<&'a mut ParallelBuffers<S>>,
 }
 
 /// What every force task of a step reads, and the feature choices hoisted out of its loops.
