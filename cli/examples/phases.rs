@@ -1,28 +1,38 @@
 //! Where the parallel step's time goes: per-phase wall time of `ShearCell::step_parallel` on a
-//! loaded cell, on rayon pools of 1 and 2 threads (twice each, interleaved). Phases in order:
-//! first half kick and drift, the colours of pair blocks, wall contacts, second half kick.
+//! loaded cell, on 1 thread and on 2 threads of the built-in and of a rayon pool (twice each,
+//! interleaved), with the time spent inside work items (summed over threads: what the phase
+//! costs without scheduling and waiting). Phases in order: first half kick and drift, the
+//! colours of pair blocks, wall contacts, second half kick.
 //! `cargo run --release -p shearcell-cli --example phases -- mix-dense 2000 200`
 
+use shearcell_cli::pool::{PoolKind, StepPool};
 use shearcell_kernel::{
     Buffers, Capacity, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
     Stage,
 };
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
 struct Timed {
-    pool: rayon::ThreadPool,
-    log: std::sync::Mutex<Vec<(usize, f64)>>,
+    pool: StepPool,
+    /// Per phase: items, wall seconds, seconds inside items (all threads).
+    log: std::sync::Mutex<Vec<(usize, f64, f64)>>,
 }
 
 impl ParallelFor for Timed {
     fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
-        use rayon::prelude::*;
+        let busy = AtomicU64::new(0);
         let t0 = Instant::now();
-        (0..count).into_par_iter().for_each(task);
+        self.pool.run(count, &|k| {
+            let t = Instant::now();
+            task(k);
+            busy.fetch_add(t.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        });
+        let wall = t0.elapsed().as_secs_f64();
         self.log
             .lock()
             .unwrap()
-            .push((count, t0.elapsed().as_secs_f64()));
+            .push((count, wall, busy.into_inner() as f64 * 1e-9));
     }
     fn threads(&self) -> usize {
         2
@@ -100,18 +110,21 @@ fn main() {
     measure(&mut cell, steps);
 }
 
-/// Time `steps` steps on pools of 1 and 2 threads (twice each), phase by phase.
+/// Time `steps` steps on 1 thread and on 2 threads of each pool (twice each), phase by phase.
 fn measure(cell: &mut ShearCell<shearcell_kernel::Heap>, steps: usize) {
     println!("layout {:?}", cell.block_layout());
-    for threads in [1usize, 2, 1, 2] {
+    let configs = [
+        (1usize, PoolKind::Builtin),
+        (2, PoolKind::Builtin),
+        (2, PoolKind::Rayon),
+    ];
+    for (threads, kind) in configs.iter().chain(configs.iter()).copied() {
         let pool = Timed {
-            pool: rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap(),
+            pool: StepPool::new(kind, threads).unwrap(),
             log: Default::default(),
         };
         let mut per_phase = [0.0f64; 16];
+        let mut busy_phase = [0.0f64; 16];
         let mut counts = [0usize; 16];
         let mut total = 0.0;
         let mut builds = cell.neighbour_builds();
@@ -129,24 +142,26 @@ fn measure(cell: &mut ShearCell<shearcell_kernel::Heap>, steps: usize) {
                     builds = cell.neighbour_builds();
                     rebuild_steps += dt - phases;
                 }
-                for (k, (c, t)) in log.iter().enumerate() {
+                for (k, (c, t, b)) in log.iter().enumerate() {
                     per_phase[k] += t;
+                    busy_phase[k] += b;
                     counts[k] = *c;
                 }
                 per_phase[15] += dt - phases;
             }
         });
         println!(
-            "threads {threads}: {:.1} us/step; phases (items: us/step):",
+            "threads {threads} ({kind:?}): {:.1} us/step; phases (items: wall us/step, in items us/step):",
             1e6 * total / steps as f64
         );
         for k in 0..15 {
             if counts[k] > 0 {
                 println!(
-                    "  {:2} ({:4} items): {:8.1}",
+                    "  {:2} ({:4} items): {:8.1} {:8.1}",
                     k,
                     counts[k],
-                    1e6 * per_phase[k] / steps as f64
+                    1e6 * per_phase[k] / steps as f64,
+                    1e6 * busy_phase[k] / steps as f64
                 );
             }
         }

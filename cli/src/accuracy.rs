@@ -9,7 +9,7 @@
 //! runs: an error below the scatter is free speed.
 
 use crate::cputime::process_cpu_seconds;
-use crate::pool::RayonPool;
+use crate::pool::{PoolKind, StepPool};
 use clap::Args;
 use shearcell_cli::figure::{ScatterPoint, scatter_figure};
 use shearcell_kernel::contact::ManifoldMode;
@@ -100,7 +100,7 @@ fn simulate(
     seed: u64,
     s: &Setting,
     strain_end: f64,
-    pool: &RayonPool,
+    pool: &StepPool,
 ) -> Result<Outcome, String> {
     let mut def = SampleDef::paper(scenario);
     def.particles = particles;
@@ -232,7 +232,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
         return Err("--particles ≥ 100, --seeds ≥ 1, --strain > 0 and --threads ≥ 1".into());
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let pool = RayonPool::new(args.threads)?;
+    let pool = StepPool::new(PoolKind::Builtin, args.threads)?;
     let default_dt = SampleDef::paper(scenario).time_step_fraction;
     let mut settings = vec![Setting::base("default", "default", default_dt)];
     for f in [0.5, 2.0, 3.0] {

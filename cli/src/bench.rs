@@ -6,7 +6,7 @@
 //! affects them alike, and the medians and their ratios to the baseline are reported.
 
 use crate::cputime::process_cpu_seconds;
-use crate::pool::RayonPool;
+use crate::pool::{PoolKind, StepPool};
 use clap::Args;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::law::ContactLaw;
@@ -88,6 +88,8 @@ struct Variant {
     /// Threads of the parallel step (1: the serial step; 0: the parallel path on the
     /// calling thread).
     threads: usize,
+    /// Pool of a parallel variant.
+    pool: PoolKind,
     /// Contact manifold of polyhedra (None: the sample's, multi-point).
     manifold: Option<ManifoldMode>,
 }
@@ -121,7 +123,7 @@ fn time_variant(
     samples: &mut [Prepared],
     v: &Variant,
     steps: usize,
-    pools: &[(usize, RayonPool)],
+    pools: &[(usize, PoolKind, StepPool)],
 ) -> Result<Timing, String> {
     let s = &mut samples[v.sample];
     s.cell
@@ -134,7 +136,10 @@ fn time_variant(
         s.cell.set_manifold_mode(mode);
     }
     let region = s.cell.central_region(0.8).map_err(|e| e.to_string())?;
-    let pool = pools.iter().find(|(n, _)| *n == v.threads).map(|(_, p)| p);
+    let pool = pools
+        .iter()
+        .find(|(n, kind, _)| *n == v.threads && *kind == v.pool)
+        .map(|(_, _, p)| p);
     let cpu0 = process_cpu_seconds();
     let wall0 = Instant::now();
     let cell = &mut s.cell;
@@ -204,6 +209,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -212,6 +218,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -220,6 +227,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: Some(ManifoldMode::SinglePoint),
         });
     }
@@ -230,6 +238,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -241,6 +250,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             }),
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -255,6 +265,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             }),
             measure_every: None,
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -263,6 +274,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: Some(1000),
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
         variants.push(Variant {
@@ -271,6 +283,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             law: None,
             measure_every: Some(1),
             threads: 1,
+            pool: PoolKind::Builtin,
             manifold: None,
         });
     }
@@ -278,22 +291,33 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let mut pools = Vec::new();
     if threaded {
         for (sample, name) in [(0, "spheres"), (1, "mix")] {
-            for threads in [1, 0, 2] {
+            for (threads, pool) in [
+                (1, PoolKind::Builtin),
+                (0, PoolKind::Builtin),
+                (2, PoolKind::Builtin),
+                (2, PoolKind::Rayon),
+            ] {
                 variants.push(Variant {
-                    label: match threads {
-                        0 => format!("{name}, parallel path on 1 thread"),
-                        1 => format!("{name}, 1 thread (serial step)"),
-                        _ => format!("{name}, {threads} threads"),
+                    label: match (threads, pool) {
+                        (0, _) => format!("{name}, parallel path on 1 thread"),
+                        (1, _) => format!("{name}, 1 thread (serial step)"),
+                        (_, PoolKind::Builtin) => {
+                            format!("{name}, {threads} threads (built-in pool)")
+                        }
+                        (_, PoolKind::Rayon) => format!("{name}, {threads} threads (rayon)"),
                     },
                     sample,
                     law: None,
                     measure_every: None,
                     threads,
+                    pool,
                     manifold: None,
                 });
             }
         }
-        pools.push((2, RayonPool::new(2)?));
+        for kind in [PoolKind::Builtin, PoolKind::Rayon] {
+            pools.push((2, kind, StepPool::new(kind, 2)?));
+        }
     }
     let mut times: Vec<Vec<Timing>> = (0..variants.len()).map(|_| Vec::new()).collect();
     // A discarded warm-up round: caches, page faults and frequency settle.

@@ -8,11 +8,13 @@
 //! - [`continuum_cmd`]: `shearcell continuum`, the paper's continuum model started from the
 //!   paper's cases or from a DEM run;
 //! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
-//!   [`optim`], a bounded Levenberg–Marquardt minimiser.
+//!   [`optim`], a bounded Levenberg–Marquardt minimiser;
+//! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's).
 #![warn(missing_docs)]
 
 pub mod continuum_cmd;
 pub mod figure;
 pub mod fit;
 pub mod optim;
+pub mod pool;
 pub mod vtk;

@@ -5,12 +5,12 @@ mod bench;
 mod cputime;
 mod output;
 mod peer;
-mod pool;
+
 mod run;
 mod series;
 
 use clap::{Parser, Subcommand};
-use shearcell_cli::{continuum_cmd, fit};
+use shearcell_cli::{continuum_cmd, fit, pool};
 use std::process::ExitCode;
 
 #[derive(Parser)]

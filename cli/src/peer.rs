@@ -31,6 +31,9 @@ pub struct PeerArgs {
     /// Threads (1: the serial step; results are bit-identical for any count).
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Thread pool of the parallel step (same bits either way).
+    #[arg(long, value_enum, default_value_t = crate::pool::PoolKind::Builtin)]
+    pub pool: crate::pool::PoolKind,
 }
 
 /// The scene's box: x periodic, y and z walls.
@@ -157,7 +160,7 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     if args.threads == 0 {
         return Err("--threads must be at least 1".into());
     }
-    let pool = crate::pool::RayonPool::new(args.threads)?;
+    let pool = crate::pool::StepPool::new(args.pool, args.threads)?;
     let (mut cell, area) = build_cell(args)?;
     let n = cell.len();
     let (mut sig_top, mut sig_bot, mut tau_top, mut tau_bot) = (0.0, 0.0, 0.0, 0.0);
@@ -191,8 +194,8 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     let mean = |s: f64, k: usize| if k > 0 { s / k as f64 } else { f64::NAN };
     let work = (n * args.steps) as f64;
     println!(
-        "particles={n} steps={} dt={:e} threads={}",
-        args.steps, args.dt, args.threads
+        "particles={n} steps={} dt={:e} threads={} pool={:?}",
+        args.steps, args.dt, args.threads, args.pool
     );
     println!("state_hash={:016x}", cell.state_hash());
     println!("neighbour_builds={}", cell.neighbour_builds());

@@ -61,6 +61,9 @@ pub struct RunArgs {
     /// Threads (0: one per core; results are bit-identical for any count).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Thread pool of the parallel step (same bits either way).
+    #[arg(long, value_enum, default_value_t = crate::pool::PoolKind::Builtin)]
+    pub pool: crate::pool::PoolKind,
 }
 
 /// The sample definition the options describe.
@@ -134,11 +137,11 @@ pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
 /// Run the scenario.
 pub fn run(args: &RunArgs) -> Result<(), String> {
     check_args(args)?;
-    let pool = crate::pool::RayonPool::new(args.threads)?;
+    let pool = crate::pool::StepPool::new(args.pool, args.threads)?;
     pool.install(|| run_in(args, &pool))
 }
 
-fn run_in(args: &RunArgs, pool: &crate::pool::RayonPool) -> Result<(), String> {
+fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
     let def = sample_def(args)?;
     let out = args
         .out

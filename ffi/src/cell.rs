@@ -11,7 +11,8 @@ use crate::guard::{
     slice, slice_mut, step_count, with_cell, with_cell_unpoisoned, with_message, write,
     write_last_error,
 };
-use crate::parallel::{HostPool, Pool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
+use crate::parallel::{HostPool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
+use crate::pool::SpinPool;
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{
     ShearcellCapacity, ShearcellCellDef, ShearcellCellInfo, ShearcellContactLaw,
@@ -587,7 +588,7 @@ pub unsafe extern "C" fn shearcell_cell_set_threads(
             threads
         };
         let pool = if n > 1 {
-            Some(Pool::new(n).map_err(|e| Failure::new(ShearcellStatus::OutOfMemory, e))?)
+            Some(SpinPool::new(n).map_err(|e| Failure::new(ShearcellStatus::OutOfMemory, e))?)
         } else {
             None
         };

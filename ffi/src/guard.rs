@@ -47,7 +47,7 @@ pub(crate) struct Inner {
     pub scratch: Vec<u8>,
     /// The handle's thread pool (`shearcell_cell_set_threads`), used by every stepping call
     /// that is not given a host callback; `None`: serial.
-    pub pool: Option<crate::parallel::Pool>,
+    pub pool: Option<crate::pool::SpinPool>,
     /// Per-item flags of a host callback's phase (`shearcell_cell_step_parallel`).
     pub task_flags: std::sync::Mutex<Vec<core::sync::atomic::AtomicBool>>,
 }

@@ -34,6 +34,7 @@ mod continuum;
 mod defaults;
 mod guard;
 mod parallel;
+pub mod pool;
 mod shape;
 mod snapshot;
 mod status;
