@@ -72,6 +72,7 @@ fn check(scenario: Scenario, n: usize, steps: usize) {
         let mut run = run;
         let pool = ScopedPool { threads };
         let builds = cell.neighbour_builds();
+        let searches = cell.parallel_neighbour_searches();
         for _ in 0..steps {
             run.update(&mut cell).unwrap();
             if threads == 1 {
@@ -84,6 +85,13 @@ fn check(scenario: Scenario, n: usize, steps: usize) {
             cell.neighbour_builds() > builds,
             "the window includes rebuilds"
         );
+        // On threads the pair search of every build ran in parallel (no chunk overflowed).
+        let parallel_searches = cell.parallel_neighbour_searches() - searches;
+        if threads == 1 {
+            assert_eq!(parallel_searches, 0);
+        } else {
+            assert_eq!(parallel_searches, cell.neighbour_builds() - builds);
+        }
         let layout = cell.block_layout();
         assert!(
             layout.sy >= 3 && layout.sz >= 3,
@@ -165,6 +173,99 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
         );
         assert_eq!(c.block_colouring_conflicts(), 0);
         assert!(c.neighbour_builds() > 1);
+        assert!(c.diagnostics().pair_contacts > 0);
+        hashes.push(c.state_hash());
+    }
+    assert_eq!(hashes[0], hashes[1]);
+}
+
+/// Pair lists so short that the parallel search's equal shares of them overflow: the build
+/// falls back to the serial search, with the same result.
+#[test]
+fn a_parallel_build_that_overflows_its_shares_falls_back_to_the_serial_search() {
+    let (mut roomy, run) = loaded(Scenario::SpheresDense, 600);
+    roomy.set_skin(0.02 * roomy.skin()).unwrap();
+    roomy.rebuild().unwrap();
+    let mut snapshot = vec![0u8; roomy.snapshot_size()];
+    roomy.write_snapshot(&mut snapshot).unwrap();
+    let pairs = roomy.sphere_pair_count();
+    let mut cap = Capacity::spheres(600);
+    // Room for the lists, but well under one equal share per chunk for the busiest chunks.
+    cap.sphere_pairs = pairs + pairs / 50;
+    let mut hashes = Vec::new();
+    for threads in [1usize, 2] {
+        let mut def = SampleDef::paper(Scenario::SpheresDense);
+        def.cell_length *= (600.0f64 / 5000.0).cbrt();
+        let mut cell = shearcell_tests::cell(&def.cell_def(), cap);
+        cell.restore_snapshot(&snapshot).unwrap();
+        let mut run = run;
+        let pool = ScopedPool { threads };
+        let builds = cell.neighbour_builds();
+        for _ in 0..100 {
+            run.update(&mut cell).unwrap();
+            cell.step_parallel(&pool).unwrap();
+        }
+        assert!(cell.neighbour_builds() > builds);
+        assert_eq!(cell.parallel_neighbour_searches(), 0, "{threads} threads");
+        hashes.push(cell.state_hash());
+    }
+    assert_eq!(hashes[0], hashes[1]);
+}
+
+/// The parallel neighbour build (pair search by particle chunk, scatter into block order) on a
+/// cell of three chunks, rebuilt at every step, on 1 and 3 threads (small enough for Miri:
+/// `cargo +nightly miri test -p shearcell-tests --features soft-floats --test threads small`).
+#[test]
+fn small_cell_parallel_build_is_bit_identical_on_threads() {
+    use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
+    let def = CellDef {
+        length_x: 0.0125,
+        length_y: 0.0145,
+        top_z: 0.0145,
+        skin: 2e-4,
+        law: ContactLaw::PAPER,
+        ..CellDef::default()
+    };
+    let cap = Capacity {
+        particles: 300,
+        sphere_pairs: 3000,
+        shape_pairs: 0,
+        wall_contacts: 1200,
+        bins: 128,
+        shapes: 0,
+    };
+    let mut hashes = Vec::new();
+    for threads in [1usize, 3] {
+        let mut c = shearcell_tests::cell(&def, cap);
+        for k in 0..294u32 {
+            let (ix, iy, iz) = (k % 6, (k / 6) % 7, k / 42);
+            let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
+            c.add_sphere(&SphereDef {
+                position: DVec3::new(
+                    0.0011 + 0.001999 * ix as f64,
+                    0.0011 + 0.001999 * iy as f64,
+                    0.0011 + 0.001999 * iz as f64,
+                ),
+                radius: 1e-3,
+                velocity: DVec3::new(0.9 * wobble, -0.6 * wobble, 0.75 * wobble),
+                ..SphereDef::default()
+            })
+            .unwrap();
+        }
+        let pool = ScopedPool { threads };
+        let steps = if cfg!(miri) { 2 } else { 30 };
+        for _ in 0..steps {
+            // A new skin invalidates the lists: every step rebuilds them.
+            c.set_skin(def.skin).unwrap();
+            if threads == 1 {
+                c.step().unwrap();
+            } else {
+                c.step_parallel(&pool).unwrap();
+            }
+        }
+        assert_eq!(c.neighbour_builds(), steps as u64);
+        let expected = if threads == 1 { 0 } else { steps as u64 };
+        assert_eq!(c.parallel_neighbour_searches(), expected);
         assert!(c.diagnostics().pair_contacts > 0);
         hashes.push(c.state_hash());
     }

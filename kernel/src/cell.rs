@@ -489,6 +489,8 @@ pub struct ShearCell<S: Storage> {
     pub(crate) time: f64,
     pub(crate) steps: u64,
     pub(crate) builds: u64,
+    /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
+    parallel_searches: u64,
     pub(crate) lists_valid: bool,
     pub(crate) max_radius: f64,
     pub(crate) min_radius: f64,
@@ -551,6 +553,7 @@ impl<S: Storage> ShearCell<S> {
             time: 0.0,
             steps: 0,
             builds: 0,
+            parallel_searches: 0,
             lists_valid: false,
             max_radius: 0.0,
             min_radius: f64::INFINITY,
@@ -1180,6 +1183,14 @@ impl<S: Storage> ShearCell<S> {
         self.builds
     }
 
+    /// Neighbour builds since creation whose pair search ran on the host's threads (the
+    /// others ran serially: no pool, a small cell, or a chunk overflowing its share of the
+    /// pair lists). For tests and benchmarks.
+    #[doc(hidden)]
+    pub fn parallel_neighbour_searches(&self) -> u64 {
+        self.parallel_searches
+    }
+
     /// Entries in the sphere-pair neighbour list.
     #[inline]
     pub fn sphere_pair_count(&self) -> usize {
@@ -1307,7 +1318,7 @@ impl<S: Storage> ShearCell<S> {
         let rebuilt =
             !self.lists_valid || 2.0 * max_disp > self.skin || max_disp + wall_drift > self.skin;
         if rebuilt {
-            self.rebuild()?;
+            self.rebuild_impl(pool)?;
         }
         let (pair_stats, wall_stats, on_walls) = match pool {
             None => self.compute_forces(),
@@ -1712,6 +1723,12 @@ impl<S: Storage> ShearCell<S> {
     /// Rebuild the neighbour lists now (also done automatically by [`ShearCell::step`]).
     /// On failure the previous lists and positions are kept.
     pub fn rebuild(&mut self) -> Result<()> {
+        self.rebuild_impl(None)
+    }
+
+    /// The neighbour build, its pair search and its scatter into block order in parallel
+    /// when `pool` is given (the same lists either way).
+    fn rebuild_impl(&mut self, pool: Option<&dyn ParallelFor>) -> Result<()> {
         let n = self.n;
         let (np, nq) = (self.n_sphere_pairs, self.n_shape_pairs);
         let input = BuildInput {
@@ -1748,15 +1765,48 @@ impl<S: Storage> ShearCell<S> {
             walls: &mut b.wall_contacts_spare,
             shape_walls: &mut b.shape_walls_spare,
         };
-        let out = neighbour::build(
-            &input,
-            &b.bodies[..n],
-            &b.props[..n],
-            &mut b.bin_head,
-            &mut b.bin_next,
-            &old,
-            &mut new,
-        )?;
+        let searched = match (pool, &mut b.parallel) {
+            (Some(pool), Some(par)) => search_pairs_parallel(
+                pool,
+                &input,
+                &b.bodies[..n],
+                &b.props[..n],
+                &mut b.bin_head,
+                &mut b.bin_next,
+                &old,
+                &mut new,
+                &mut par.chunk_stats,
+            )?,
+            _ => None,
+        };
+        let out = match searched {
+            Some((sphere_pairs, shape_pairs)) => {
+                self.parallel_searches += 1;
+                let (wall_contacts, shape_wall_contacts) = neighbour::wall_candidates(
+                    &input,
+                    &b.bodies[..n],
+                    &b.props[..n],
+                    &old,
+                    new.walls,
+                    new.shape_walls,
+                )?;
+                neighbour::BuildOutput {
+                    sphere_pairs,
+                    shape_pairs,
+                    wall_contacts,
+                    shape_wall_contacts,
+                }
+            }
+            None => neighbour::build(
+                &input,
+                &b.bodies[..n],
+                &b.props[..n],
+                &mut b.bin_head,
+                &mut b.bin_next,
+                &old,
+                &mut new,
+            )?,
+        };
         core::mem::swap(&mut b.wall_contacts, &mut b.wall_contacts_spare);
         core::mem::swap(&mut b.shape_walls, &mut b.shape_walls_spare);
         self.n_sphere_pairs = out.sphere_pairs;
@@ -1817,14 +1867,52 @@ impl<S: Storage> ShearCell<S> {
             // the cut-off; kept as a guard): one block is always valid.
             layout = BlockLayout::SINGLE;
         }
-        for k in 0..np {
-            let to = b.sphere_order[k] as usize;
-            b.sphere_pairs[to] = b.sphere_pairs_spare[k];
-            b.rolling[to] = b.rolling_spare[k];
-        }
-        for k in 0..nq {
-            let to = b.shape_order[k] as usize;
-            b.shape_pairs[to] = b.shape_pairs_spare[k];
+        match pool {
+            Some(pool) => {
+                let sphere_pairs = SharedSlice::new(&mut b.sphere_pairs[..np]);
+                let rolling = SharedSlice::new(&mut b.rolling[..np]);
+                let shape_pairs = SharedSlice::new(&mut b.shape_pairs[..nq]);
+                let (order, spare, rolling_spare) = (
+                    &b.sphere_order[..np],
+                    &b.sphere_pairs_spare[..np],
+                    &b.rolling_spare[..np],
+                );
+                let (shape_order, shape_spare) = (&b.shape_order[..nq], &b.shape_pairs_spare[..nq]);
+                let (ts, tq) = (
+                    parallel::chunks(np, SCATTER_CHUNK),
+                    parallel::chunks(nq, SCATTER_CHUNK),
+                );
+                pool.run(ts + tq, &|t| {
+                    if t < ts {
+                        for k in parallel::chunk_range(t, np, SCATTER_CHUNK) {
+                            let to = order[k] as usize;
+                            // SAFETY: `order` is a permutation of `0..np` (block_order), so
+                            // no two items write the same entry.
+                            unsafe {
+                                sphere_pairs.range(to..to + 1)[0] = spare[k];
+                                rolling.range(to..to + 1)[0] = rolling_spare[k];
+                            }
+                        }
+                    } else {
+                        for k in parallel::chunk_range(t - ts, nq, SCATTER_CHUNK) {
+                            let to = shape_order[k] as usize;
+                            // SAFETY: as above, a permutation of `0..nq`.
+                            unsafe { shape_pairs.range(to..to + 1)[0] = shape_spare[k] };
+                        }
+                    }
+                });
+            }
+            None => {
+                for k in 0..np {
+                    let to = b.sphere_order[k] as usize;
+                    b.sphere_pairs[to] = b.sphere_pairs_spare[k];
+                    b.rolling[to] = b.rolling_spare[k];
+                }
+                for k in 0..nq {
+                    let to = b.shape_order[k] as usize;
+                    b.shape_pairs[to] = b.shape_pairs_spare[k];
+                }
+            }
         }
         self.blocks = layout;
         for (o, w) in self.wall_offsets_at_build.iter_mut().zip(&self.walls) {
@@ -2023,6 +2111,81 @@ impl ForceScene<'_> {
         }
         (on, stats)
     }
+}
+
+/// Pair entries per work item of the parallel scatter into block order.
+const SCATTER_CHUNK: usize = 2048;
+
+/// The pair search of a neighbour build on the host's threads: particle chunks search into
+/// equal regions of the spare lists, which are then closed up in chunk order. The lists are
+/// the serial search's, entry for entry. `Ok(None)` when a region overflowed or a chunk
+/// failed (the caller then runs the serial build, which gives the serial error, if any);
+/// an error only from binning.
+#[allow(clippy::too_many_arguments)]
+fn search_pairs_parallel(
+    pool: &dyn ParallelFor,
+    input: &neighbour::BuildInput<'_>,
+    bodies: &[Body],
+    props: &[BodyProps],
+    bin_head: &mut [u32],
+    bin_next: &mut [u32],
+    old: &neighbour::OldLists<'_>,
+    new: &mut neighbour::Lists<'_>,
+    chunk_stats: &mut [ChunkStats],
+) -> Result<Option<(usize, usize)>> {
+    let n = bodies.len();
+    let tasks = parallel::chunks(n, parallel::PARTICLE_CHUNK);
+    if tasks < 2 || chunk_stats.len() < tasks {
+        return Ok(None);
+    }
+    let grid = neighbour::bin(input, bodies, bin_head, bin_next)?;
+    let (head, next) = (&*bin_head, &*bin_next);
+    let (region, shape_region) = (
+        new.sphere_pairs.len() / tasks,
+        new.shape_pairs.len() / tasks,
+    );
+    {
+        let sphere_pairs = SharedSlice::new(&mut new.sphere_pairs[..region * tasks]);
+        let rolling = SharedSlice::new(&mut new.rolling[..region * tasks]);
+        let shape_pairs = SharedSlice::new(&mut new.shape_pairs[..shape_region * tasks]);
+        let stats = SharedSlice::new(&mut chunk_stats[..tasks]);
+        pool.run(tasks, &|k| {
+            let r = parallel::chunk_range(k, n, parallel::PARTICLE_CHUNK);
+            // SAFETY: each task has its own region of each list and its own stats slot.
+            let (out, stat) = unsafe {
+                (
+                    neighbour::PairOut {
+                        sphere_pairs: sphere_pairs.range(k * region..(k + 1) * region),
+                        rolling: rolling.range(k * region..(k + 1) * region),
+                        shape_pairs: shape_pairs.range(k * shape_region..(k + 1) * shape_region),
+                    },
+                    &mut stats.range(k..k + 1)[0],
+                )
+            };
+            let found =
+                neighbour::search_pairs(input, &grid, head, next, bodies, props, old, r, out);
+            (stat.max, stat.entries) = match found {
+                Ok((s, q)) => (0.0, [s as u32, q as u32, 0, 0]),
+                Err(_) => (1.0, [0; 4]),
+            };
+        });
+    }
+    let stats = &chunk_stats[..tasks];
+    if stats.iter().any(|s| s.max != 0.0) {
+        return Ok(None);
+    }
+    // Close the regions up, in chunk order (each moves down or stays).
+    let (mut ns, mut nq) = (0usize, 0usize);
+    for (k, st) in stats.iter().enumerate() {
+        let (s, q) = (st.entries[0] as usize, st.entries[1] as usize);
+        let (from, shape_from) = (k * region, k * shape_region);
+        new.sphere_pairs.copy_within(from..from + s, ns);
+        new.rolling.copy_within(from..from + s, ns);
+        new.shape_pairs.copy_within(shape_from..shape_from + q, nq);
+        ns += s;
+        nq += q;
+    }
+    Ok(Some((ns, nq)))
 }
 
 /// Range of the entries of particles `r` in a list sorted by particle.

@@ -313,22 +313,17 @@ fn find_sorted(
     (*cursor < len && key_at(*cursor) == key).then_some(*cursor)
 }
 
-/// Build every neighbour list into `new`, carrying history over from `old`. Pairs of two
-/// spheres go to the sphere list, the others to the shape list; particle–wall candidates
-/// likewise. Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error
-/// nothing the caller keeps has been touched (bins are scratch).
-pub(crate) fn build(
+/// Lay the particles into the bins of a grid over the current bounds (positions wrapped
+/// into `[0, L_x)`): `bin_head` and `bin_next` become linked lists, each bin listing its
+/// particles in increasing index order.
+pub(crate) fn bin(
     input: &BuildInput<'_>,
     bodies: &[Body],
-    props: &[BodyProps],
     bin_head: &mut [u32],
     bin_next: &mut [u32],
-    old: &OldLists<'_>,
-    new: &mut Lists<'_>,
-) -> Result<BuildOutput> {
+) -> Result<Grid> {
     let n = bodies.len();
     let lx = input.lx;
-    let half_lx = 0.5 * lx;
     let cutoff = 2.0 * input.max_radius + input.skin;
     let (mut y0, mut y1, mut z0, mut z1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for b in bodies {
@@ -355,14 +350,68 @@ pub(crate) fn build(
         bin_next[i] = head[b];
         head[b] = i as u32;
     }
+    Ok(grid)
+}
 
+/// Where the pair search of a range of particles writes: its entries go to the fronts of
+/// these slices, in `(i, j)` order.
+pub(crate) struct PairOut<'a> {
+    pub sphere_pairs: &'a mut [SpherePair],
+    pub rolling: &'a mut [RollingState],
+    pub shape_pairs: &'a mut [ShapePair],
+}
+
+/// First position in `0..len` whose key (`key_at`, increasing) is not below `key`.
+#[inline]
+fn lower_bound(len: usize, key: (u32, u32), key_at: impl Fn(usize) -> (u32, u32)) -> usize {
+    let (mut lo, mut hi) = (0usize, len);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if key_at(mid) < key {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// The pair entries of the particles `range` (each with the partners of higher index within
+/// its reach), history carried over from `old`: sphere pairs and polyhedron pairs written to
+/// the fronts of `out`, in `(i, j)` order. Returns how many of each. The entries of a range
+/// do not depend on the other ranges, so ranges can be searched concurrently; a full `out`
+/// is an error (the whole list's capacity when `out` is the whole list).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn search_pairs(
+    input: &BuildInput<'_>,
+    grid: &Grid,
+    head: &[u32],
+    next: &[u32],
+    bodies: &[Body],
+    props: &[BodyProps],
+    old: &OldLists<'_>,
+    range: core::ops::Range<usize>,
+    out: PairOut<'_>,
+) -> Result<(usize, usize)> {
+    let lx = input.lx;
+    let half_lx = 0.5 * lx;
     let law = input.law;
     let pair_damping = law.damping.resolve(law.clip_normal_force);
-    let wall_damping = law.wall_damping.resolve(law.clip_normal_force);
     let (mut n_sphere, mut n_shape) = (0usize, 0usize);
-    let (mut sphere_cursor, mut shape_cursor) = (0usize, 0usize);
+    let sphere_key = |k: usize| {
+        let p = &old.sphere_pairs[old.sphere_order[k] as usize];
+        (p.i, p.j)
+    };
+    let shape_key = |k: usize| {
+        let p = &old.shape_pairs[old.shape_order[k] as usize];
+        (p.i, p.j)
+    };
+    // The old entries of this range start at its first particle.
+    let first = (range.start as u32, 0u32);
+    let mut sphere_cursor = lower_bound(old.sphere_pairs.len(), first, sphere_key);
+    let mut shape_cursor = lower_bound(old.shape_pairs.len(), first, shape_key);
     let mut candidates = [(0u32, 0.0f64); MAX_NEIGHBOURS_PER_PARTICLE];
-    for i in 0..n {
+    for i in range {
         let bi = &bodies[i];
         let pi = DVec3::new(wrap_x(bi.position.x, lx), bi.position.y, bi.position.z);
         let (ix, iy, iz) = grid.coords(pi);
@@ -406,7 +455,7 @@ pub(crate) fn build(
                                 found += 1;
                             }
                         }
-                        j = bin_next[ju];
+                        j = next[ju];
                     }
                 }
             }
@@ -434,7 +483,7 @@ pub(crate) fn build(
             };
             let key = (i as u32, j);
             if pa.shape == SPHERE && pb.shape == SPHERE {
-                if n_sphere == new.sphere_pairs.len() {
+                if n_sphere == out.sphere_pairs.len() {
                     return Err(Error::CapacityExceeded(
                         "sphere pairs of the neighbour list",
                     ));
@@ -449,10 +498,6 @@ pub(crate) fn build(
                     touching: 0,
                 };
                 let mut rolling = rolling;
-                let sphere_key = |k: usize| {
-                    let p = &old.sphere_pairs[old.sphere_order[k] as usize];
-                    (p.i, p.j)
-                };
                 let len = old.sphere_pairs.len();
                 if let Some(k) = find_sorted(len, &mut sphere_cursor, key, sphere_key)
                     .map(|k| old.sphere_order[k] as usize)
@@ -461,11 +506,11 @@ pub(crate) fn build(
                     entry.touching = old.sphere_pairs[k].touching;
                     rolling.torque = old.rolling[k].torque;
                 }
-                new.sphere_pairs[n_sphere] = entry;
-                new.rolling[n_sphere] = rolling;
+                out.sphere_pairs[n_sphere] = entry;
+                out.rolling[n_sphere] = rolling;
                 n_sphere += 1;
             } else {
-                if n_shape == new.shape_pairs.len() {
+                if n_shape == out.shape_pairs.len() {
                     return Err(Error::CapacityExceeded(
                         "polyhedron pairs of the neighbour list",
                     ));
@@ -479,10 +524,6 @@ pub(crate) fn build(
                     rolling,
                     ..ShapePair::default()
                 };
-                let shape_key = |k: usize| {
-                    let p = &old.shape_pairs[old.shape_order[k] as usize];
-                    (p.i, p.j)
-                };
                 let len = old.shape_pairs.len();
                 if let Some(k) = find_sorted(len, &mut shape_cursor, key, shape_key)
                     .map(|k| old.shape_order[k] as usize)
@@ -494,12 +535,68 @@ pub(crate) fn build(
                     entry.history = o.history;
                     entry.rolling.torque = o.rolling.torque;
                 }
-                new.shape_pairs[n_shape] = entry;
+                out.shape_pairs[n_shape] = entry;
                 n_shape += 1;
             }
         }
     }
+    Ok((n_sphere, n_shape))
+}
 
+/// Build every neighbour list into `new`, carrying history over from `old`. Pairs of two
+/// spheres go to the sphere list, the others to the shape list; particle–wall candidates
+/// likewise. Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error
+/// nothing the caller keeps has been touched (bins are scratch).
+pub(crate) fn build(
+    input: &BuildInput<'_>,
+    bodies: &[Body],
+    props: &[BodyProps],
+    bin_head: &mut [u32],
+    bin_next: &mut [u32],
+    old: &OldLists<'_>,
+    new: &mut Lists<'_>,
+) -> Result<BuildOutput> {
+    let n = bodies.len();
+    let grid = bin(input, bodies, bin_head, bin_next)?;
+    let out = PairOut {
+        sphere_pairs: new.sphere_pairs,
+        rolling: new.rolling,
+        shape_pairs: new.shape_pairs,
+    };
+    let (n_sphere, n_shape) = search_pairs(
+        input,
+        &grid,
+        bin_head,
+        bin_next,
+        bodies,
+        props,
+        old,
+        0..n,
+        out,
+    )?;
+    let (n_walls, n_shape_walls) =
+        wall_candidates(input, bodies, props, old, new.walls, new.shape_walls)?;
+    Ok(BuildOutput {
+        sphere_pairs: n_sphere,
+        shape_pairs: n_shape,
+        wall_contacts: n_walls,
+        shape_wall_contacts: n_shape_walls,
+    })
+}
+
+/// The particle–wall candidates (within the skin of an enabled wall), sorted by (particle,
+/// wall), history carried over from `old`: sphere contacts to `walls`, polyhedron contacts
+/// to `shape_walls`. Returns how many of each.
+pub(crate) fn wall_candidates(
+    input: &BuildInput<'_>,
+    bodies: &[Body],
+    props: &[BodyProps],
+    old: &OldLists<'_>,
+    walls: &mut [WallContact],
+    shape_walls: &mut [ShapeWallContact],
+) -> Result<(usize, usize)> {
+    let law = input.law;
+    let wall_damping = law.wall_damping.resolve(law.clip_normal_force);
     // Wall candidates, sorted by (particle, wall).
     let (mut n_walls, mut n_shape_walls) = (0usize, 0usize);
     let (mut wall_cursor, mut shape_wall_cursor) = (0usize, 0usize);
@@ -532,7 +629,7 @@ pub(crate) fn build(
             };
             let key = (i as u32, w as u32);
             if p.shape == SPHERE {
-                if n_walls == new.walls.len() {
+                if n_walls == walls.len() {
                     return Err(Error::CapacityExceeded(
                         "wall contacts of the neighbour list",
                     ));
@@ -553,10 +650,10 @@ pub(crate) fn build(
                     entry.touching = o.touching;
                     entry.rolling.torque = o.rolling.torque;
                 }
-                new.walls[n_walls] = entry;
+                walls[n_walls] = entry;
                 n_walls += 1;
             } else {
-                if n_shape_walls == new.shape_walls.len() {
+                if n_shape_walls == shape_walls.len() {
                     return Err(Error::CapacityExceeded(
                         "polyhedron wall contacts of the neighbour list",
                     ));
@@ -578,15 +675,10 @@ pub(crate) fn build(
                     entry.history = o.history;
                     entry.rolling.torque = o.rolling.torque;
                 }
-                new.shape_walls[n_shape_walls] = entry;
+                shape_walls[n_shape_walls] = entry;
                 n_shape_walls += 1;
             }
         }
     }
-    Ok(BuildOutput {
-        sphere_pairs: n_sphere,
-        shape_pairs: n_shape,
-        wall_contacts: n_walls,
-        shape_wall_contacts: n_shape_walls,
-    })
+    Ok((n_walls, n_shape_walls))
 }
