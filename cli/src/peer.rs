@@ -199,6 +199,10 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
     );
     println!("state_hash={:016x}", cell.state_hash());
     println!("neighbour_builds={}", cell.neighbour_builds());
+    println!(
+        "parallel_neighbour_searches={}",
+        cell.parallel_neighbour_searches()
+    );
     let layout = cell.block_layout();
     println!("pair_blocks={}x{}x{}", layout.sx, layout.sy, layout.sz);
     println!(
