@@ -4,9 +4,11 @@
 //!
 //! A step calls `run` about seven times (one per phase), each for 10–100 µs of work, so what
 //! matters is the cost of starting and ending a phase. Idle workers spin on an epoch counter
-//! for a short while ([`SPIN_BEFORE_PARK`]) before they park on a condition variable, and
-//! items are claimed one at a time from a shared counter (the kernel's items differ in cost).
-//! Starting a phase is one atomic store, ending it one atomic load, unless a worker parked.
+//! for a short while ([`SPIN_BEFORE_YIELD`]), then yield their core between looks, and after
+//! [`SPIN_BEFORE_PARK`] they park on a condition variable. Items are claimed one at a time
+//! (the kernel's items differ in cost), the calling thread from the front of the range and
+//! the workers from the back. Starting a phase is one atomic store, ending it one atomic
+//! load, unless a worker parked.
 //!
 //! The pool never changes a result: the kernel's work items depend only on the state, and it
 //! sums in a fixed order, so any number of threads gives the serial bits.
@@ -21,6 +23,10 @@ use std::time::{Duration, Instant};
 
 /// How long an idle worker spins for the next phase before it parks.
 pub const SPIN_BEFORE_PARK: Duration = Duration::from_micros(200);
+
+/// How long an idle worker spins without yielding (then, until [`SPIN_BEFORE_PARK`], it
+/// yields its core between looks, which keeps a loaded machine's other threads going).
+pub const SPIN_BEFORE_YIELD: Duration = Duration::from_micros(20);
 
 /// One phase: the kernel's task and its items, on the stack of the thread that called `run`.
 struct Job<'a> {
@@ -133,8 +139,19 @@ fn next_epoch(shared: &Shared, seen: u64) -> Option<u64> {
             return Some(e);
         }
         spins = spins.wrapping_add(1);
-        if !spins.is_multiple_of(256) || start.elapsed() < SPIN_BEFORE_PARK {
+        if !spins.is_multiple_of(256) {
             core::hint::spin_loop();
+            continue;
+        }
+        let idle = start.elapsed();
+        if idle < SPIN_BEFORE_YIELD {
+            core::hint::spin_loop();
+            continue;
+        }
+        if idle < SPIN_BEFORE_PARK {
+            // Still waiting: let another runnable thread (the caller's, on a loaded machine)
+            // have the core meanwhile.
+            std::thread::yield_now();
             continue;
         }
         // Park. `sleepers` is raised before `epoch` is looked at again, and `run` bumps
