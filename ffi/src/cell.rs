@@ -558,8 +558,10 @@ pub unsafe extern "C" fn shearcell_cell_protocol_step_parallel(
 /// `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
 /// `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
 /// available parallelism of the machine; 1 removes the pool (serial stepping). Results are
-/// bit-identical to serial stepping whatever the count. The threads sleep between calls and
-/// are stopped by the next `shearcell_cell_set_threads` or `shearcell_cell_destroy`.
+/// bit-identical to serial stepping whatever the count. Between the phases of a step the
+/// threads spin (yielding their core after 20 µs); after 200 µs without work they sleep, so
+/// they sleep between calls. They are stopped by the next `shearcell_cell_set_threads` or
+/// `shearcell_cell_destroy`.
 ///
 /// `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
 /// is `OUT_OF_MEMORY`. On failure the previous pool stays.
