@@ -29,12 +29,16 @@ pub struct BenchArgs {
     pub rounds: usize,
     /// Which comparisons: shape (mix vs spheres), features (what a scene does not use costs
     /// nothing), threads (1 against 2 threads, wall time, with the state hashes compared),
-    /// energy (drift of an undamped gas), or all (shape and features).
+    /// peer (the threads comparison on the peer-scene, from `--packing`), energy (drift of
+    /// an undamped gas), or all (shape and features).
     #[arg(long, default_value = "all")]
     pub suite: String,
     /// Seed of the samples.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Packing of the peer suite (its box file beside it, as for `peer-scene`).
+    #[arg(long, default_value = "../shared/peers/packing_spheres5000.csv")]
+    pub packing: std::path::PathBuf,
 }
 
 /// A prepared, loaded sample: the cell and its snapshot.
@@ -185,19 +189,42 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "shape" => vec!["shape"],
         "features" => vec!["features"],
         "threads" => vec!["threads"],
+        "peer" => vec!["threads", "peer"],
         "energy" => return energy_drift(args.steps.max(1_000_000)),
         other => {
             return Err(format!(
-                "unknown --suite '{other}' (shape, features, threads, energy or all)"
+                "unknown --suite '{other}' (shape, features, threads, peer, energy or all)"
             ));
         }
     };
-    eprintln!(
-        "preparing loaded samples of {} particles ...",
-        args.particles
-    );
-    let mut samples = vec![prepare(Scenario::SpheresDense, args.particles, args.seed)?];
-    if suites.contains(&"shape") || suites.contains(&"threads") {
+    let peer = suites.contains(&"peer");
+    let mut samples = if peer {
+        // The peer-scene from its packing (not a loaded sample: the scene starts there).
+        let (cell, _) = crate::peer::build_cell(&crate::peer::PeerArgs {
+            packing: args.packing.clone(),
+            box_file: None,
+            steps: args.steps,
+            dt: 6.0e-5,
+            skin: 1.0e-3,
+            threads: 1,
+            pool: PoolKind::Builtin,
+        })?;
+        let mut snapshot = vec![0u8; cell.snapshot_size()];
+        cell.write_snapshot(&mut snapshot)
+            .map_err(|e| e.to_string())?;
+        vec![Prepared {
+            name: "peer-scene",
+            cell,
+            snapshot,
+        }]
+    } else {
+        eprintln!(
+            "preparing loaded samples of {} particles ...",
+            args.particles
+        );
+        vec![prepare(Scenario::SpheresDense, args.particles, args.seed)?]
+    };
+    if !peer && (suites.contains(&"shape") || suites.contains(&"threads")) {
         samples.push(prepare(Scenario::MixDense, args.particles, args.seed)?);
     }
     let law = *samples[0].cell.law();
@@ -290,7 +317,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let threaded = suites.contains(&"threads");
     let mut pools = Vec::new();
     if threaded {
-        for (sample, name) in [(0, "spheres"), (1, "mix")] {
+        let cells: &[(usize, &str)] = if peer {
+            &[(0, "peer-scene")]
+        } else {
+            &[(0, "spheres"), (1, "mix")]
+        };
+        for &(sample, name) in cells {
             for (threads, pool) in [
                 (1, PoolKind::Builtin),
                 (0, PoolKind::Builtin),
@@ -332,9 +364,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     }
     if threaded {
         println!(
-            "shearcell bench --suite threads: {} particles, {} steps per measurement, {} rounds \
+            "shearcell bench --suite {}: {} particles, {} steps per measurement, {} rounds \
              (wall time, median; speed-up = 1-thread wall / 2-thread wall)",
-            args.particles, args.steps, args.rounds
+            args.suite,
+            samples[0].cell.len(),
+            args.steps,
+            args.rounds
         );
         println!(
             "| variant | wall ns per particle-step | CPU ns per particle-step | speed-up | state hash |"

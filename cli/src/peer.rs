@@ -108,7 +108,7 @@ pub fn read_packing(path: &Path) -> Result<Vec<[f64; 4]>, String> {
 }
 
 /// Build the scene's cell from a packing.
-fn build_cell(args: &PeerArgs) -> Result<(ShearCell<Heap>, f64), String> {
+pub(crate) fn build_cell(args: &PeerArgs) -> Result<(ShearCell<Heap>, f64), String> {
     let box_path = args
         .box_file
         .clone()
