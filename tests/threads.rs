@@ -116,13 +116,35 @@ fn mixture_parallel_step_is_bit_identical_to_serial() {
     check(Scenario::MixDense, 600, 200);
 }
 
+/// `count` spheres of radius 1 mm on a lattice of pitch 1.999 mm (`nx` × `ny` per layer,
+/// first centre at `(x0, 1.1 mm, 1.1 mm)`: neighbours overlap by 1 µm), with scrambled
+/// velocities.
+fn add_lattice(c: &mut ShearCell<Heap>, count: u32, (nx, ny): (u32, u32), x0: f64) {
+    use shearcell_kernel::{DVec3, SphereDef};
+    for k in 0..count {
+        let (ix, iy, iz) = (k % nx, (k / nx) % ny, k / (nx * ny));
+        let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
+        c.add_sphere(&SphereDef {
+            position: DVec3::new(
+                x0 + 0.001999 * ix as f64,
+                0.0011 + 0.001999 * iy as f64,
+                0.0011 + 0.001999 * iz as f64,
+            ),
+            radius: 1e-3,
+            velocity: DVec3::new(0.9 * wobble, -0.6 * wobble, 0.75 * wobble),
+            ..SphereDef::default()
+        })
+        .unwrap();
+    }
+}
+
 /// A small cell cut into blocks along x, y and z (eight colours), stepped across rebuilds on
 /// 1 and 3 threads (small
 /// enough for Miri, which checks the parallel phases for data races:
 /// `cargo +nightly miri test -p shearcell-tests --features soft-floats --test threads small`).
 #[test]
 fn small_cell_with_blocks_is_bit_identical_on_threads() {
-    use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
+    use shearcell_kernel::{CellDef, ContactLaw, DVec3};
     let def = CellDef {
         length_x: 0.0085,
         length_y: 0.0105,
@@ -142,21 +164,7 @@ fn small_cell_with_blocks_is_bit_identical_on_threads() {
     let mut hashes = Vec::new();
     for threads in [1usize, 3] {
         let mut c = shearcell_tests::cell(&def, cap);
-        for k in 0..100u32 {
-            let (ix, iy, iz) = (k % 4, (k / 4) % 5, k / 20);
-            let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
-            c.add_sphere(&SphereDef {
-                position: DVec3::new(
-                    0.0012 + 0.001999 * ix as f64,
-                    0.0011 + 0.001999 * iy as f64,
-                    0.0011 + 0.001999 * iz as f64,
-                ),
-                radius: 1e-3,
-                velocity: DVec3::new(0.9 * wobble, -0.6 * wobble, 0.75 * wobble),
-                ..SphereDef::default()
-            })
-            .unwrap();
-        }
+        add_lattice(&mut c, 100, (4, 5), 0.0012);
         c.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
         let pool = ScopedPool { threads };
         for _ in 0..if cfg!(miri) { 40 } else { 200 } {
@@ -217,7 +225,7 @@ fn a_parallel_build_that_overflows_its_shares_falls_back_to_the_serial_search() 
 /// `cargo +nightly miri test -p shearcell-tests --features soft-floats --test threads small`).
 #[test]
 fn small_cell_parallel_build_is_bit_identical_on_threads() {
-    use shearcell_kernel::{CellDef, ContactLaw, DVec3, SphereDef};
+    use shearcell_kernel::{CellDef, ContactLaw};
     let def = CellDef {
         length_x: 0.0125,
         length_y: 0.0145,
@@ -237,21 +245,7 @@ fn small_cell_parallel_build_is_bit_identical_on_threads() {
     let mut hashes = Vec::new();
     for threads in [1usize, 3] {
         let mut c = shearcell_tests::cell(&def, cap);
-        for k in 0..294u32 {
-            let (ix, iy, iz) = (k % 6, (k / 6) % 7, k / 42);
-            let wobble = (k.wrapping_mul(2_654_435_761) % 1000) as f64 / 1000.0 - 0.5;
-            c.add_sphere(&SphereDef {
-                position: DVec3::new(
-                    0.0011 + 0.001999 * ix as f64,
-                    0.0011 + 0.001999 * iy as f64,
-                    0.0011 + 0.001999 * iz as f64,
-                ),
-                radius: 1e-3,
-                velocity: DVec3::new(0.9 * wobble, -0.6 * wobble, 0.75 * wobble),
-                ..SphereDef::default()
-            })
-            .unwrap();
-        }
+        add_lattice(&mut c, 294, (6, 7), 0.0011);
         let pool = ScopedPool { threads };
         let steps = if cfg!(miri) { 2 } else { 30 };
         for _ in 0..steps {
