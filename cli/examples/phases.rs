@@ -6,10 +6,7 @@
 //! `cargo run --release -p shearcell-cli --example phases -- mix-dense 2000 200`
 
 use shearcell_cli::pool::{PoolKind, StepPool};
-use shearcell_kernel::{
-    Buffers, Capacity, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
-    Stage,
-};
+use shearcell_kernel::{Buffers, Capacity, ParallelFor, Scenario, ShearCell};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -86,27 +83,7 @@ fn main() {
     }
     let scenario = Scenario::from_name(args.get(1).map_or("mix-dense", |s| s)).unwrap();
     let n: usize = args.get(2).map_or(2000, |s| s.parse().unwrap());
-    let mut def = SampleDef::paper(scenario);
-    def.particles = n;
-    def.cell_length *= (n as f64 / 5000.0).cbrt();
-    let cap = if scenario.is_mix() {
-        Capacity::mixed(n)
-    } else {
-        Capacity::spheres(n)
-    };
-    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&cap)).unwrap();
-    def.populate(&mut cell).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
-    let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
-    while cell.time() < 0.4 || run.stage() != Stage::Shear {
-        run.step(&mut cell).unwrap();
-    }
+    let mut cell = shearcell_cli::sample::loaded(scenario, n, 1).unwrap();
     measure(&mut cell, steps);
 }
 

@@ -10,9 +10,7 @@ use crate::pool::{PoolKind, StepPool};
 use clap::Args;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::law::ContactLaw;
-use shearcell_kernel::{
-    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
-};
+use shearcell_kernel::{Buffers, Capacity, Heap, Scenario, ShearCell};
 use std::time::Instant;
 
 /// Options of `shearcell bench`.
@@ -50,29 +48,7 @@ struct Prepared {
 
 /// Compress and shear a sample briefly (a quick protocol), then snapshot it.
 fn prepare(scenario: Scenario, particles: usize, seed: u64) -> Result<Prepared, String> {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = particles;
-    def.seed = seed;
-    def.cell_length *= (particles as f64 / 5000.0).cbrt();
-    let capacity = if scenario.is_mix() {
-        Capacity::mixed(particles)
-    } else {
-        Capacity::spheres(particles)
-    };
-    let mut cell =
-        ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity)).map_err(|e| e.to_string())?;
-    def.populate(&mut cell).map_err(|e| e.to_string())?;
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
-    let mut run = ProtocolRun::start(protocol, &mut cell).map_err(|e| e.to_string())?;
-    while cell.time() < 0.4 || run.stage() != Stage::Shear {
-        run.step(&mut cell).map_err(|e| e.to_string())?;
-    }
+    let cell = shearcell_cli::sample::loaded(scenario, particles, seed)?;
     let mut snapshot = vec![0u8; cell.snapshot_size()];
     cell.write_snapshot(&mut snapshot)
         .map_err(|e| e.to_string())?;

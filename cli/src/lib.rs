@@ -9,7 +9,8 @@
 //!   paper's cases or from a DEM run;
 //! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
 //!   [`optim`], a bounded Levenberg–Marquardt minimiser;
-//! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's).
+//! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's);
+//! - [`sample`]: the loaded sample the benchmarks time.
 #![warn(missing_docs)]
 
 pub mod continuum_cmd;
@@ -17,4 +18,5 @@ pub mod figure;
 pub mod fit;
 pub mod optim;
 pub mod pool;
+pub mod sample;
 pub mod vtk;
