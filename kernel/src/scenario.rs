@@ -11,7 +11,7 @@ use crate::particle::{PolyhedronDef, SPHERE, SphereDef};
 use crate::protocol::ShearProtocol;
 use crate::shape;
 use crate::shape::polyhedron::ConvexPolyhedron;
-use crate::storage::Storage;
+use crate::storage::{Capacity, Storage};
 use glam::{DQuat, DVec3};
 
 /// Volume of the paper's particles, m³: a sharp regular tetrahedron of circumradius 0.5 cm
@@ -32,6 +32,9 @@ pub fn paper_particle_volume() -> f64 {
 pub fn paper_sphere_diameter() -> f64 {
     2.0 * shape::sphere::radius_of_volume(paper_particle_volume())
 }
+
+/// Particles of the paper's samples.
+pub const PAPER_PARTICLES: usize = 5000;
 
 /// The paper's four samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -112,7 +115,7 @@ impl SampleDef {
     pub fn paper(scenario: Scenario) -> Self {
         SampleDef {
             scenario,
-            particles: 5000,
+            particles: PAPER_PARTICLES,
             cell_length: if scenario.is_mix() { 0.085 } else { 0.08 },
             seed: 1,
             size_spread: 0.05,
@@ -130,6 +133,21 @@ impl SampleDef {
             },
             law: ContactLaw::PAPER,
         }
+    }
+
+    /// The paper's sample for `scenario` with `particles` particles in a cell scaled from the
+    /// paper's by the cube root of the count (`L = L_paper (n / 5000)^(1/3)`), so that the
+    /// creation column and the compressed sample keep the paper's proportions.
+    pub fn scaled(scenario: Scenario, particles: usize) -> Self {
+        let mut def = Self::paper(scenario);
+        def.particles = particles;
+        def.cell_length *= libm::cbrt(particles as f64 / PAPER_PARTICLES as f64);
+        def
+    }
+
+    /// The storage a cell of this sample needs ([`Capacity::for_sample`]).
+    pub fn capacity(&self) -> Capacity {
+        Capacity::for_sample(self)
     }
 
     /// The mixture: equal numbers of tetrahedra, octahedra and spheres (particle `k` is a

@@ -78,4 +78,14 @@ impl Capacity {
             shapes: 16,
         }
     }
+
+    /// The capacity a sample needs: [`Capacity::mixed`] for the polyhedra mixture,
+    /// [`Capacity::spheres`] otherwise, for its particle count.
+    pub fn for_sample(sample: &crate::scenario::SampleDef) -> Self {
+        if sample.scenario.is_mix() {
+            Capacity::mixed(sample.particles)
+        } else {
+            Capacity::spheres(sample.particles)
+        }
+    }
 }
