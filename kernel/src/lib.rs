@@ -23,6 +23,7 @@ pub mod cell;
 pub mod contact;
 pub mod continuum;
 pub mod error;
+pub mod hash;
 mod forces;
 mod integrate;
 pub mod law;

@@ -14,6 +14,7 @@ use crate::contact::ManifoldMode;
 use crate::contact::Plane;
 use crate::contact::polyhedron::PairCache;
 use crate::error::{Error, Result};
+use crate::hash::Hasher;
 use crate::law::{ContactLaw, NormalDamping};
 use crate::neighbour::{
     PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
@@ -35,35 +36,17 @@ pub(crate) trait Sink {
     fn word(&mut self, w: u64);
 }
 
+impl Sink for Hasher {
+    fn word(&mut self, w: u64) {
+        self.write_u64(w);
+    }
+}
+
 /// Counts bytes.
 struct Counter(usize);
 impl Sink for Counter {
     fn word(&mut self, _: u64) {
         self.0 += 8;
-    }
-}
-
-/// FNV-1a over 64-bit words with a final avalanche: equal states give equal hashes.
-pub(crate) struct Hasher(u64);
-impl Hasher {
-    pub(crate) fn new() -> Self {
-        Hasher(0xcbf2_9ce4_8422_2325)
-    }
-    pub(crate) fn finish(&self) -> u64 {
-        let mut x = self.0;
-        x ^= x >> 33;
-        x = x.wrapping_mul(0xff51_afd7_ed55_8ccd);
-        x ^= x >> 33;
-        x = x.wrapping_mul(0xc4ce_b9fe_1a85_ec53);
-        x ^ (x >> 33)
-    }
-}
-impl Sink for Hasher {
-    fn word(&mut self, w: u64) {
-        for b in w.to_le_bytes() {
-            self.0 ^= b as u64;
-            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
-        }
     }
 }
 
