@@ -22,42 +22,15 @@ use crate::types::{
 };
 use core::ffi::c_char;
 use shearcell_kernel::ParallelFor;
-use shearcell_kernel::cell::ChunkStats;
-use shearcell_kernel::neighbour::{
-    RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
-};
-use shearcell_kernel::particle::{Body, BodyProps, Wrench};
-use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::{
-    Buffers, Capacity, CellDef, DMat3, DQuat, DVec3, Error, Heap, ProtocolRun, ShearCell,
-    WallControl,
+    Buffers, Capacity, CellDef, DMat3, DVec3, Error, Heap, ProtocolRun, ShearCell, WallControl,
 };
 
 // ----- creation ----------------------------------------------------------------------------
 
-/// Bytes the kernel's buffers take for `c` (an estimate: the slab types of the kernel, the
-/// parallel-step buffers included).
+/// Bytes the kernel's buffers take for `c` (every slab and the parallel step's slots).
 fn buffer_bytes(c: &Capacity) -> Option<usize> {
-    let per_particle = size_of::<Body>()
-        + size_of::<BodyProps>()
-        + size_of::<DQuat>()
-        + size_of::<Wrench>()
-        + size_of::<DVec3>()
-        + 2 * size_of::<u32>();
-    let per_pair = 2 * (size_of::<SpherePair>() + size_of::<RollingState>()) + 4;
-    let per_shape_pair = 2 * size_of::<ShapePair>() + 4;
-    let per_wall = 2 * size_of::<WallContact>().max(size_of::<ShapeWallContact>());
-    let per_shape = size_of::<Option<ConvexPolyhedron>>();
-    c.particles
-        .checked_mul(per_particle)?
-        .checked_add(c.sphere_pairs.checked_mul(per_pair)?)?
-        .checked_add(c.shape_pairs.checked_mul(per_shape_pair)?)?
-        .checked_add(c.wall_contacts.checked_mul(per_wall)?)?
-        .checked_add(
-            c.bins
-                .checked_mul(3 * size_of::<u32>() + size_of::<ChunkStats>())?,
-        )?
-        .checked_add(c.shapes.checked_mul(per_shape)?)
+    Buffers::<Heap>::bytes_needed(c)
 }
 
 /// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort) when the memory is

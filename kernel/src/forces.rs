@@ -6,12 +6,43 @@ use crate::contact::polyhedron::{self, SphereCache};
 use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode, Pose};
 use crate::law::{self, ContactLaw};
 use crate::neighbour::{
-    PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
+    PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, SphereWallContact,
 };
 use crate::particle::{Body, BodyProps, SPHERE, Wrench};
 use crate::shape::polyhedron::ConvexPolyhedron;
 use crate::wall::{WALL_COUNT, Wall};
 use glam::{DQuat, DVec3};
+
+/// Evaluates `$body` with the const generics `$f` (friction) and `$r` (rolling resistance)
+/// set to the scene's run-time choices: the one place where scene features become
+/// compile-time constants, so the loops monomorphised for them carry no branches on them.
+macro_rules! with_features {
+    ($friction:expr, $rolling:expr, |$f:ident, $r:ident| $body:expr) => {
+        match ($friction, $rolling) {
+            (false, false) => {
+                const $f: bool = false;
+                const $r: bool = false;
+                $body
+            }
+            (true, false) => {
+                const $f: bool = true;
+                const $r: bool = false;
+                $body
+            }
+            (false, true) => {
+                const $f: bool = false;
+                const $r: bool = true;
+                $body
+            }
+            (true, true) => {
+                const $f: bool = true;
+                const $r: bool = true;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use with_features;
 
 /// Scalars the force loops need.
 #[derive(Clone, Copy, Debug)]
@@ -353,7 +384,7 @@ pub(crate) struct WallContactForce {
 /// Evaluate one sphere–wall contact (see [`sphere_pair`] for `COMMIT`).
 #[inline(always)]
 pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMIT: bool>(
-    contact: &mut WallContact,
+    contact: &mut SphereWallContact,
     b: &Body,
     wall: &Wall,
     p: &LoopParams,
@@ -471,7 +502,7 @@ pub(crate) fn sphere_wall<const FRICTION: bool, const ROLLING: bool, const COMMI
 
 /// All particle–wall contacts of a step. Returns the force the particles exert on each wall.
 pub(crate) fn sphere_walls<const FRICTION: bool, const ROLLING: bool>(
-    contacts: &mut [WallContact],
+    contacts: &mut [SphereWallContact],
     bodies: &[Body],
     walls: &[Wall; WALL_COUNT],
     wrenches: &mut (impl WrenchSink + ?Sized),
@@ -719,7 +750,7 @@ pub(crate) fn shape_pair_manifold(
                 position: xj,
                 rotation: qj,
             };
-            let mut cache = SphereCache::from_bits(pair.reserved);
+            let mut cache = SphereCache::from_bits(pair.sphere_cache);
             let c = polyhedron::sphere_polyhedron_cached(
                 bi.position,
                 bi.radius,
@@ -727,7 +758,7 @@ pub(crate) fn shape_pair_manifold(
                 &pose_j,
                 &mut cache,
             );
-            pair.reserved = cache.bits();
+            pair.sphere_cache = cache.bits();
             if let Some(c) = c {
                 let _ = out.push(c);
             }
@@ -738,9 +769,9 @@ pub(crate) fn shape_pair_manifold(
                 position: bi.position,
                 rotation: qi,
             };
-            let mut cache = SphereCache::from_bits(pair.reserved);
+            let mut cache = SphereCache::from_bits(pair.sphere_cache);
             let c = polyhedron::sphere_polyhedron_cached(xj, bj.radius, pi, &pose_i, &mut cache);
-            pair.reserved = cache.bits();
+            pair.sphere_cache = cache.bits();
             if let Some(mut c) = c {
                 c.normal = -c.normal;
                 let _ = out.push(c);
@@ -924,4 +955,75 @@ pub(crate) fn shape_walls<const FRICTION: bool, const ROLLING: bool>(
         }
     }
     (on_walls, stats)
+}
+
+// ----- the force phase of a step ---------------------------------------------------------------
+
+/// What every force task of a step reads, and the feature choices hoisted out of its loops.
+pub(crate) struct ForceScene<'a> {
+    /// Particles, orientations and shapes.
+    pub shapes: ShapeScene<'a>,
+    /// The walls.
+    pub walls: &'a [Wall; WALL_COUNT],
+    /// Scalars of the loops.
+    pub p: LoopParams,
+    /// Whether particle friction is on.
+    pub friction: bool,
+    /// Whether wall friction is on.
+    pub wall_friction: bool,
+    /// Whether rolling resistance is on.
+    pub rolling: bool,
+    /// Whether the cell holds polyhedra.
+    pub polyhedra: bool,
+}
+
+impl ForceScene<'_> {
+    /// The pairs of one block: sphere pairs, then polyhedron pairs.
+    pub(crate) fn pair_block(
+        &self,
+        pairs: &mut [SpherePair],
+        rolling: &mut [RollingState],
+        shapes: &mut [ShapePair],
+        sink: &mut (impl WrenchSink + ?Sized),
+    ) -> LoopStats {
+        let (bodies, p) = (self.shapes.bodies, &self.p);
+        let mut stats = with_features!(self.friction, self.rolling, |F, R| {
+            sphere_pairs::<F, R>(pairs, rolling, bodies, sink, p)
+        });
+        if self.polyhedra && !shapes.is_empty() {
+            let scene = &self.shapes;
+            let s = with_features!(self.friction, self.rolling, |F, R| {
+                shape_pairs::<F, R>(shapes, scene, sink, p)
+            });
+            stats.contacts += s.contacts;
+            stats.max_overlap = stats.max_overlap.max(s.max_overlap);
+        }
+        stats
+    }
+
+    /// The wall contacts of one chunk of particles: sphere contacts, then polyhedron
+    /// contacts; returns the force on each wall and the statistics.
+    pub(crate) fn wall_chunk(
+        &self,
+        list: &mut [SphereWallContact],
+        shape_list: &mut [ShapeWallContact],
+        sink: &mut (impl WrenchSink + ?Sized),
+    ) -> ([DVec3; WALL_COUNT], LoopStats) {
+        let (bodies, walls, p) = (self.shapes.bodies, self.walls, &self.p);
+        let (mut on, mut stats) = with_features!(self.wall_friction, self.rolling, |F, R| {
+            sphere_walls::<F, R>(list, bodies, walls, sink, p)
+        });
+        if self.polyhedra && !shape_list.is_empty() {
+            let scene = &self.shapes;
+            let (q_on, s) = with_features!(self.wall_friction, self.rolling, |F, R| {
+                shape_walls::<F, R>(shape_list, scene, walls, sink, p)
+            });
+            for (w, f) in on.iter_mut().zip(q_on) {
+                *w += f;
+            }
+            stats.contacts += s.contacts;
+            stats.max_overlap = stats.max_overlap.max(s.max_overlap);
+        }
+        (on, stats)
+    }
 }

@@ -23,8 +23,8 @@ pub mod cell;
 pub mod contact;
 pub mod continuum;
 pub mod error;
-pub mod hash;
 mod forces;
+pub mod hash;
 mod integrate;
 pub mod law;
 pub mod math;
@@ -39,7 +39,7 @@ pub mod snapshot;
 pub mod storage;
 pub mod wall;
 
-pub use cell::{Buffers, CellDef, FixedBuffers, ParallelBuffers, ShearCell, StepDiagnostics};
+pub use cell::{Buffers, CellDef, FixedBuffers, ShearCell, StepDiagnostics};
 pub use error::{Error, Result};
 pub use glam::{DMat3, DQuat, DVec3};
 pub use law::{ContactLaw, NormalDamping};

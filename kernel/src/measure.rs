@@ -208,10 +208,10 @@ impl<S: Storage> ShearCell<S> {
         };
 
         // Stress (eq. 2): contact forces, re-evaluated from the state without changing it.
-        let p = LoopParams::new(&self.law, self.time_step(), self.length_x());
-        let friction = self.law.has_friction();
-        let wall_friction = self.law.has_wall_friction();
-        let rolling = self.law.has_rolling();
+        let p = LoopParams::new(&self.state.law, self.time_step(), self.length_x());
+        let friction = self.state.law.has_friction();
+        let wall_friction = self.state.law.has_wall_friction();
+        let rolling = self.state.law.has_rolling();
         let mut moment = DMat3::ZERO;
         let mut pair_contacts = 0usize;
         let (mut overlap_sum, mut overlap_max) = (0.0f64, 0.0f64);
@@ -220,36 +220,15 @@ impl<S: Storage> ShearCell<S> {
             let (i, j) = (pair.i as usize, pair.j as usize);
             let mut pair_copy = *pair;
             let mut roll_copy: RollingState = *roll;
-            let c = match (friction, rolling) {
-                (false, false) => forces::sphere_pair::<false, false, false>(
+            let c = forces::with_features!(friction, rolling, |F, R| {
+                forces::sphere_pair::<F, R, false>(
                     &mut pair_copy,
                     &mut roll_copy,
                     &bodies[i],
                     &bodies[j],
                     &p,
-                ),
-                (true, false) => forces::sphere_pair::<true, false, false>(
-                    &mut pair_copy,
-                    &mut roll_copy,
-                    &bodies[i],
-                    &bodies[j],
-                    &p,
-                ),
-                (false, true) => forces::sphere_pair::<false, true, false>(
-                    &mut pair_copy,
-                    &mut roll_copy,
-                    &bodies[i],
-                    &bodies[j],
-                    &p,
-                ),
-                (true, true) => forces::sphere_pair::<true, true, false>(
-                    &mut pair_copy,
-                    &mut roll_copy,
-                    &bodies[i],
-                    &bodies[j],
-                    &p,
-                ),
-            };
+                )
+            });
             let Some(c) = c else { continue };
             pair_contacts += 1;
             let ratio = c.overlap / (bodies[i].radius + bodies[j].radius);
@@ -270,27 +249,16 @@ impl<S: Storage> ShearCell<S> {
             }
         }
         let walls = self.walls();
-        for contact in self.wall_contact_list() {
+        for contact in self.sphere_wall_list() {
             let i = contact.particle as usize;
             if !inside(i) {
                 continue;
             }
             let mut copy = *contact;
             let wall = &walls[contact.wall as usize];
-            let f = match (wall_friction, rolling) {
-                (false, false) => {
-                    forces::sphere_wall::<false, false, false>(&mut copy, &bodies[i], wall, &p)
-                }
-                (true, false) => {
-                    forces::sphere_wall::<true, false, false>(&mut copy, &bodies[i], wall, &p)
-                }
-                (false, true) => {
-                    forces::sphere_wall::<false, true, false>(&mut copy, &bodies[i], wall, &p)
-                }
-                (true, true) => {
-                    forces::sphere_wall::<true, true, false>(&mut copy, &bodies[i], wall, &p)
-                }
-            };
+            let f = forces::with_features!(wall_friction, rolling, |F, R| {
+                forces::sphere_wall::<F, R, false>(&mut copy, &bodies[i], wall, &p)
+            });
             if let Some(f) = f {
                 moment += outer(f.point - bodies[i].position, f.force);
             }
@@ -302,32 +270,13 @@ impl<S: Storage> ShearCell<S> {
                 overlap_sum: 0.0,
                 overlap_max: 0.0,
             };
-            match (friction, wall_friction, rolling) {
-                (false, false, false) => {
-                    self.shape_contacts::<false, false, false>(&inside, &p, &mut acc)
+            forces::with_features!(friction, rolling, |F, R| {
+                if wall_friction {
+                    self.shape_contacts::<F, true, R>(&inside, &p, &mut acc)
+                } else {
+                    self.shape_contacts::<F, false, R>(&inside, &p, &mut acc)
                 }
-                (true, false, false) => {
-                    self.shape_contacts::<true, false, false>(&inside, &p, &mut acc)
-                }
-                (false, true, false) => {
-                    self.shape_contacts::<false, true, false>(&inside, &p, &mut acc)
-                }
-                (true, true, false) => {
-                    self.shape_contacts::<true, true, false>(&inside, &p, &mut acc)
-                }
-                (false, false, true) => {
-                    self.shape_contacts::<false, false, true>(&inside, &p, &mut acc)
-                }
-                (true, false, true) => {
-                    self.shape_contacts::<true, false, true>(&inside, &p, &mut acc)
-                }
-                (false, true, true) => {
-                    self.shape_contacts::<false, true, true>(&inside, &p, &mut acc)
-                }
-                (true, true, true) => {
-                    self.shape_contacts::<true, true, true>(&inside, &p, &mut acc)
-                }
-            }
+            });
             moment = acc.moment;
             pair_contacts += acc.contacts;
             overlap_sum += acc.overlap_sum;
@@ -582,8 +531,8 @@ impl<S: Storage> ShearCell<S> {
     /// energy of a closed assembly, which an undamped frictionless one conserves.
     pub fn elastic_energy(&self) -> f64 {
         let bodies = self.bodies();
-        let kn = self.law.normal_stiffness;
-        let kt = self.law.tangential_stiffness();
+        let kn = self.state.law.normal_stiffness;
+        let kt = self.state.law.tangential_stiffness();
         let lx = self.length_x();
         let mut e = 0.0;
         let (pairs, rolls) = self.sphere_pairs();
@@ -600,7 +549,7 @@ impl<S: Storage> ShearCell<S> {
             }
         }
         let walls = self.walls();
-        for c in self.wall_contact_list() {
+        for c in self.sphere_wall_list() {
             let b = &bodies[c.particle as usize];
             let overlap = b.radius - walls[c.wall as usize].plane.signed_distance(b.position);
             if overlap > 0.0 {
@@ -610,7 +559,7 @@ impl<S: Storage> ShearCell<S> {
                 }
             }
         }
-        let p = LoopParams::new(&self.law, self.time_step(), lx);
+        let p = LoopParams::new(&self.state.law, self.time_step(), lx);
         let props = self.props();
         let q = self.orientations();
         let mut manifold = Manifold::new();

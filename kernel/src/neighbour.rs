@@ -3,10 +3,12 @@
 //! last build (or a wall has moved enough to matter); tangential and rolling history live in
 //! the list entries and are carried across rebuilds by merging the old and new sorted lists.
 
+use crate::cell::ChunkStats;
 use crate::contact::polyhedron::PairCache;
 use crate::contact::{MAX_MANIFOLD_POINTS, Plane};
 use crate::error::{Error, Result};
 use crate::law::{ContactLaw, PairConstants};
+use crate::parallel::{self, ParallelFor, Schedule, SharedSlice};
 use crate::particle::{Body, BodyProps, SPHERE};
 use crate::wall::{WALL_COUNT, Wall};
 use glam::DVec3;
@@ -62,11 +64,11 @@ impl RollingState {
     }
 }
 
-/// A particle–wall candidate entry (the particle is within its radius plus the skin of the
+/// A sphere–wall candidate entry (the sphere is within its radius plus the skin of the
 /// wall at the last build).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 #[repr(C)]
-pub struct WallContact {
+pub struct SphereWallContact {
     /// Particle index.
     pub particle: u32,
     /// Wall index ([`crate::wall::WallId`]).
@@ -116,8 +118,9 @@ pub struct ShapePair {
     /// Points of the last manifold (0 when apart).
     pub points: u32,
     /// Warm-start data of a sphere–polyhedron pair
-    /// ([`crate::contact::polyhedron::SphereCache::bits`]; zero when cold, unused otherwise).
-    pub reserved: u32,
+    /// ([`crate::contact::polyhedron::SphereCache::bits`]; zero when cold, unused for two
+    /// polyhedra).
+    pub sphere_cache: u32,
     /// Histories of those points.
     pub history: [PointHistory; MAX_MANIFOLD_POINTS],
     /// Rolling resistance of the pair.
@@ -257,7 +260,7 @@ pub(crate) struct Lists<'a> {
     pub sphere_pairs: &'a mut [SpherePair],
     pub rolling: &'a mut [RollingState],
     pub shape_pairs: &'a mut [ShapePair],
-    pub walls: &'a mut [WallContact],
+    pub walls: &'a mut [SphereWallContact],
     pub shape_walls: &'a mut [ShapeWallContact],
 }
 
@@ -269,16 +272,8 @@ pub(crate) struct OldLists<'a> {
     pub rolling: &'a [RollingState],
     pub shape_pairs: &'a [ShapePair],
     pub shape_order: &'a [u32],
-    pub walls: &'a [WallContact],
+    pub walls: &'a [SphereWallContact],
     pub shape_walls: &'a [ShapeWallContact],
-}
-
-/// Result of a successful build, to be committed by the caller (swap lists, wrap positions).
-pub(crate) struct BuildOutput {
-    pub sphere_pairs: usize,
-    pub shape_pairs: usize,
-    pub wall_contacts: usize,
-    pub shape_wall_contacts: usize,
 }
 
 /// Rolling radius and moment of inertia about the contact point of a particle: the sphere
@@ -316,7 +311,7 @@ fn find_sorted(
 /// Lay the particles into the bins of a grid over the current bounds (positions wrapped
 /// into `[0, L_x)`): `bin_head` and `bin_next` become linked lists, each bin listing its
 /// particles in increasing index order.
-pub(crate) fn bin(
+fn bin(
     input: &BuildInput<'_>,
     bodies: &[Body],
     bin_head: &mut [u32],
@@ -530,7 +525,7 @@ pub(crate) fn search_pairs(
                 {
                     let o = &old.shape_pairs[k];
                     entry.cache = o.cache;
-                    entry.reserved = o.reserved;
+                    entry.sphere_cache = o.sphere_cache;
                     entry.points = o.points;
                     entry.history = o.history;
                     entry.rolling.torque = o.rolling.torque;
@@ -543,11 +538,31 @@ pub(crate) fn search_pairs(
     Ok((n_sphere, n_shape))
 }
 
-/// Build every neighbour list into `new`, carrying history over from `old`. Pairs of two
-/// spheres go to the sphere list, the others to the shape list; particle–wall candidates
-/// likewise. Reads positions wrapped into `[0, L_x)` without modifying `bodies`. On error
-/// nothing the caller keeps has been touched (bins are scratch).
-pub(crate) fn build(
+/// The pair lists a build searched, and where.
+pub(crate) struct SearchOutput {
+    /// Entries of the new sphere-pair list.
+    pub sphere_pairs: usize,
+    /// Entries of the new polyhedron-pair list.
+    pub shape_pairs: usize,
+    /// Whether the search ran on the host's threads.
+    pub on_threads: bool,
+}
+
+/// Particles per work item of the pair search.
+const SEARCH_CHUNK: usize = crate::parallel::PARTICLE_CHUNK;
+
+/// Bin the particles and search every pair within reach into the fronts of `new`'s pair
+/// lists, in `(i, j)` order, history carried over from `old`. Positions are read wrapped into
+/// `[0, L_x)` without modifying `bodies`. On error nothing the caller keeps has been touched
+/// (bins are scratch).
+///
+/// On the host's threads, particle chunks search concurrently into equal regions of the
+/// lists, which are then closed up in chunk order: the lists are the serial search's, entry
+/// for entry. A chunk that overflows its region or fails sends the search back to the serial
+/// one, which then gives the serial error, if any.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn search_all_pairs(
+    schedule: &mut Schedule<'_>,
     input: &BuildInput<'_>,
     bodies: &[Body],
     props: &[BodyProps],
@@ -555,15 +570,26 @@ pub(crate) fn build(
     bin_next: &mut [u32],
     old: &OldLists<'_>,
     new: &mut Lists<'_>,
-) -> Result<BuildOutput> {
-    let n = bodies.len();
+) -> Result<SearchOutput> {
+    if let Schedule::Pool { pool, slots } = schedule {
+        let found = search_on_threads(
+            *pool, input, bodies, props, bin_head, bin_next, old, new, slots,
+        )?;
+        if let Some((sphere_pairs, shape_pairs)) = found {
+            return Ok(SearchOutput {
+                sphere_pairs,
+                shape_pairs,
+                on_threads: true,
+            });
+        }
+    }
     let grid = bin(input, bodies, bin_head, bin_next)?;
     let out = PairOut {
         sphere_pairs: new.sphere_pairs,
         rolling: new.rolling,
         shape_pairs: new.shape_pairs,
     };
-    let (n_sphere, n_shape) = search_pairs(
+    let (sphere_pairs, shape_pairs) = search_pairs(
         input,
         &grid,
         bin_head,
@@ -571,17 +597,82 @@ pub(crate) fn build(
         bodies,
         props,
         old,
-        0..n,
+        0..bodies.len(),
         out,
     )?;
-    let (n_walls, n_shape_walls) =
-        wall_candidates(input, bodies, props, old, new.walls, new.shape_walls)?;
-    Ok(BuildOutput {
-        sphere_pairs: n_sphere,
-        shape_pairs: n_shape,
-        wall_contacts: n_walls,
-        shape_wall_contacts: n_shape_walls,
+    Ok(SearchOutput {
+        sphere_pairs,
+        shape_pairs,
+        on_threads: false,
     })
+}
+
+/// The parallel search of [`search_all_pairs`]: `Ok(None)` when a region overflowed, a
+/// chunk failed or the cell is too small to split; an error only from binning.
+#[allow(clippy::too_many_arguments)]
+fn search_on_threads(
+    pool: &dyn ParallelFor,
+    input: &BuildInput<'_>,
+    bodies: &[Body],
+    props: &[BodyProps],
+    bin_head: &mut [u32],
+    bin_next: &mut [u32],
+    old: &OldLists<'_>,
+    new: &mut Lists<'_>,
+    chunk_stats: &mut [ChunkStats],
+) -> Result<Option<(usize, usize)>> {
+    let n = bodies.len();
+    let tasks = parallel::chunks(n, SEARCH_CHUNK);
+    if tasks < 2 || chunk_stats.len() < tasks {
+        return Ok(None);
+    }
+    let grid = bin(input, bodies, bin_head, bin_next)?;
+    let (head, next) = (&*bin_head, &*bin_next);
+    let (region, shape_region) = (
+        new.sphere_pairs.len() / tasks,
+        new.shape_pairs.len() / tasks,
+    );
+    {
+        let sphere_pairs = SharedSlice::new(&mut new.sphere_pairs[..region * tasks]);
+        let rolling = SharedSlice::new(&mut new.rolling[..region * tasks]);
+        let shape_pairs = SharedSlice::new(&mut new.shape_pairs[..shape_region * tasks]);
+        let stats = SharedSlice::new(&mut chunk_stats[..tasks]);
+        pool.run(tasks, &|k| {
+            let r = parallel::chunk_range(k, n, SEARCH_CHUNK);
+            // SAFETY: each task has its own region of each list and its own stats slot.
+            let (out, stat) = unsafe {
+                (
+                    PairOut {
+                        sphere_pairs: sphere_pairs.range(k * region..(k + 1) * region),
+                        rolling: rolling.range(k * region..(k + 1) * region),
+                        shape_pairs: shape_pairs.range(k * shape_region..(k + 1) * shape_region),
+                    },
+                    &mut stats.range(k..k + 1)[0],
+                )
+            };
+            let found = search_pairs(input, &grid, head, next, bodies, props, old, r, out);
+            (stat.max, stat.entries) = match found {
+                Ok((s, q)) => (0.0, [s as u32, q as u32, 0, 0]),
+                Err(_) => (1.0, [0; 4]),
+            };
+        });
+    }
+    let stats = &chunk_stats[..tasks];
+    if stats.iter().any(|s| s.max != 0.0) {
+        return Ok(None);
+    }
+    // Close the regions up, in chunk order (each moves down or stays).
+    let (mut ns, mut nq) = (0usize, 0usize);
+    for (k, st) in stats.iter().enumerate() {
+        let (s, q) = (st.entries[0] as usize, st.entries[1] as usize);
+        let (from, shape_from) = (k * region, k * shape_region);
+        new.sphere_pairs.copy_within(from..from + s, ns);
+        new.rolling.copy_within(from..from + s, ns);
+        new.shape_pairs.copy_within(shape_from..shape_from + q, nq);
+        ns += s;
+        nq += q;
+    }
+    Ok(Some((ns, nq)))
 }
 
 /// The particle–wall candidates (within the skin of an enabled wall), sorted by (particle,
@@ -592,7 +683,7 @@ pub(crate) fn wall_candidates(
     bodies: &[Body],
     props: &[BodyProps],
     old: &OldLists<'_>,
-    walls: &mut [WallContact],
+    walls: &mut [SphereWallContact],
     shape_walls: &mut [ShapeWallContact],
 ) -> Result<(usize, usize)> {
     let law = input.law;
@@ -634,7 +725,7 @@ pub(crate) fn wall_candidates(
                         "wall contacts of the neighbour list",
                     ));
                 }
-                let mut entry = WallContact {
+                let mut entry = SphereWallContact {
                     particle: i as u32,
                     wall: w as u32,
                     damping: c.damping,

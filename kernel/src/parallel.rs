@@ -87,3 +87,49 @@ impl<'a, T> SharedSlice<'a, T> {
         unsafe { core::slice::from_raw_parts_mut(self.ptr.add(r.start), r.end - r.start) }
     }
 }
+
+/// How the work items of a step's phases run. Every phase of [`crate::ShearCell`]'s step is
+/// written once, as work items with a result each, and run through a schedule: the serial
+/// step runs the items in order on the calling thread, the parallel step on the host's
+/// threads (one result slot per item). Either way the results are folded in item order, so
+/// both give the same bits.
+pub(crate) enum Schedule<'a> {
+    /// In item order on the calling thread; each result is folded as it comes.
+    Serial,
+    /// On the host's threads; results go to `slots`, then are folded in item order.
+    Pool {
+        /// The host's threads.
+        pool: &'a dyn ParallelFor,
+        /// One result slot per item of the largest phase.
+        slots: &'a mut [crate::cell::ChunkStats],
+    },
+}
+
+impl Schedule<'_> {
+    /// Run `item(k)` for every `k` in `0..count`, then `fold(result)` for each in order of
+    /// `k`. A pool too small for `count` items runs them serially (the same results).
+    pub(crate) fn run(
+        &mut self,
+        count: usize,
+        item: &(dyn Fn(usize) -> crate::cell::ChunkStats + Sync),
+        mut fold: impl FnMut(&crate::cell::ChunkStats),
+    ) {
+        match self {
+            Schedule::Pool { pool, slots } if count > 1 && slots.len() >= count => {
+                let shared = SharedSlice::new(&mut slots[..count]);
+                pool.run(count, &|k| {
+                    // SAFETY: one slot per item, `k < count`.
+                    unsafe { shared.range(k..k + 1)[0] = item(k) };
+                });
+                for s in &slots[..count] {
+                    fold(s);
+                }
+            }
+            _ => {
+                for k in 0..count {
+                    fold(&item(k));
+                }
+            }
+        }
+    }
+}

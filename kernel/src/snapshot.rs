@@ -17,7 +17,7 @@ use crate::error::{Error, Result};
 use crate::hash::Hasher;
 use crate::law::{ContactLaw, NormalDamping};
 use crate::neighbour::{
-    PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, WallContact,
+    PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, SphereWallContact,
 };
 use crate::particle::{Body, BodyProps, Wrench};
 use crate::storage::Storage;
@@ -201,7 +201,7 @@ persist_struct!(RollingState {
     dashpot,
     radius
 });
-persist_struct!(WallContact {
+persist_struct!(SphereWallContact {
     particle,
     wall,
     damping,
@@ -224,7 +224,7 @@ persist_struct!(ShapePair {
     effective_mass,
     cache,
     points,
-    reserved,
+    sphere_cache,
     history,
     rolling,
 });
@@ -362,44 +362,49 @@ impl Persist for NormalDamping {
 impl<S: Storage> ShearCell<S> {
     /// Serialise the scalar (non-array) state.
     fn save_scalars(&self, s: &mut impl Sink) {
-        self.n.save(s);
-        self.n_sphere_pairs.save(s);
-        self.n_wall_contacts.save(s);
-        self.n_shape_pairs.save(s);
-        self.n_shape_walls.save(s);
-        self.n_polyhedra.save(s);
-        self.manifold.save(s);
-        self.lx.save(s);
-        for w in &self.walls {
+        self.state.n.save(s);
+        self.state.n_sphere_pairs.save(s);
+        self.state.n_sphere_walls.save(s);
+        self.state.n_shape_pairs.save(s);
+        self.state.n_shape_walls.save(s);
+        self.state.n_polyhedra.save(s);
+        self.state.manifold.save(s);
+        self.state.lx.save(s);
+        for w in &self.state.walls {
             w.save(s);
         }
-        for o in &self.wall_offsets_at_build {
+        for o in &self.state.wall_offsets_at_build {
             o.save(s);
         }
-        self.law.save(s);
-        self.skin.save(s);
-        self.dt.save(s);
-        self.auto_dt.save(s);
-        self.gravity.save(s);
-        self.time.save(s);
-        self.steps.save(s);
-        self.builds.save(s);
-        self.lists_valid.save(s);
-        self.max_radius.save(s);
-        self.min_radius.save(s);
-        self.min_mass.save(s);
-        self.last.save(s);
-        self.lx_at_build.save(s);
-        self.blocks.sx.save(s);
-        self.blocks.inv_x.save(s);
-        self.blocks.sy.save(s);
-        self.blocks.sz.save(s);
-        self.blocks.y0.save(s);
-        self.blocks.inv_y.save(s);
-        self.blocks.z0.save(s);
-        self.blocks.inv_z.save(s);
-        self.imposed_gradient.is_some().save(s);
-        for c in self.imposed_gradient.unwrap_or(DMat3::ZERO).to_cols_array() {
+        self.state.law.save(s);
+        self.state.skin.save(s);
+        self.state.dt.save(s);
+        self.state.auto_dt.save(s);
+        self.state.gravity.save(s);
+        self.state.time.save(s);
+        self.state.steps.save(s);
+        self.state.builds.save(s);
+        self.state.lists_valid.save(s);
+        self.state.max_radius.save(s);
+        self.state.min_radius.save(s);
+        self.state.min_mass.save(s);
+        self.state.last.save(s);
+        self.state.lx_at_build.save(s);
+        self.state.blocks.sx.save(s);
+        self.state.blocks.inv_x.save(s);
+        self.state.blocks.sy.save(s);
+        self.state.blocks.sz.save(s);
+        self.state.blocks.y0.save(s);
+        self.state.blocks.inv_y.save(s);
+        self.state.blocks.z0.save(s);
+        self.state.blocks.inv_z.save(s);
+        self.state.imposed_gradient.is_some().save(s);
+        for c in self
+            .state
+            .imposed_gradient
+            .unwrap_or(DMat3::ZERO)
+            .to_cols_array()
+        {
             c.save(s);
         }
     }
@@ -409,54 +414,58 @@ impl<S: Storage> ShearCell<S> {
             let _: usize = Persist::load(r);
         }
         [
-            self.n,
-            self.n_sphere_pairs,
-            self.n_wall_contacts,
-            self.n_shape_pairs,
-            self.n_shape_walls,
+            self.state.n,
+            self.state.n_sphere_pairs,
+            self.state.n_sphere_walls,
+            self.state.n_shape_pairs,
+            self.state.n_shape_walls,
         ] = counts;
-        self.n_polyhedra = Persist::load(r);
-        self.manifold = Persist::load(r);
-        self.lx = Persist::load(r);
+        self.state.n_polyhedra = Persist::load(r);
+        self.state.manifold = Persist::load(r);
+        self.state.lx = Persist::load(r);
         for k in 0..WALL_COUNT {
-            self.walls[k] = Persist::load(r);
+            self.state.walls[k] = Persist::load(r);
         }
         for k in 0..WALL_COUNT {
-            self.wall_offsets_at_build[k] = Persist::load(r);
+            self.state.wall_offsets_at_build[k] = Persist::load(r);
         }
-        self.law = Persist::load(r);
-        self.skin = Persist::load(r);
-        self.dt = Persist::load(r);
-        self.auto_dt = Persist::load(r);
-        self.gravity = Persist::load(r);
-        self.time = Persist::load(r);
-        self.steps = Persist::load(r);
-        self.builds = Persist::load(r);
-        self.lists_valid = Persist::load(r);
-        self.max_radius = Persist::load(r);
-        self.min_radius = Persist::load(r);
-        self.min_mass = Persist::load(r);
-        self.last = Persist::load(r);
-        self.lx_at_build = Persist::load(r);
-        self.blocks.sx = Persist::load(r);
-        self.blocks.inv_x = Persist::load(r);
-        self.blocks.sy = Persist::load(r);
-        self.blocks.sz = Persist::load(r);
-        self.blocks.y0 = Persist::load(r);
-        self.blocks.inv_y = Persist::load(r);
-        self.blocks.z0 = Persist::load(r);
-        self.blocks.inv_z = Persist::load(r);
+        self.state.law = Persist::load(r);
+        self.state.skin = Persist::load(r);
+        self.state.dt = Persist::load(r);
+        self.state.auto_dt = Persist::load(r);
+        self.state.gravity = Persist::load(r);
+        self.state.time = Persist::load(r);
+        self.state.steps = Persist::load(r);
+        self.state.builds = Persist::load(r);
+        self.state.lists_valid = Persist::load(r);
+        self.state.max_radius = Persist::load(r);
+        self.state.min_radius = Persist::load(r);
+        self.state.min_mass = Persist::load(r);
+        self.state.last = Persist::load(r);
+        self.state.lx_at_build = Persist::load(r);
+        self.state.blocks.sx = Persist::load(r);
+        self.state.blocks.inv_x = Persist::load(r);
+        self.state.blocks.sy = Persist::load(r);
+        self.state.blocks.sz = Persist::load(r);
+        self.state.blocks.y0 = Persist::load(r);
+        self.state.blocks.inv_y = Persist::load(r);
+        self.state.blocks.z0 = Persist::load(r);
+        self.state.blocks.inv_z = Persist::load(r);
         let imposed: bool = Persist::load(r);
         let mut cols = [0.0f64; 9];
         for c in &mut cols {
             *c = Persist::load(r);
         }
-        self.imposed_gradient = imposed.then(|| DMat3::from_cols_array(&cols));
+        self.state.imposed_gradient = imposed.then(|| DMat3::from_cols_array(&cols));
     }
 
     /// Serialise the scalar state and the active part of every array into `s`.
     fn save_payload(&self, s: &mut impl Sink) {
-        let (n, np, nw) = (self.n, self.n_sphere_pairs, self.n_wall_contacts);
+        let (n, np, nw) = (
+            self.state.n,
+            self.state.n_sphere_pairs,
+            self.state.n_sphere_walls,
+        );
         self.save_scalars(s);
         for i in 0..n {
             self.buf.bodies[i].save(s);
@@ -470,12 +479,12 @@ impl<S: Storage> ShearCell<S> {
             self.buf.rolling[k].save(s);
         }
         for k in 0..nw {
-            self.buf.wall_contacts[k].save(s);
+            self.buf.sphere_walls[k].save(s);
         }
-        for k in 0..self.n_shape_pairs {
+        for k in 0..self.state.n_shape_pairs {
             self.buf.shape_pairs[k].save(s);
         }
-        for k in 0..self.n_shape_walls {
+        for k in 0..self.state.n_shape_walls {
             self.buf.shape_walls[k].save(s);
         }
     }
@@ -526,11 +535,11 @@ impl<S: Storage> ShearCell<S> {
         w.word(MAGIC);
         w.word(FORMAT_VERSION as u64);
         for v in [
-            self.n,
-            self.n_sphere_pairs,
-            self.n_wall_contacts,
-            self.n_shape_pairs,
-            self.n_shape_walls,
+            self.state.n,
+            self.state.n_sphere_pairs,
+            self.state.n_sphere_walls,
+            self.state.n_shape_pairs,
+            self.state.n_shape_walls,
         ] {
             w.word(v as u64);
         }
@@ -623,7 +632,7 @@ impl<S: Storage> ShearCell<S> {
             self.buf.rolling[k] = Persist::load(&mut r);
         }
         for k in 0..nw {
-            self.buf.wall_contacts[k] = Persist::load(&mut r);
+            self.buf.sphere_walls[k] = Persist::load(&mut r);
         }
         for k in 0..nsp {
             self.buf.shape_pairs[k] = Persist::load(&mut r);
@@ -676,7 +685,7 @@ impl<S: Storage> ShearCell<S> {
 
     fn wall_bytes() -> usize {
         let mut c = Counter(0);
-        WallContact::default().save(&mut c);
+        SphereWallContact::default().save(&mut c);
         c.0
     }
 }

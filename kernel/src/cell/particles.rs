@@ -1,0 +1,367 @@
+//! The cell's particles and shapes: adding, reordering, clearing and reading them.
+
+use super::{Buffers, DEFAULT_FRACTION_OF_CONTACT_TIME, ShearCell};
+use crate::contact::ManifoldMode;
+use crate::error::{Error, Result, finite_vec, positive};
+use crate::neighbour;
+use crate::particle::{Body, BodyProps, PolyhedronDef, SPHERE, SphereDef, Wrench};
+use crate::shape;
+use crate::shape::polyhedron::ConvexPolyhedron;
+use crate::storage::{Capacity, Storage};
+use glam::{DQuat, DVec3};
+
+impl<S: Storage> ShearCell<S> {
+    /// Add a sphere; returns its index. Fails when the cell is full or the definition is
+    /// invalid (the cell is then unchanged).
+    pub fn add_sphere(&mut self, def: &SphereDef) -> Result<usize> {
+        finite_vec(def.position, "sphere position")?;
+        positive(def.radius, "sphere radius")?;
+        positive(def.density, "sphere density")?;
+        finite_vec(def.velocity, "sphere velocity")?;
+        finite_vec(def.angular_velocity, "sphere angular velocity")?;
+        self.check_inside(def.position)?;
+        if self.state.n == self.buf.bodies.len() {
+            return Err(Error::CapacityExceeded("particles"));
+        }
+        let volume = shape::sphere::volume(def.radius);
+        let mass = def.density * volume;
+        let inertia = shape::sphere::moment_of_inertia(mass, def.radius);
+        if !(mass.is_finite() && mass > 0.0 && inertia > 0.0 && inertia.is_finite()) {
+            return Err(Error::OutOfRange(
+                "sphere mass (radius and density give no finite mass)",
+            ));
+        }
+        let i = self.state.n;
+        let mut position = def.position;
+        position.x = neighbour::wrap_x(position.x, self.state.lx);
+        self.buf.bodies[i] = Body::new(position, def.radius, def.velocity, def.angular_velocity);
+        self.buf.props[i] = BodyProps {
+            mass,
+            inv_mass: 1.0 / mass,
+            volume,
+            inertia: DVec3::splat(inertia),
+            inv_inertia: DVec3::splat(1.0 / inertia),
+            shape: SPHERE,
+        };
+        self.buf.orientations[i] = DQuat::IDENTITY;
+        self.buf.wrenches[i] = Wrench::default();
+        self.buf.reference_positions[i] = position;
+        self.state.n += 1;
+        self.state.max_radius = self.state.max_radius.max(def.radius);
+        self.state.min_radius = self.state.min_radius.min(def.radius);
+        self.state.min_mass = self.state.min_mass.min(mass);
+        self.state.lists_valid = false;
+        if self.state.auto_dt {
+            self.state.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+        }
+        Ok(i)
+    }
+
+    /// Renumber the particles in spatial order (bins of the neighbour cut-off, `z` slowest,
+    /// then `y`, then `x`) so that neighbours sit close in memory: the contact loop then
+    /// hits the cache far more often. Allowed only before the first step (particle indices
+    /// change; nothing else does). Sorting is in place and allocation-free.
+    pub fn reorder_for_locality(&mut self) -> Result<()> {
+        if self.state.steps != 0 {
+            return Err(Error::InvalidState(
+                "particles can only be reordered before the first step",
+            ));
+        }
+        let n = self.state.n;
+        if n < 2 {
+            return Ok(());
+        }
+        let bin = (2.0 * self.state.max_radius + self.state.skin).max(f64::MIN_POSITIVE);
+        let (mut y0, mut z0) = (f64::MAX, f64::MAX);
+        for b in &self.buf.bodies[..n] {
+            y0 = y0.min(b.position.y);
+            z0 = z0.min(b.position.z);
+        }
+        let lx = self.state.lx;
+        let key = |b: &Body| -> u64 {
+            let ix = (neighbour::wrap_x(b.position.x, lx) / bin) as u64;
+            let iy = ((b.position.y - y0) / bin) as u64;
+            let iz = ((b.position.z - z0) / bin) as u64;
+            (iz.min(0x1F_FFFF) << 42) | (iy.min(0x1F_FFFF) << 21) | ix.min(0x1F_FFFF)
+        };
+        // Heapsort over the parallel per-particle arrays.
+        let buf = &mut self.buf;
+        let swap = |buf: &mut Buffers<S>, a: usize, b: usize| {
+            buf.bodies.swap(a, b);
+            buf.props.swap(a, b);
+            buf.orientations.swap(a, b);
+            buf.wrenches.swap(a, b);
+            buf.reference_positions.swap(a, b);
+        };
+        let sift_down = |buf: &mut Buffers<S>, mut root: usize, end: usize| loop {
+            let mut child = 2 * root + 1;
+            if child >= end {
+                break;
+            }
+            if child + 1 < end && key(&buf.bodies[child]) < key(&buf.bodies[child + 1]) {
+                child += 1;
+            }
+            if key(&buf.bodies[root]) < key(&buf.bodies[child]) {
+                swap(buf, root, child);
+                root = child;
+            } else {
+                break;
+            }
+        };
+        for start in (0..n / 2).rev() {
+            sift_down(buf, start, n);
+        }
+        for end in (1..n).rev() {
+            swap(buf, 0, end);
+            sift_down(buf, 0, end);
+        }
+        self.state.lists_valid = false;
+        self.state.n_sphere_pairs = 0;
+        self.state.n_sphere_walls = 0;
+        self.state.n_shape_pairs = 0;
+        self.state.n_shape_walls = 0;
+        Ok(())
+    }
+
+    /// Add a rounded polyhedron to the shape table; returns its shape id (≥ 1; 0 is the
+    /// sphere). Fails when the table is full.
+    pub fn add_shape(&mut self, shape: ConvexPolyhedron) -> Result<u32> {
+        let slot = self
+            .buf
+            .shapes
+            .iter()
+            .position(Option::is_none)
+            .ok_or(Error::CapacityExceeded("shapes"))?;
+        self.buf.shapes[slot] = Some(shape);
+        Ok(slot as u32 + 1)
+    }
+
+    /// Remove shape `id` from the table if no particle uses it; returns whether it was
+    /// removed.
+    pub fn remove_shape(&mut self, id: u32) -> bool {
+        if id == SPHERE || self.buf.props[..self.state.n].iter().any(|p| p.shape == id) {
+            return false;
+        }
+        match self.buf.shapes.get_mut(id as usize - 1) {
+            Some(slot) if slot.is_some() => {
+                *slot = None;
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// The polyhedron of shape id `id` (≥ 1).
+    pub fn shape(&self, id: u32) -> Option<&ConvexPolyhedron> {
+        if id == SPHERE {
+            return None;
+        }
+        self.buf
+            .shapes
+            .get(id as usize - 1)
+            .and_then(Option::as_ref)
+    }
+
+    /// The shape table (`None` for free slots; shape id = index + 1).
+    pub fn shapes(&self) -> &[Option<ConvexPolyhedron>] {
+        &self.buf.shapes
+    }
+
+    /// Add a rounded polyhedron of a registered shape; returns its particle index. Fails with
+    /// the cell unchanged when it is full or the definition is invalid.
+    pub fn add_polyhedron(&mut self, def: &PolyhedronDef) -> Result<usize> {
+        finite_vec(def.position, "polyhedron position")?;
+        positive(def.density, "polyhedron density")?;
+        finite_vec(def.velocity, "polyhedron velocity")?;
+        finite_vec(def.angular_velocity, "polyhedron angular velocity")?;
+        if !def.orientation.is_finite() || def.orientation.length_squared() == 0.0 {
+            return Err(Error::NotFinite("polyhedron orientation"));
+        }
+        let shape = self
+            .shape(def.shape)
+            .ok_or(Error::NoSuchObject("shape id"))?;
+        if self.shape_pairs_capacity() == 0 {
+            return Err(Error::CapacityExceeded(
+                "polyhedron pairs (this cell has none)",
+            ));
+        }
+        self.check_inside(def.position)?;
+        if self.state.n == self.buf.bodies.len() {
+            return Err(Error::CapacityExceeded("particles"));
+        }
+        let volume = shape.volume();
+        let mass = shape.mass(def.density);
+        let mut inertia = shape.principal_inertia(def.density);
+        let radius = shape.bounding_radius();
+        let mean = inertia.element_sum() / 3.0;
+        if (inertia - DVec3::splat(mean)).abs().max_element() <= 1e-9 * mean {
+            // Regular shapes are isotropic: make it exact so rotation takes the fixed-axis path.
+            inertia = DVec3::splat(mean);
+        }
+        if !(mass.is_finite() && mass > 0.0 && inertia.min_element() > 0.0) {
+            return Err(Error::OutOfRange(
+                "polyhedron mass (density and shape give no finite mass)",
+            ));
+        }
+        let i = self.state.n;
+        let mut position = def.position;
+        position.x = neighbour::wrap_x(position.x, self.state.lx);
+        self.buf.bodies[i] = Body::new(position, radius, def.velocity, def.angular_velocity);
+        self.buf.props[i] = BodyProps {
+            mass,
+            inv_mass: 1.0 / mass,
+            volume,
+            inertia,
+            inv_inertia: DVec3::ONE / inertia,
+            shape: def.shape,
+        };
+        self.buf.orientations[i] = def.orientation.normalize();
+        self.buf.wrenches[i] = Wrench::default();
+        self.buf.reference_positions[i] = position;
+        self.state.n += 1;
+        self.state.n_polyhedra += 1;
+        self.state.max_radius = self.state.max_radius.max(radius);
+        self.state.min_radius = self.state.min_radius.min(radius);
+        // Contacts at a vertex act with a lever arm: the lightest "mass" a contact sees is
+        // 1 / (1/m + R²/I_min).
+        let rotational = 1.0 / (1.0 / mass + radius * radius / inertia.min_element());
+        self.state.min_mass = self.state.min_mass.min(rotational);
+        self.state.lists_valid = false;
+        if self.state.auto_dt {
+            self.state.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+        }
+        Ok(i)
+    }
+
+    fn shape_pairs_capacity(&self) -> usize {
+        self.buf.shape_pairs.len()
+    }
+
+    /// Number of polyhedra among the particles.
+    pub fn polyhedra(&self) -> usize {
+        self.state.n_polyhedra
+    }
+
+    /// How polyhedral contacts are represented.
+    pub fn manifold_mode(&self) -> ManifoldMode {
+        self.state.manifold
+    }
+
+    /// Choose how polyhedral contacts are represented (tangential histories are erased).
+    pub fn set_manifold_mode(&mut self, mode: ManifoldMode) {
+        if mode != self.state.manifold {
+            for p in &mut self.buf.shape_pairs[..self.state.n_shape_pairs] {
+                p.points = 0;
+                p.history = Default::default();
+            }
+            for c in &mut self.buf.shape_walls[..self.state.n_shape_walls] {
+                c.points = 0;
+                c.history = Default::default();
+            }
+        }
+        self.state.manifold = mode;
+    }
+
+    /// Remove every particle (time, walls and law are kept).
+    pub fn clear(&mut self) {
+        self.state.n = 0;
+        self.state.n_sphere_pairs = 0;
+        self.state.n_sphere_walls = 0;
+        self.state.n_shape_pairs = 0;
+        self.state.n_shape_walls = 0;
+        self.state.n_polyhedra = 0;
+        self.state.max_radius = 0.0;
+        self.state.min_radius = f64::INFINITY;
+        self.state.min_mass = f64::INFINITY;
+        self.state.lists_valid = false;
+    }
+
+    fn check_inside(&self, p: DVec3) -> Result<()> {
+        for w in &self.state.walls {
+            if w.enabled && w.plane.signed_distance(p) < 0.0 {
+                return Err(Error::OutOfRange("particle position (outside the walls)"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of particles.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.state.n
+    }
+
+    /// Whether the cell has no particles.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.state.n == 0
+    }
+
+    /// The capacities of this cell.
+    pub fn capacity(&self) -> Capacity {
+        // Validated at creation.
+        self.buf.capacity().unwrap_or(Capacity::spheres(0))
+    }
+
+    /// Kinematic records of all particles (positions may lie up to half a skin outside
+    /// `[0, L_x)`; use [`ShearCell::position`] for wrapped values).
+    #[inline]
+    pub fn bodies(&self) -> &[Body] {
+        &self.buf.bodies[..self.state.n]
+    }
+
+    /// Mass properties of all particles.
+    #[inline]
+    pub fn props(&self) -> &[BodyProps] {
+        &self.buf.props[..self.state.n]
+    }
+
+    /// Orientations (body to world) of all particles.
+    #[inline]
+    pub fn orientations(&self) -> &[DQuat] {
+        &self.buf.orientations[..self.state.n]
+    }
+
+    /// Position of particle `i` with `x` wrapped into `[0, L_x)`, m.
+    pub fn position(&self, i: usize) -> Result<DVec3> {
+        let b = self.body(i)?;
+        Ok(DVec3::new(
+            neighbour::wrap_x(b.position.x, self.state.lx),
+            b.position.y,
+            b.position.z,
+        ))
+    }
+
+    /// Kinematic record of particle `i`.
+    pub fn body(&self, i: usize) -> Result<&Body> {
+        self.buf.bodies[..self.state.n]
+            .get(i)
+            .ok_or(Error::NoSuchObject("particle index"))
+    }
+
+    /// Set the velocity and angular velocity of particle `i`.
+    pub fn set_velocity(
+        &mut self,
+        i: usize,
+        velocity: DVec3,
+        angular_velocity: DVec3,
+    ) -> Result<()> {
+        finite_vec(velocity, "velocity")?;
+        finite_vec(angular_velocity, "angular velocity")?;
+        let b = self.buf.bodies[..self.state.n]
+            .get_mut(i)
+            .ok_or(Error::NoSuchObject("particle index"))?;
+        *b = Body::new(b.position, b.radius, velocity, angular_velocity);
+        Ok(())
+    }
+
+    /// Add `dv` to the velocity of every particle (e.g. the initial upward velocity).
+    pub fn add_velocity_to_all(&mut self, dv: DVec3) -> Result<()> {
+        finite_vec(dv, "velocity increment")?;
+        for b in &mut self.buf.bodies[..self.state.n] {
+            b.velocity += dv;
+            b.half_velocity = b.velocity;
+        }
+        Ok(())
+    }
+}
