@@ -13,7 +13,7 @@ if ! cargo +nightly fuzz --version >/dev/null 2>&1; then
     cargo install cargo-fuzz --locked
 fi
 status=0
-for target in sphere_polyhedron polyhedron_polyhedron polyhedron_plane; do
+for target in sphere_polyhedron polyhedron_polyhedron polyhedron_plane snapshot_restore; do
     mkdir -p "corpus/$target"
     echo "== fuzzing $target for ${SECONDS_EACH}s"
     if ! cargo +nightly fuzz run "$target" "corpus/$target" "seeds/$target" -- \

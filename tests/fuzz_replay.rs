@@ -61,3 +61,37 @@ fn seeded_random_inputs_pass() {
         );
     }
 }
+
+/// The snapshot-restore target: its committed seeds and a seeded stream of edited snapshots
+/// (half of them with a recomputed checksum) keep the restore invariant of
+/// `shearcell_tests::snapshot_checks`.
+#[test]
+fn snapshot_seeds_and_edited_snapshots_pass() {
+    use shearcell_tests::snapshot_checks::{check_snapshot_restore, edit_input, reference_len};
+    let dir = seeds_dir("snapshot_restore");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10, "too few snapshot seeds");
+    let mut restored = 0;
+    for f in &files {
+        let data = std::fs::read(f).unwrap();
+        let r = std::panic::catch_unwind(|| check_snapshot_restore(&data));
+        assert!(r.is_ok(), "seed {} fails", f.display());
+        restored += r.unwrap() as usize;
+    }
+    assert!(restored >= 1, "the unedited reference must restore");
+    let n = if cfg!(miri) { 4 } else { 300 };
+    let len = reference_len();
+    let mut rng = Rng::new(0x5eed_5a4e);
+    for i in 0..n {
+        let edits: Vec<(u16, u8)> = (0..1 + rng.below(3))
+            .map(|_| ((rng.below(len) as u16), (rng.next_u64() as u8) | 1))
+            .collect();
+        let input = edit_input(&edits, i % 2 == 0);
+        let r = std::panic::catch_unwind(|| check_snapshot_restore(&input));
+        assert!(r.is_ok(), "edited snapshot {i} fails: {edits:?}");
+    }
+}

@@ -1,6 +1,7 @@
 //! Shared helpers for the workspace integration tests.
 
 pub mod contact_checks;
+pub mod snapshot_checks;
 
 use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ShearCell};
 

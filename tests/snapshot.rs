@@ -187,3 +187,121 @@ fn an_imposed_velocity_gradient_shears_the_sample_and_returns_its_stress() {
     let t = 1000.0 * c.time_step();
     assert!((c.length_x() / lx0 - (0.2 * t).exp()).abs() < 1e-9);
 }
+
+/// A snapshot holds the protocol run: restored into a fresh, empty cell (no particles, no
+/// history) it continues the protocol bit for bit.
+#[test]
+fn a_snapshot_with_its_protocol_continues_in_a_fresh_cell() {
+    let (mut c, mut run) = loaded_cell(200);
+    let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
+    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    let def = SampleDef::scaled(Scenario::SpheresLoose, 200);
+    let mut fresh = cell(&def.cell_def(), Capacity::spheres(200));
+    let mut fresh_run = fresh.restore_snapshot(&buf).unwrap().expect("the protocol run");
+    assert_eq!(fresh_run, run);
+    assert_eq!(fresh.state_hash(), c.state_hash());
+    for _ in 0..400 {
+        run.step(&mut c).unwrap();
+        fresh_run.step(&mut fresh).unwrap();
+    }
+    assert_eq!(fresh.state_hash(), c.state_hash());
+    // Without a protocol section there is no run to give back.
+    let mut plain = vec![0u8; c.snapshot_size()];
+    c.write_snapshot(&mut plain).unwrap();
+    assert_eq!(fresh.restore_snapshot(&plain), Ok(None));
+}
+
+/// The environment variables through which the parent test hands a snapshot file to the
+/// child process (this same test binary).
+const CHILD_SNAPSHOT: &str = "SHEARCELL_TEST_SNAPSHOT_FILE";
+
+/// Child half of `a_snapshot_continues_in_another_process`: restore the file into a fresh
+/// cell, continue 300 protocol steps and print the state hash. Does nothing in a normal run.
+#[test]
+fn child_restores_a_snapshot_file() {
+    let Ok(path) = std::env::var(CHILD_SNAPSHOT) else {
+        return;
+    };
+    let data = std::fs::read(path).unwrap();
+    let def = SampleDef::scaled(Scenario::SpheresLoose, 200);
+    let mut c = cell(&def.cell_def(), Capacity::spheres(200));
+    let mut run = c.restore_snapshot(&data).unwrap().expect("the protocol run");
+    for _ in 0..300 {
+        run.step(&mut c).unwrap();
+    }
+    println!("child-state-hash={:016x}", c.state_hash());
+}
+
+#[test]
+fn a_snapshot_continues_in_another_process() {
+    let (mut c, mut run) = loaded_cell(200);
+    let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
+    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    let path = std::env::temp_dir().join(format!("shearcell-snapshot-{}.bin", std::process::id()));
+    std::fs::write(&path, &buf).unwrap();
+    let out = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "child_restores_a_snapshot_file", "--nocapture", "--test-threads=1"])
+        .env(CHILD_SNAPSHOT, &path)
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&path);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "child failed: {stdout}");
+    let child = stdout
+        .lines()
+        .find_map(|l| l.split("child-state-hash=").nth(1))
+        .unwrap_or_else(|| panic!("no hash from the child: {stdout}"));
+    for _ in 0..300 {
+        run.step(&mut c).unwrap();
+    }
+    assert_eq!(child, format!("{:016x}", c.state_hash()));
+}
+
+/// Every byte of the header, and bytes throughout the payload, flipped one at a time: each
+/// corrupted snapshot is refused as bad (the checksum covers the header), and the cell is
+/// unchanged.
+#[test]
+fn any_flipped_byte_is_refused_by_name_and_changes_nothing() {
+    let (mut c, run) = loaded_cell(60);
+    let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
+    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    c.step().unwrap();
+    let h = c.state_hash();
+    let header = shearcell_kernel::snapshot::HEADER_BYTES;
+    let stride = (buf.len() / 400).max(1);
+    for at in (0..header).chain((header..buf.len()).step_by(stride)) {
+        for bit in [0x01u8, 0x80] {
+            let mut bad = buf.clone();
+            bad[at] ^= bit;
+            match c.restore_snapshot(&bad) {
+                Err(Error::BadSnapshot(_)) => {}
+                other => panic!("byte {at} bit {bit:#x}: {other:?}"),
+            }
+        }
+    }
+    assert_eq!(c.state_hash(), h);
+    c.step().unwrap();
+}
+
+/// Edits behind a recomputed checksum: counts, indices, tags and list order are checked on
+/// their own (named errors), the layout tag refuses a snapshot of another build.
+#[test]
+fn consistent_looking_but_invalid_snapshots_are_refused() {
+    use shearcell_tests::snapshot_checks::{check_snapshot_restore, edit_input, reference_len};
+    // The reference as it is restores and continues exactly.
+    assert!(check_snapshot_restore(&edit_input(&[], false)));
+    // Header words: layout tag (2), counts (3..8), flags (8), length (9), fingerprint (10).
+    for word in 2..11u16 {
+        for x in [0x01u8, 0x40] {
+            assert!(!check_snapshot_restore(&edit_input(&[(8 * word, x)], true)));
+        }
+    }
+    // Throughout the payload, resealed: refused by name or consistent; never a panic.
+    let len = reference_len() as u16;
+    let mut refused = 0;
+    for k in 0..200u16 {
+        let at = 96 + (k as u32 * 7919 % (len as u32 - 96)) as u16;
+        refused += usize::from(!check_snapshot_restore(&edit_input(&[(at, 0x5a)], true)));
+    }
+    assert!(refused > 0, "some edits must hit a checked field");
+}

@@ -18,7 +18,7 @@ extern crate alloc;
 #[cfg(test)]
 extern crate std;
 
-pub mod blocks;
+mod blocks;
 pub mod cell;
 pub mod contact;
 pub mod continuum;
@@ -29,7 +29,7 @@ mod integrate;
 pub mod law;
 pub mod math;
 pub mod measure;
-pub mod neighbour;
+mod neighbour;
 pub mod parallel;
 pub mod particle;
 pub mod protocol;
@@ -39,6 +39,8 @@ pub mod snapshot;
 pub mod storage;
 pub mod wall;
 
+#[cfg(feature = "internals")]
+pub use blocks::BlockLayout;
 pub use cell::{Buffers, CellDef, FixedBuffers, ShearCell, StepDiagnostics};
 pub use error::{Error, Result};
 pub use glam::{DMat3, DQuat, DVec3};

@@ -112,15 +112,31 @@ pub enum Stage {
 /// A protocol being applied to a cell, step by step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ProtocolRun {
-    protocol: ShearProtocol,
-    stage: Stage,
-    friction_on: bool,
-    wall_mass: f64,
+    /// The protocol's parameters.
+    pub(crate) protocol: ShearProtocol,
+    /// Current stage.
+    pub(crate) stage: Stage,
+    /// Whether friction has been switched on.
+    pub(crate) friction_on: bool,
+    /// Mass of the bottom wall, kg.
+    pub(crate) wall_mass: f64,
     /// Stress ratio σxx/σzz recorded by the host at shear start (K0), if any.
-    k0: Option<f64>,
+    pub(crate) k0: Option<f64>,
 }
 
 impl ProtocolRun {
+    /// A run of the default protocol at its start, driving nothing (the snapshot code sizes
+    /// records with it).
+    pub(crate) fn placeholder() -> Self {
+        ProtocolRun {
+            protocol: ShearProtocol::dense(),
+            stage: Stage::Approach,
+            friction_on: false,
+            wall_mass: 1.0,
+            k0: None,
+        }
+    }
+
     /// Start `protocol` on `cell`, which holds the particles of a sample at rest in its own
     /// frame: gives every particle and the bottom wall the approach velocity and sets the
     /// preparation law. Fails (cell unchanged) on an invalid protocol or an empty cell.

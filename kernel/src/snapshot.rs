@@ -1,35 +1,64 @@
 //! Snapshots of a cell's whole state into a caller buffer, exact restore, and a state hash.
 //!
-//! A snapshot holds everything that decides how the cell evolves: particles, mass properties,
-//! orientations, the last step's forces, neighbour lists with their contact histories, walls,
-//! contact law, time step and counters. Restoring it and stepping gives the same bits as the
-//! run it was taken from. Scratch arrays (bins) are not part of it.
+//! A snapshot holds everything that decides how the cell evolves: the scalar state
+//! ([`crate::cell`]'s `CellState`, saved whole), particles, mass properties, orientations,
+//! the last step's forces, neighbour lists with their contact histories, and, when a
+//! [`ProtocolRun`] drives the cell, the protocol's state. Restoring it into any cell of
+//! enough capacity and the same shape table — a fresh one, in another process or on another
+//! machine of the same endianness-independent format — and stepping gives the same bits as
+//! the run it was taken from. Scratch arrays (bins, build orders) are not part of it.
 //!
-//! Layout: a fixed header (magic, format version, counts, payload length, checksum) followed
-//! by the payload, every value little-endian. A restore checks the header, the capacity of
-//! the target cell and the checksum before it changes anything.
+//! # Format (version 4)
+//! Every value is a little-endian 64-bit word. The header is [`HEADER_BYTES`] long:
+//!
+//! | word | content |
+//! |---|---|
+//! | 0 | magic `"SHEARCL\0"` |
+//! | 1 | format version ([`FORMAT_VERSION`]) |
+//! | 2 | layout tag: a hash of the record sizes of this build ([`layout_tag`]) |
+//! | 3–7 | counts: particles, sphere pairs, sphere–wall, polyhedron pairs, polyhedron–wall |
+//! | 8 | flags: bit 0 set when a protocol section follows the cell |
+//! | 9 | payload length, bytes |
+//! | 10 | fingerprint of the shape table (configuration, not state) |
+//! | 11 | checksum ([`crate::hash::Hasher`]) over words 0–10 and the payload |
+//!
+//! The payload is the scalar state, then per particle its body, mass properties,
+//! orientation, accumulator and reference position, then the sphere pairs (each with its
+//! rolling state), the sphere–wall, polyhedron-pair and polyhedron–wall entries, then the
+//! protocol section if flagged.
+//!
+//! A restore checks, before it changes anything: the length, magic, version and layout tag,
+//! the checksum (which covers the header), the counts against the payload length with
+//! checked arithmetic, the cell's capacity and shape table, and then every record — enum
+//! tags, flags, particle and wall indices, list order, manifold point counts, pairs whose
+//! kind contradicts their particles' shapes, the protocol's parameters. Any failure is an
+//! [`Error::BadSnapshot`] naming what is wrong (or [`Error::CapacityExceeded`] for a valid
+//! snapshot that does not fit), and the cell is left as it was.
 
-use crate::cell::{ShearCell, StepDiagnostics};
-use crate::contact::ManifoldMode;
-use crate::contact::Plane;
+use crate::blocks::BlockLayout;
+use crate::cell::{CellState, ShearCell, StepDiagnostics};
 use crate::contact::polyhedron::PairCache;
+use crate::contact::{MAX_MANIFOLD_POINTS, ManifoldMode, Plane};
 use crate::error::{Error, Result};
 use crate::hash::Hasher;
 use crate::law::{ContactLaw, NormalDamping};
 use crate::neighbour::{
     PointHistory, RollingState, ShapePair, ShapeWallContact, SpherePair, SphereWallContact,
 };
-use crate::particle::{Body, BodyProps, Wrench};
+use crate::particle::{Body, BodyProps, SPHERE, Wrench};
+use crate::protocol::{ProtocolRun, ShearProtocol, Stage};
 use crate::storage::Storage;
 use crate::wall::{WALL_COUNT, Wall, WallControl};
 use glam::{DMat3, DQuat, DVec3};
 
 const MAGIC: u64 = u64::from_le_bytes(*b"SHEARCL\0");
 /// Version of the snapshot format.
-pub const FORMAT_VERSION: u32 = 3;
-/// Bytes of the header: magic, version, five counts, payload length, checksum, shape-table
-/// fingerprint.
-pub const HEADER_BYTES: usize = 8 * 10;
+pub const FORMAT_VERSION: u32 = 4;
+const HEADER_WORDS: usize = 12;
+/// Bytes of the header (see the module docs).
+pub const HEADER_BYTES: usize = 8 * HEADER_WORDS;
+/// Header flag: a protocol section follows the cell's payload.
+const FLAG_PROTOCOL: u64 = 1;
 
 /// Where serialised words go.
 pub(crate) trait Sink {
@@ -62,43 +91,39 @@ impl Sink for Writer<'_> {
     }
 }
 
-/// Reads words from a byte slice whose length has been checked.
+/// Reads words from a byte slice whose length has been checked against the counts.
 pub(crate) struct Reader<'a> {
     data: &'a [u8],
     pos: usize,
 }
 impl Reader<'_> {
-    fn word(&mut self) -> u64 {
+    fn word(&mut self) -> Result<u64> {
+        let bytes = self
+            .data
+            .get(self.pos..self.pos + 8)
+            .ok_or(Error::BadSnapshot("truncated record"))?;
         let mut b = [0u8; 8];
-        b.copy_from_slice(&self.data[self.pos..self.pos + 8]);
+        b.copy_from_slice(bytes);
         self.pos += 8;
-        u64::from_le_bytes(b)
+        Ok(u64::from_le_bytes(b))
     }
-    fn f64(&mut self) -> f64 {
-        f64::from_bits(self.word())
-    }
-    fn u32(&mut self) -> u32 {
-        self.word() as u32
-    }
-    fn bool(&mut self) -> bool {
-        self.word() != 0
-    }
-    fn vec3(&mut self) -> DVec3 {
-        DVec3::new(self.f64(), self.f64(), self.f64())
+    fn f64(&mut self) -> Result<f64> {
+        Ok(f64::from_bits(self.word()?))
     }
 }
 
-/// A value that can be written to and read from a snapshot.
+/// A value that can be written to and read from a snapshot. `load` refuses words that no
+/// `save` writes (unknown enum tags, flags other than 0 and 1, indices that do not fit).
 pub(crate) trait Persist: Sized {
     fn save(&self, s: &mut impl Sink);
-    fn load(r: &mut Reader<'_>) -> Self;
+    fn load(r: &mut Reader<'_>) -> Result<Self>;
 }
 
 impl Persist for f64 {
     fn save(&self, s: &mut impl Sink) {
         s.word(self.to_bits());
     }
-    fn load(r: &mut Reader<'_>) -> Self {
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
         r.f64()
     }
 }
@@ -106,15 +131,15 @@ impl Persist for u32 {
     fn save(&self, s: &mut impl Sink) {
         s.word(*self as u64);
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        r.u32()
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        u32::try_from(r.word()?).map_err(|_| Error::BadSnapshot("a 32-bit field out of range"))
     }
 }
 impl Persist for u64 {
     fn save(&self, s: &mut impl Sink) {
         s.word(*self);
     }
-    fn load(r: &mut Reader<'_>) -> Self {
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
         r.word()
     }
 }
@@ -122,16 +147,20 @@ impl Persist for usize {
     fn save(&self, s: &mut impl Sink) {
         s.word(*self as u64);
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        r.word() as usize
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        usize::try_from(r.word()?).map_err(|_| Error::BadSnapshot("a count out of range"))
     }
 }
 impl Persist for bool {
     fn save(&self, s: &mut impl Sink) {
         s.word(*self as u64);
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        r.bool()
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        match r.word()? {
+            0 => Ok(false),
+            1 => Ok(true),
+            _ => Err(Error::BadSnapshot("a flag is neither 0 nor 1")),
+        }
     }
 }
 impl Persist for DVec3 {
@@ -140,8 +169,8 @@ impl Persist for DVec3 {
             c.save(s);
         }
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        r.vec3()
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        Ok(DVec3::new(r.f64()?, r.f64()?, r.f64()?))
     }
 }
 impl Persist for DQuat {
@@ -150,20 +179,63 @@ impl Persist for DQuat {
             c.save(s);
         }
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        DQuat::from_xyzw(r.f64(), r.f64(), r.f64(), r.f64())
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        Ok(DQuat::from_xyzw(r.f64()?, r.f64()?, r.f64()?, r.f64()?))
+    }
+}
+impl<T: Persist + Copy, const K: usize> Persist for [T; K] {
+    fn save(&self, s: &mut impl Sink) {
+        for x in self {
+            x.save(s);
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        const { assert!(K > 0, "arrays in snapshots are never empty") };
+        let first = T::load(r)?;
+        let mut out = [first; K];
+        for x in &mut out[1..] {
+            *x = T::load(r)?;
+        }
+        Ok(out)
+    }
+}
+impl Persist for Option<f64> {
+    fn save(&self, s: &mut impl Sink) {
+        self.is_some().save(s);
+        self.unwrap_or(0.0).save(s);
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let some = bool::load(r)?;
+        let v = r.f64()?;
+        Ok(some.then_some(v))
+    }
+}
+impl Persist for Option<DMat3> {
+    fn save(&self, s: &mut impl Sink) {
+        self.is_some().save(s);
+        for c in self.unwrap_or(DMat3::ZERO).to_cols_array() {
+            c.save(s);
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let some = bool::load(r)?;
+        let cols: [f64; 9] = Persist::load(r)?;
+        Ok(some.then(|| DMat3::from_cols_array(&cols)))
     }
 }
 
-/// Implement [`Persist`] for a struct field by field.
+/// Implement [`Persist`] for a struct field by field, in the order listed. Both directions
+/// name every field (the save destructures without `..`), so a field missing from the list
+/// fails to compile.
 macro_rules! persist_struct {
-    ($t:ty { $($f:ident),* $(,)? }) => {
+    ($t:ident { $($f:ident),* $(,)? }) => {
         impl Persist for $t {
             fn save(&self, s: &mut impl Sink) {
-                $( self.$f.save(s); )*
+                let $t { $($f),* } = self;
+                $( $f.save(s); )*
             }
-            fn load(r: &mut Reader<'_>) -> Self {
-                Self { $( $f: Persist::load(r), )* }
+            fn load(r: &mut Reader<'_>) -> Result<Self> {
+                Ok($t { $( $f: Persist::load(r)?, )* })
             }
         }
     };
@@ -238,48 +310,6 @@ persist_struct!(ShapeWallContact {
     history,
     rolling,
 });
-
-impl Persist for PairCache {
-    fn save(&self, s: &mut impl Sink) {
-        let b = self.to_bytes();
-        for chunk in b.chunks_exact(8) {
-            let mut w = [0u8; 8];
-            w.copy_from_slice(chunk);
-            s.word(u64::from_le_bytes(w));
-        }
-    }
-    fn load(r: &mut Reader<'_>) -> Self {
-        let mut b = [0u8; 40];
-        for chunk in b.chunks_exact_mut(8) {
-            chunk.copy_from_slice(&r.word().to_le_bytes());
-        }
-        PairCache::from_bytes(&b)
-    }
-}
-
-impl<const K: usize> Persist for [PointHistory; K] {
-    fn save(&self, s: &mut impl Sink) {
-        for h in self {
-            h.save(s);
-        }
-    }
-    fn load(r: &mut Reader<'_>) -> Self {
-        core::array::from_fn(|_| PointHistory::load(r))
-    }
-}
-
-impl Persist for ManifoldMode {
-    fn save(&self, s: &mut impl Sink) {
-        (*self as u8 as u64).save(s);
-    }
-    fn load(r: &mut Reader<'_>) -> Self {
-        if r.word() == 0 {
-            ManifoldMode::SinglePoint
-        } else {
-            ManifoldMode::MultiPoint
-        }
-    }
-}
 persist_struct!(Wall {
     plane,
     velocity,
@@ -308,6 +338,108 @@ persist_struct!(ContactLaw {
     rolling_damping_ratio,
     clip_normal_force,
 });
+persist_struct!(BlockLayout {
+    sx,
+    inv_x,
+    sy,
+    sz,
+    y0,
+    inv_y,
+    z0,
+    inv_z
+});
+persist_struct!(CellState {
+    n,
+    n_sphere_pairs,
+    n_sphere_walls,
+    n_shape_pairs,
+    n_shape_walls,
+    n_polyhedra,
+    manifold,
+    lx,
+    walls,
+    wall_offsets_at_build,
+    law,
+    skin,
+    dt,
+    auto_dt,
+    gravity,
+    time,
+    steps,
+    builds,
+    lists_valid,
+    max_radius,
+    min_radius,
+    min_mass,
+    last,
+    lx_at_build,
+    blocks,
+    imposed_gradient,
+});
+persist_struct!(ShearProtocol {
+    preparation_stress,
+    shear_stress,
+    load_change_time,
+    friction_start_time,
+    shear_start_time,
+    shear_rate,
+    approach_velocity,
+    wall_mass_ratio,
+    law,
+});
+persist_struct!(ProtocolRun {
+    protocol,
+    stage,
+    friction_on,
+    wall_mass,
+    k0,
+});
+
+impl Persist for PairCache {
+    fn save(&self, s: &mut impl Sink) {
+        let b = self.to_bytes();
+        for chunk in b.chunks_exact(8) {
+            let mut w = [0u8; 8];
+            w.copy_from_slice(chunk);
+            s.word(u64::from_le_bytes(w));
+        }
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let mut b = [0u8; 40];
+        for chunk in b.chunks_exact_mut(8) {
+            chunk.copy_from_slice(&r.word()?.to_le_bytes());
+        }
+        // Any bytes are a valid cache (invalid content only costs a cold start).
+        Ok(PairCache::from_bytes(&b))
+    }
+}
+
+impl Persist for ManifoldMode {
+    fn save(&self, s: &mut impl Sink) {
+        (*self as u8 as u64).save(s);
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        match r.word()? {
+            0 => Ok(ManifoldMode::SinglePoint),
+            1 => Ok(ManifoldMode::MultiPoint),
+            _ => Err(Error::BadSnapshot("unknown manifold mode")),
+        }
+    }
+}
+
+impl Persist for Stage {
+    fn save(&self, s: &mut impl Sink) {
+        (*self as u32 as u64).save(s);
+    }
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        match r.word()? {
+            0 => Ok(Stage::Approach),
+            1 => Ok(Stage::Compression),
+            2 => Ok(Stage::Shear),
+            _ => Err(Error::BadSnapshot("unknown protocol stage")),
+        }
+    }
+}
 
 impl Persist for WallControl {
     fn save(&self, s: &mut impl Sink) {
@@ -324,13 +456,13 @@ impl Persist for WallControl {
             }
         }
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        let tag = r.word();
-        let (mass, load) = (r.f64(), r.f64());
-        if tag == 1 {
-            WallControl::Load { mass, load }
-        } else {
-            WallControl::Kinematic
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let tag = r.word()?;
+        let (mass, load) = (r.f64()?, r.f64()?);
+        match tag {
+            0 => Ok(WallControl::Kinematic),
+            1 => Ok(WallControl::Load { mass, load }),
+            _ => Err(Error::BadSnapshot("unknown wall control")),
         }
     }
 }
@@ -348,144 +480,203 @@ impl Persist for NormalDamping {
             }
         }
     }
-    fn load(r: &mut Reader<'_>) -> Self {
-        let tag = r.word();
-        let v = r.f64();
-        if tag == 1 {
-            NormalDamping::Rate(v)
-        } else {
-            NormalDamping::Restitution(v)
+    fn load(r: &mut Reader<'_>) -> Result<Self> {
+        let tag = r.word()?;
+        let v = r.f64()?;
+        match tag {
+            0 => Ok(NormalDamping::Restitution(v)),
+            1 => Ok(NormalDamping::Rate(v)),
+            _ => Err(Error::BadSnapshot("unknown normal damping kind")),
         }
     }
 }
 
+/// Bytes of one saved record of each kind.
+#[derive(Clone, Copy)]
+struct RecordBytes {
+    state: usize,
+    particle: usize,
+    sphere_pair: usize,
+    sphere_wall: usize,
+    shape_pair: usize,
+    shape_wall: usize,
+    protocol: usize,
+    /// Offset of the `shape` word within a particle's record.
+    shape_word: usize,
+}
+
+fn bytes_of<T: Persist>(x: &T) -> usize {
+    let mut c = Counter(0);
+    x.save(&mut c);
+    c.0
+}
+
+fn record_bytes() -> RecordBytes {
+    let state = CellState {
+        n: 0,
+        n_sphere_pairs: 0,
+        n_sphere_walls: 0,
+        n_shape_pairs: 0,
+        n_shape_walls: 0,
+        n_polyhedra: 0,
+        manifold: ManifoldMode::MultiPoint,
+        lx: 0.0,
+        walls: [Wall::fixed(Plane {
+            normal: DVec3::Z,
+            offset: 0.0,
+        }); WALL_COUNT],
+        wall_offsets_at_build: [0.0; WALL_COUNT],
+        law: ContactLaw::PAPER,
+        skin: 0.0,
+        dt: 0.0,
+        auto_dt: false,
+        gravity: DVec3::ZERO,
+        time: 0.0,
+        steps: 0,
+        builds: 0,
+        lists_valid: false,
+        max_radius: 0.0,
+        min_radius: 0.0,
+        min_mass: 0.0,
+        last: StepDiagnostics::default(),
+        lx_at_build: 0.0,
+        blocks: BlockLayout::SINGLE,
+        imposed_gradient: None,
+    };
+    let body = bytes_of(&Body::default());
+    let props = bytes_of(&BodyProps::default());
+    RecordBytes {
+        state: bytes_of(&state),
+        particle: body
+            + props
+            + bytes_of(&DQuat::IDENTITY)
+            + bytes_of(&Wrench::default())
+            + bytes_of(&DVec3::ZERO),
+        sphere_pair: bytes_of(&SpherePair::default()) + bytes_of(&RollingState::default()),
+        sphere_wall: bytes_of(&SphereWallContact::default()),
+        shape_pair: bytes_of(&ShapePair::default()),
+        shape_wall: bytes_of(&ShapeWallContact::default()),
+        protocol: bytes_of(&ProtocolRun::placeholder()),
+        // `shape` is the last word of the mass properties.
+        shape_word: body + props - 8,
+    }
+}
+
+/// The layout tag of this build: a hash of the format version, the bytes of every record
+/// kind and the fixed array sizes. Snapshots from a build whose records differ are refused
+/// by name instead of being misread.
+pub fn layout_tag() -> u64 {
+    let r = record_bytes();
+    let mut h = Hasher::new();
+    for v in [
+        FORMAT_VERSION as usize,
+        r.state,
+        r.particle,
+        r.sphere_pair,
+        r.sphere_wall,
+        r.shape_pair,
+        r.shape_wall,
+        r.protocol,
+        r.shape_word,
+        MAX_MANIFOLD_POINTS,
+        WALL_COUNT,
+    ] {
+        h.write_u64(v as u64);
+    }
+    h.finish()
+}
+
+/// The counts of a snapshot's lists, from its header.
+#[derive(Clone, Copy)]
+struct Counts {
+    particles: usize,
+    sphere_pairs: usize,
+    sphere_walls: usize,
+    shape_pairs: usize,
+    shape_walls: usize,
+}
+
+impl Counts {
+    /// Payload bytes these counts need (checked arithmetic: `None` on overflow).
+    fn payload_bytes(&self, r: &RecordBytes, protocol: bool) -> Option<usize> {
+        let mut total = r.state;
+        for (count, size) in [
+            (self.particles, r.particle),
+            (self.sphere_pairs, r.sphere_pair),
+            (self.sphere_walls, r.sphere_wall),
+            (self.shape_pairs, r.shape_pair),
+            (self.shape_walls, r.shape_wall),
+        ] {
+            total = total.checked_add(count.checked_mul(size)?)?;
+        }
+        if protocol {
+            total = total.checked_add(r.protocol)?;
+        }
+        Some(total)
+    }
+}
+
+/// The particle index of a saved list entry, checked against the particle count.
+fn particle_index(i: u32, n: usize, what: &'static str) -> Result<usize> {
+    if (i as usize) < n {
+        Ok(i as usize)
+    } else {
+        Err(Error::BadSnapshot(what))
+    }
+}
+
+/// The check of a saved wall list: particle and wall indices in range, entries in strictly
+/// increasing (particle, wall) order (the wall phase of a step relies on it).
+struct WallOrder {
+    particles: usize,
+    last: Option<(u32, u32)>,
+}
+
+impl WallOrder {
+    fn new(particles: usize) -> Self {
+        WallOrder {
+            particles,
+            last: None,
+        }
+    }
+
+    fn check(&mut self, particle: u32, wall: u32) -> Result<()> {
+        particle_index(particle, self.particles, "a wall contact's particle index")?;
+        if wall as usize >= WALL_COUNT {
+            return Err(Error::BadSnapshot("a wall contact's wall index"));
+        }
+        if self.last.is_some_and(|k| k >= (particle, wall)) {
+            return Err(Error::BadSnapshot("a wall list not in (particle, wall) order"));
+        }
+        self.last = Some((particle, wall));
+        Ok(())
+    }
+}
+
 impl<S: Storage> ShearCell<S> {
-    /// Serialise the scalar (non-array) state.
-    fn save_scalars(&self, s: &mut impl Sink) {
-        self.state.n.save(s);
-        self.state.n_sphere_pairs.save(s);
-        self.state.n_sphere_walls.save(s);
-        self.state.n_shape_pairs.save(s);
-        self.state.n_shape_walls.save(s);
-        self.state.n_polyhedra.save(s);
-        self.state.manifold.save(s);
-        self.state.lx.save(s);
-        for w in &self.state.walls {
-            w.save(s);
-        }
-        for o in &self.state.wall_offsets_at_build {
-            o.save(s);
-        }
-        self.state.law.save(s);
-        self.state.skin.save(s);
-        self.state.dt.save(s);
-        self.state.auto_dt.save(s);
-        self.state.gravity.save(s);
-        self.state.time.save(s);
-        self.state.steps.save(s);
-        self.state.builds.save(s);
-        self.state.lists_valid.save(s);
-        self.state.max_radius.save(s);
-        self.state.min_radius.save(s);
-        self.state.min_mass.save(s);
-        self.state.last.save(s);
-        self.state.lx_at_build.save(s);
-        self.state.blocks.sx.save(s);
-        self.state.blocks.inv_x.save(s);
-        self.state.blocks.sy.save(s);
-        self.state.blocks.sz.save(s);
-        self.state.blocks.y0.save(s);
-        self.state.blocks.inv_y.save(s);
-        self.state.blocks.z0.save(s);
-        self.state.blocks.inv_z.save(s);
-        self.state.imposed_gradient.is_some().save(s);
-        for c in self
-            .state
-            .imposed_gradient
-            .unwrap_or(DMat3::ZERO)
-            .to_cols_array()
-        {
-            c.save(s);
-        }
-    }
-
-    fn load_scalars(&mut self, r: &mut Reader<'_>, counts: [usize; 5]) {
-        for _ in 0..5 {
-            let _: usize = Persist::load(r);
-        }
-        [
-            self.state.n,
-            self.state.n_sphere_pairs,
-            self.state.n_sphere_walls,
-            self.state.n_shape_pairs,
-            self.state.n_shape_walls,
-        ] = counts;
-        self.state.n_polyhedra = Persist::load(r);
-        self.state.manifold = Persist::load(r);
-        self.state.lx = Persist::load(r);
-        for k in 0..WALL_COUNT {
-            self.state.walls[k] = Persist::load(r);
-        }
-        for k in 0..WALL_COUNT {
-            self.state.wall_offsets_at_build[k] = Persist::load(r);
-        }
-        self.state.law = Persist::load(r);
-        self.state.skin = Persist::load(r);
-        self.state.dt = Persist::load(r);
-        self.state.auto_dt = Persist::load(r);
-        self.state.gravity = Persist::load(r);
-        self.state.time = Persist::load(r);
-        self.state.steps = Persist::load(r);
-        self.state.builds = Persist::load(r);
-        self.state.lists_valid = Persist::load(r);
-        self.state.max_radius = Persist::load(r);
-        self.state.min_radius = Persist::load(r);
-        self.state.min_mass = Persist::load(r);
-        self.state.last = Persist::load(r);
-        self.state.lx_at_build = Persist::load(r);
-        self.state.blocks.sx = Persist::load(r);
-        self.state.blocks.inv_x = Persist::load(r);
-        self.state.blocks.sy = Persist::load(r);
-        self.state.blocks.sz = Persist::load(r);
-        self.state.blocks.y0 = Persist::load(r);
-        self.state.blocks.inv_y = Persist::load(r);
-        self.state.blocks.z0 = Persist::load(r);
-        self.state.blocks.inv_z = Persist::load(r);
-        let imposed: bool = Persist::load(r);
-        let mut cols = [0.0f64; 9];
-        for c in &mut cols {
-            *c = Persist::load(r);
-        }
-        self.state.imposed_gradient = imposed.then(|| DMat3::from_cols_array(&cols));
-    }
-
-    /// Serialise the scalar state and the active part of every array into `s`.
+    /// Serialise the cell's state (no protocol): the state hash covers exactly this.
     fn save_payload(&self, s: &mut impl Sink) {
-        let (n, np, nw) = (
-            self.state.n,
-            self.state.n_sphere_pairs,
-            self.state.n_sphere_walls,
-        );
-        self.save_scalars(s);
-        for i in 0..n {
+        let st = &self.state;
+        st.save(s);
+        for i in 0..st.n {
             self.buf.bodies[i].save(s);
             self.buf.props[i].save(s);
             self.buf.orientations[i].save(s);
             self.buf.wrenches[i].save(s);
             self.buf.reference_positions[i].save(s);
         }
-        for k in 0..np {
+        for k in 0..st.n_sphere_pairs {
             self.buf.sphere_pairs[k].save(s);
             self.buf.rolling[k].save(s);
         }
-        for k in 0..nw {
-            self.buf.sphere_walls[k].save(s);
+        for c in &self.buf.sphere_walls[..st.n_sphere_walls] {
+            c.save(s);
         }
-        for k in 0..self.state.n_shape_pairs {
-            self.buf.shape_pairs[k].save(s);
+        for p in &self.buf.shape_pairs[..st.n_shape_pairs] {
+            p.save(s);
         }
-        for k in 0..self.state.n_shape_walls {
-            self.buf.shape_walls[k].save(s);
+        for c in &self.buf.shape_walls[..st.n_shape_walls] {
+            c.save(s);
         }
     }
 
@@ -495,14 +686,14 @@ impl<S: Storage> ShearCell<S> {
         let mut h = Hasher::new();
         for (k, slot) in self.buf.shapes.iter().enumerate() {
             if let Some(shape) = slot {
-                h.word(k as u64);
-                h.word(shape.rounding().to_bits());
+                h.write_u64(k as u64);
+                h.write_f64(shape.rounding());
                 for v in shape.vertices() {
                     for c in v.to_array() {
-                        h.word(c.to_bits());
+                        h.write_f64(c);
                     }
                 }
-                h.word(shape.face_count() as u64);
+                h.write_u64(shape.face_count() as u64);
             }
         }
         h.finish()
@@ -510,15 +701,34 @@ impl<S: Storage> ShearCell<S> {
 
     /// Bytes a snapshot of this cell takes now (it grows with particles and contacts).
     pub fn snapshot_size(&self) -> usize {
+        self.snapshot_size_with_protocol(None)
+    }
+
+    /// Bytes a snapshot of this cell and of the protocol run `protocol` (if any) takes now.
+    pub fn snapshot_size_with_protocol(&self, protocol: Option<&ProtocolRun>) -> usize {
         let mut c = Counter(0);
         self.save_payload(&mut c);
+        if let Some(run) = protocol {
+            run.save(&mut c);
+        }
         HEADER_BYTES + c.0
     }
 
     /// Write a snapshot into `out`; returns the bytes written. Fails with
     /// [`Error::BufferSize`] (nothing written) when `out` is too small.
     pub fn write_snapshot(&self, out: &mut [u8]) -> Result<usize> {
-        let size = self.snapshot_size();
+        self.write_snapshot_with_protocol(None, out)
+    }
+
+    /// Write a snapshot of the cell and of the protocol run that drives it (if any) into
+    /// `out`; returns the bytes written. [`ShearCell::restore_snapshot`] gives the protocol
+    /// run back, so a run can be continued in a fresh cell or another process.
+    pub fn write_snapshot_with_protocol(
+        &self,
+        protocol: Option<&ProtocolRun>,
+        out: &mut [u8],
+    ) -> Result<usize> {
+        let size = self.snapshot_size_with_protocol(protocol);
         if out.len() < size {
             return Err(Error::BufferSize {
                 what: "snapshot",
@@ -526,166 +736,304 @@ impl<S: Storage> ShearCell<S> {
                 given: out.len(),
             });
         }
-        let mut hasher = Hasher::new();
-        self.save_payload(&mut hasher);
+        let st = &self.state;
+        let header: [u64; HEADER_WORDS - 1] = [
+            MAGIC,
+            FORMAT_VERSION as u64,
+            layout_tag(),
+            st.n as u64,
+            st.n_sphere_pairs as u64,
+            st.n_sphere_walls as u64,
+            st.n_shape_pairs as u64,
+            st.n_shape_walls as u64,
+            if protocol.is_some() { FLAG_PROTOCOL } else { 0 },
+            (size - HEADER_BYTES) as u64,
+            self.shapes_fingerprint(),
+        ];
         let mut w = Writer {
             out: &mut out[..size],
-            pos: 0,
+            pos: 8 * HEADER_WORDS,
         };
-        w.word(MAGIC);
-        w.word(FORMAT_VERSION as u64);
-        for v in [
-            self.state.n,
-            self.state.n_sphere_pairs,
-            self.state.n_sphere_walls,
-            self.state.n_shape_pairs,
-            self.state.n_shape_walls,
-        ] {
-            w.word(v as u64);
-        }
-        w.word((size - HEADER_BYTES) as u64);
-        w.word(hasher.finish());
-        w.word(self.shapes_fingerprint());
         self.save_payload(&mut w);
+        if let Some(run) = protocol {
+            run.save(&mut w);
+        }
         debug_assert_eq!(w.pos, size);
+        let mut checksum = Hasher::new();
+        for word in header {
+            checksum.write_u64(word);
+        }
+        checksum.write_bytes(&out[HEADER_BYTES..size]);
+        for (k, word) in header.iter().chain([checksum.finish()].iter()).enumerate() {
+            out[8 * k..8 * k + 8].copy_from_slice(&word.to_le_bytes());
+        }
         Ok(size)
     }
 
-    /// Restore a snapshot written by [`ShearCell::write_snapshot`] of a cell with the same
-    /// layout. The cell must have at least the capacity the snapshot needs. On any error the
-    /// cell is unchanged.
-    pub fn restore_snapshot(&mut self, data: &[u8]) -> Result<()> {
+    /// Restore a snapshot written by [`ShearCell::write_snapshot`] or
+    /// [`ShearCell::write_snapshot_with_protocol`] of a cell with the same shape table; the
+    /// cell needs at least the capacity the snapshot uses (any cell, fresh or not, in any
+    /// process). Returns the protocol run the snapshot holds, if any. On any error the cell
+    /// is unchanged; see the module docs for what is checked.
+    pub fn restore_snapshot(&mut self, data: &[u8]) -> Result<Option<ProtocolRun>> {
         if data.len() < HEADER_BYTES {
-            return Err(Error::BadSnapshot("shorter than the header"));
+            return Err(Error::BadSnapshot("shorter than its header"));
         }
-        let mut r = Reader { data, pos: 0 };
-        if r.word() != MAGIC {
+        let word = |k: usize| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&data[8 * k..8 * k + 8]);
+            u64::from_le_bytes(b)
+        };
+        if word(0) != MAGIC {
             return Err(Error::BadSnapshot("not a shearcell snapshot (magic)"));
         }
-        if r.word() != FORMAT_VERSION as u64 {
+        if word(1) != FORMAT_VERSION as u64 {
             return Err(Error::BadSnapshot("unsupported format version"));
         }
-        let n = r.word() as usize;
-        let np = r.word() as usize;
-        let nw = r.word() as usize;
-        let nsp = r.word() as usize;
-        let nsw = r.word() as usize;
-        let payload = r.word() as usize;
-        let checksum = r.word();
-        let fingerprint = r.word();
-        if fingerprint != self.shapes_fingerprint() {
+        if word(2) != layout_tag() {
+            return Err(Error::BadSnapshot(
+                "written by a build with another record layout (layout tag)",
+            ));
+        }
+        let payload = &data[HEADER_BYTES..];
+        if word(9) != payload.len() as u64 {
+            return Err(Error::BadSnapshot("length does not match its header"));
+        }
+        let mut checksum = Hasher::new();
+        for k in 0..HEADER_WORDS - 1 {
+            checksum.write_u64(word(k));
+        }
+        checksum.write_bytes(payload);
+        if checksum.finish() != word(HEADER_WORDS - 1) {
+            return Err(Error::BadSnapshot("checksum mismatch (corrupted)"));
+        }
+        let flags = word(8);
+        if flags & !FLAG_PROTOCOL != 0 {
+            return Err(Error::BadSnapshot("unknown header flags"));
+        }
+        let has_protocol = flags & FLAG_PROTOCOL != 0;
+        let count = |k: usize| {
+            usize::try_from(word(k)).map_err(|_| Error::BadSnapshot("a count out of range"))
+        };
+        let counts = Counts {
+            particles: count(3)?,
+            sphere_pairs: count(4)?,
+            sphere_walls: count(5)?,
+            shape_pairs: count(6)?,
+            shape_walls: count(7)?,
+        };
+        let sizes = record_bytes();
+        if counts.payload_bytes(&sizes, has_protocol) != Some(payload.len()) {
+            return Err(Error::BadSnapshot("payload size does not match its counts"));
+        }
+        self.check_capacity_for(&counts)?;
+        if word(10) != self.shapes_fingerprint() {
             return Err(Error::BadSnapshot(
                 "the cell's shape table differs from the snapshot's",
             ));
         }
-        if data.len() != HEADER_BYTES.saturating_add(payload) {
-            return Err(Error::BadSnapshot("length does not match its header"));
-        }
-        let cap = self.capacity();
-        if n > cap.particles {
-            return Err(Error::CapacityExceeded(
-                "particles (to restore the snapshot)",
-            ));
-        }
-        if np > cap.sphere_pairs {
-            return Err(Error::CapacityExceeded(
+        // Everything the cell would read is checked before anything is written.
+        self.validate_payload(payload, &counts, &sizes, has_protocol)?;
+        Ok(self.load_payload(payload, &counts, has_protocol))
+    }
+
+    /// A valid snapshot that does not fit this cell.
+    fn check_capacity_for(&self, c: &Counts) -> Result<()> {
+        let b = &self.buf;
+        let fits = [
+            (c.particles, b.bodies.len(), "particles (to restore the snapshot)"),
+            (
+                c.sphere_pairs,
+                b.sphere_pairs.len(),
                 "sphere pairs (to restore the snapshot)",
-            ));
+            ),
+            (
+                c.sphere_walls,
+                b.sphere_walls.len(),
+                "sphere-wall contacts (to restore the snapshot)",
+            ),
+            (
+                c.shape_pairs,
+                b.shape_pairs.len(),
+                "polyhedron pairs (to restore the snapshot)",
+            ),
+            (
+                c.shape_walls,
+                b.shape_walls.len(),
+                "polyhedron-wall contacts (to restore the snapshot)",
+            ),
+        ];
+        for (need, have, what) in fits {
+            if need > have {
+                return Err(Error::CapacityExceeded(what));
+            }
         }
-        if nw > cap.wall_contacts {
-            return Err(Error::CapacityExceeded(
-                "wall contacts (to restore the snapshot)",
-            ));
-        }
-        let expected = {
-            let mut c = Counter(0);
-            self.save_scalars(&mut c);
-            c.0 + n * Self::particle_bytes()
-                + np * Self::pair_bytes()
-                + nw * Self::wall_bytes()
-                + nsp * Self::shape_pair_bytes()
-                + nsw * Self::shape_wall_bytes()
-        };
-        if payload != expected {
-            return Err(Error::BadSnapshot("payload size does not match its counts"));
-        }
-        let mut hasher = Hasher::new();
-        for chunk in data[HEADER_BYTES..].chunks_exact(8) {
-            let mut b = [0u8; 8];
-            b.copy_from_slice(chunk);
-            hasher.word(u64::from_le_bytes(b));
-        }
-        if hasher.finish() != checksum {
-            return Err(Error::BadSnapshot("checksum mismatch (corrupted)"));
-        }
-        // Everything checked: now overwrite the state.
-        self.load_scalars(&mut r, [n, np, nw, nsp, nsw]);
-        for i in 0..n {
-            self.buf.bodies[i] = Persist::load(&mut r);
-            self.buf.props[i] = Persist::load(&mut r);
-            self.buf.orientations[i] = Persist::load(&mut r);
-            self.buf.wrenches[i] = Persist::load(&mut r);
-            self.buf.reference_positions[i] = Persist::load(&mut r);
-        }
-        for k in 0..np {
-            self.buf.sphere_pairs[k] = Persist::load(&mut r);
-            self.buf.rolling[k] = Persist::load(&mut r);
-        }
-        for k in 0..nw {
-            self.buf.sphere_walls[k] = Persist::load(&mut r);
-        }
-        for k in 0..nsp {
-            self.buf.shape_pairs[k] = Persist::load(&mut r);
-        }
-        for k in 0..nsw {
-            self.buf.shape_walls[k] = Persist::load(&mut r);
-        }
-        debug_assert_eq!(r.pos, data.len());
-        self.recount_blocks();
         Ok(())
     }
 
-    /// A 64-bit hash of the whole state (positions, velocities, orientations, forces,
-    /// contact histories, walls, time): equal states give equal hashes, so two runs can be
-    /// compared bit for bit without copying their state.
+    /// Decode every record of a payload whose length matches `counts` and check what a step
+    /// relies on; writes nothing.
+    fn validate_payload(
+        &self,
+        payload: &[u8],
+        counts: &Counts,
+        sizes: &RecordBytes,
+        has_protocol: bool,
+    ) -> Result<()> {
+        let mut r = Reader {
+            data: payload,
+            pos: 0,
+        };
+        let state = CellState::load(&mut r)?;
+        let n = counts.particles;
+        if [
+            state.n,
+            state.n_sphere_pairs,
+            state.n_sphere_walls,
+            state.n_shape_pairs,
+            state.n_shape_walls,
+        ] != [
+            n,
+            counts.sphere_pairs,
+            counts.sphere_walls,
+            counts.shape_pairs,
+            counts.shape_walls,
+        ] {
+            return Err(Error::BadSnapshot("the state's counts differ from the header's"));
+        }
+        // The shape of particle `i`, read from its record.
+        let shape_of = |i: usize| -> Result<u32> {
+            let at = sizes.state + i * sizes.particle + sizes.shape_word;
+            u32::load(&mut Reader {
+                data: payload,
+                pos: at,
+            })
+        };
+        let mut polyhedra = 0usize;
+        for _ in 0..n {
+            Body::load(&mut r)?;
+            let props = BodyProps::load(&mut r)?;
+            if props.shape != SPHERE {
+                let known = self
+                    .buf
+                    .shapes
+                    .get(props.shape as usize - 1)
+                    .is_some_and(Option::is_some);
+                if !known {
+                    return Err(Error::BadSnapshot("a particle's shape id is not in the table"));
+                }
+                polyhedra += 1;
+            }
+            DQuat::load(&mut r)?;
+            Wrench::load(&mut r)?;
+            DVec3::load(&mut r)?;
+        }
+        if polyhedra != state.n_polyhedra {
+            return Err(Error::BadSnapshot(
+                "the polyhedron count differs from the particles' shapes",
+            ));
+        }
+        let pair = |i: u32, j: u32| -> Result<(u32, u32)> {
+            let (i, j) = (
+                particle_index(i, n, "a pair's particle index")?,
+                particle_index(j, n, "a pair's particle index")?,
+            );
+            if i >= j {
+                return Err(Error::BadSnapshot("a pair not in (i < j) order"));
+            }
+            Ok((shape_of(i)?, shape_of(j)?))
+        };
+        for _ in 0..counts.sphere_pairs {
+            let p = SpherePair::load(&mut r)?;
+            RollingState::load(&mut r)?;
+            if pair(p.i, p.j)? != (SPHERE, SPHERE) {
+                return Err(Error::BadSnapshot("a sphere pair involves a polyhedron"));
+            }
+        }
+        let mut order = WallOrder::new(n);
+        for _ in 0..counts.sphere_walls {
+            let c = SphereWallContact::load(&mut r)?;
+            order.check(c.particle, c.wall)?;
+            if shape_of(c.particle as usize)? != SPHERE {
+                return Err(Error::BadSnapshot("a sphere-wall contact of a polyhedron"));
+            }
+        }
+        for _ in 0..counts.shape_pairs {
+            let p = ShapePair::load(&mut r)?;
+            if pair(p.i, p.j)? == (SPHERE, SPHERE) {
+                return Err(Error::BadSnapshot("a polyhedron pair of two spheres"));
+            }
+            if p.points as usize > MAX_MANIFOLD_POINTS {
+                return Err(Error::BadSnapshot("a contact with too many manifold points"));
+            }
+        }
+        let mut order = WallOrder::new(n);
+        for _ in 0..counts.shape_walls {
+            let c = ShapeWallContact::load(&mut r)?;
+            order.check(c.particle, c.wall)?;
+            if shape_of(c.particle as usize)? == SPHERE {
+                return Err(Error::BadSnapshot("a polyhedron-wall contact of a sphere"));
+            }
+            if c.points as usize > MAX_MANIFOLD_POINTS {
+                return Err(Error::BadSnapshot("a contact with too many manifold points"));
+            }
+        }
+        if has_protocol {
+            let run = ProtocolRun::load(&mut r)?;
+            if run.protocol.validate().is_err() || !(run.wall_mass.is_finite() && run.wall_mass > 0.0) {
+                return Err(Error::BadSnapshot("the protocol's parameters are invalid"));
+            }
+        }
+        debug_assert_eq!(r.pos, payload.len());
+        Ok(())
+    }
+
+    /// Overwrite the state with a validated payload.
+    fn load_payload(
+        &mut self,
+        payload: &[u8],
+        counts: &Counts,
+        has_protocol: bool,
+    ) -> Option<ProtocolRun> {
+        let mut r = Reader {
+            data: payload,
+            pos: 0,
+        };
+        // Validated by `validate_payload`: decoding cannot fail here.
+        let valid = "validated snapshot";
+        self.state = CellState::load(&mut r).expect(valid);
+        let b = &mut self.buf;
+        for i in 0..counts.particles {
+            b.bodies[i] = Persist::load(&mut r).expect(valid);
+            b.props[i] = Persist::load(&mut r).expect(valid);
+            b.orientations[i] = Persist::load(&mut r).expect(valid);
+            b.wrenches[i] = Persist::load(&mut r).expect(valid);
+            b.reference_positions[i] = Persist::load(&mut r).expect(valid);
+        }
+        for k in 0..counts.sphere_pairs {
+            b.sphere_pairs[k] = Persist::load(&mut r).expect(valid);
+            b.rolling[k] = Persist::load(&mut r).expect(valid);
+        }
+        for c in &mut b.sphere_walls[..counts.sphere_walls] {
+            *c = Persist::load(&mut r).expect(valid);
+        }
+        for p in &mut b.shape_pairs[..counts.shape_pairs] {
+            *p = Persist::load(&mut r).expect(valid);
+        }
+        for c in &mut b.shape_walls[..counts.shape_walls] {
+            *c = Persist::load(&mut r).expect(valid);
+        }
+        let run = has_protocol.then(|| ProtocolRun::load(&mut r).expect(valid));
+        self.recount_blocks();
+        run
+    }
+
+    /// A 64-bit hash of the whole cell state (positions, velocities, orientations, forces,
+    /// contact histories, walls, time; not a protocol run): equal states give equal hashes,
+    /// so two runs can be compared bit for bit without copying their state.
     pub fn state_hash(&self) -> u64 {
         let mut h = Hasher::new();
         self.save_payload(&mut h);
         h.finish()
-    }
-
-    fn particle_bytes() -> usize {
-        let mut c = Counter(0);
-        Body::default().save(&mut c);
-        BodyProps::default().save(&mut c);
-        DQuat::IDENTITY.save(&mut c);
-        Wrench::default().save(&mut c);
-        DVec3::ZERO.save(&mut c);
-        c.0
-    }
-
-    fn pair_bytes() -> usize {
-        let mut c = Counter(0);
-        SpherePair::default().save(&mut c);
-        RollingState::default().save(&mut c);
-        c.0
-    }
-
-    fn shape_pair_bytes() -> usize {
-        let mut c = Counter(0);
-        ShapePair::default().save(&mut c);
-        c.0
-    }
-
-    fn shape_wall_bytes() -> usize {
-        let mut c = Counter(0);
-        ShapeWallContact::default().save(&mut c);
-        c.0
-    }
-
-    fn wall_bytes() -> usize {
-        let mut c = Counter(0);
-        SphereWallContact::default().save(&mut c);
-        c.0
     }
 }

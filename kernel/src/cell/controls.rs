@@ -277,8 +277,8 @@ impl<S: Storage> ShearCell<S> {
 
     /// Neighbour builds since creation whose pair search ran on the host's threads (the
     /// others ran serially: no pool, a small cell, or a chunk overflowing its share of the
-    /// pair lists). For tests and benchmarks.
-    #[doc(hidden)]
+    /// pair lists). A test and benchmark hook (feature `internals`).
+    #[cfg(feature = "internals")]
     pub fn parallel_neighbour_searches(&self) -> u64 {
         self.parallel_searches
     }

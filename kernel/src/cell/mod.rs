@@ -179,6 +179,7 @@ pub struct ShearCell<S: Storage> {
     pub(crate) buf: Buffers<S>,
     pub(crate) state: CellState,
     /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
+    #[cfg_attr(not(feature = "internals"), allow(dead_code))]
     parallel_searches: u64,
 }
 

@@ -3,7 +3,9 @@
 //! ([`crate::blocks`]). The search and the scatter run as work items of the step's schedule.
 
 use super::ShearCell;
-use crate::blocks::{self, BlockLayout, COLOURS};
+use crate::blocks::{self, BlockLayout};
+#[cfg(feature = "internals")]
+use crate::blocks::COLOURS;
 use crate::error::Result;
 use crate::neighbour::{self, BuildInput, Lists, OldLists};
 use crate::parallel::{self, PARTICLE_CHUNK, Schedule};
@@ -177,16 +179,17 @@ impl<S: Storage> ShearCell<S> {
         }
     }
 
-    /// The blocks the pair lists are ordered by since the last build (see [`crate::blocks`]).
+    /// The blocks the pair lists are ordered by since the last build (see `blocks.rs`). A
+    /// test and benchmark hook (feature `internals`).
+    #[cfg(feature = "internals")]
     pub fn block_layout(&self) -> BlockLayout {
         self.state.blocks
     }
 
     /// Self-check of the block colouring: the number of particles that two blocks of one
     /// colour would both touch (0 for a valid layout; a non-zero count would be a data race
-    /// in the parallel step). For tests.
-    #[cfg(feature = "alloc")]
-    #[doc(hidden)]
+    /// in the parallel step). A test hook (feature `internals`).
+    #[cfg(feature = "internals")]
     pub fn block_colouring_conflicts(&self) -> usize {
         let mut owner = alloc::vec![usize::MAX; self.state.n];
         let mut conflicts = 0;
