@@ -194,10 +194,14 @@ fn an_imposed_velocity_gradient_shears_the_sample_and_returns_its_stress() {
 fn a_snapshot_with_its_protocol_continues_in_a_fresh_cell() {
     let (mut c, mut run) = loaded_cell(200);
     let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
-    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    c.write_snapshot_with_protocol(Some(&run), &mut buf)
+        .unwrap();
     let def = SampleDef::scaled(Scenario::SpheresLoose, 200);
     let mut fresh = cell(&def.cell_def(), Capacity::spheres(200));
-    let mut fresh_run = fresh.restore_snapshot(&buf).unwrap().expect("the protocol run");
+    let mut fresh_run = fresh
+        .restore_snapshot(&buf)
+        .unwrap()
+        .expect("the protocol run");
     assert_eq!(fresh_run, run);
     assert_eq!(fresh.state_hash(), c.state_hash());
     for _ in 0..400 {
@@ -225,7 +229,10 @@ fn child_restores_a_snapshot_file() {
     let data = std::fs::read(path).unwrap();
     let def = SampleDef::scaled(Scenario::SpheresLoose, 200);
     let mut c = cell(&def.cell_def(), Capacity::spheres(200));
-    let mut run = c.restore_snapshot(&data).unwrap().expect("the protocol run");
+    let mut run = c
+        .restore_snapshot(&data)
+        .unwrap()
+        .expect("the protocol run");
     for _ in 0..300 {
         run.step(&mut c).unwrap();
     }
@@ -236,11 +243,17 @@ fn child_restores_a_snapshot_file() {
 fn a_snapshot_continues_in_another_process() {
     let (mut c, mut run) = loaded_cell(200);
     let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
-    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    c.write_snapshot_with_protocol(Some(&run), &mut buf)
+        .unwrap();
     let path = std::env::temp_dir().join(format!("shearcell-snapshot-{}.bin", std::process::id()));
     std::fs::write(&path, &buf).unwrap();
     let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_restores_a_snapshot_file", "--nocapture", "--test-threads=1"])
+        .args([
+            "--exact",
+            "child_restores_a_snapshot_file",
+            "--nocapture",
+            "--test-threads=1",
+        ])
         .env(CHILD_SNAPSHOT, &path)
         .output()
         .unwrap();
@@ -264,7 +277,8 @@ fn a_snapshot_continues_in_another_process() {
 fn any_flipped_byte_is_refused_by_name_and_changes_nothing() {
     let (mut c, run) = loaded_cell(60);
     let mut buf = vec![0u8; c.snapshot_size_with_protocol(Some(&run))];
-    c.write_snapshot_with_protocol(Some(&run), &mut buf).unwrap();
+    c.write_snapshot_with_protocol(Some(&run), &mut buf)
+        .unwrap();
     c.step().unwrap();
     let h = c.state_hash();
     let header = shearcell_kernel::snapshot::HEADER_BYTES;

@@ -46,8 +46,8 @@ fn capacity() -> Capacity {
 /// An empty cell of the sample's definition and shape table (no particles yet).
 fn empty_cell() -> ShearCell<Heap> {
     let def = sample();
-    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity()))
-        .expect("valid definition");
+    let mut cell =
+        ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity())).expect("valid definition");
     def.populate(&mut cell).expect("the sample fits");
     cell
 }
@@ -143,7 +143,11 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 "a refused snapshot must be named as such, got {e:?}"
             );
             assert!(!e.to_string().is_empty());
-            assert_eq!(cell.state_hash(), r.hash, "a refused restore changed the cell");
+            assert_eq!(
+                cell.state_hash(),
+                r.hash,
+                "a refused restore changed the cell"
+            );
             // Still steppable, exactly as before.
             let mut run = reference_run();
             for _ in 0..STEPS {
@@ -159,7 +163,11 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 for _ in 0..STEPS {
                     run.step(&mut cell).expect("the restored cell steps");
                 }
-                assert_eq!(cell.state_hash(), r.hash_after_steps, "a restore must continue exactly");
+                assert_eq!(
+                    cell.state_hash(),
+                    r.hash_after_steps,
+                    "a restore must continue exactly"
+                );
             } else {
                 // Edited but consistent: it must step (or refuse to) without a panic, and
                 // snapshot and restore again to the same state.
@@ -178,7 +186,9 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                     .expect("sized");
                 let hash = cell.state_hash();
                 let mut other = empty_cell();
-                other.restore_snapshot(&again).expect("a written snapshot restores");
+                other
+                    .restore_snapshot(&again)
+                    .expect("a written snapshot restores");
                 assert_eq!(other.state_hash(), hash);
             }
             true

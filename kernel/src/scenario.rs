@@ -1,9 +1,8 @@
 //! The paper's samples (Section 2.2, Table 1): particles of the paper's volume, created
 //! non-contacting at random (seeded) positions in a column above the bottom wall.
 
-use crate::cell::{CellDef, ShearCell};
-use crate::contact::polyhedron::{self, PairCache};
-use crate::contact::{Manifold, ManifoldMode, Pose};
+use crate::cell::{CellDef, Probe, ShearCell};
+use crate::contact::Manifold;
 use crate::error::{Error, Result, non_negative, positive};
 use crate::law::ContactLaw;
 use crate::math::Rng;
@@ -201,10 +200,9 @@ impl SampleDef {
         positive(self.skin_fraction, "skin_fraction")?;
         positive(self.time_step_fraction, "time_step_fraction")?;
         if self.time_step_fraction > crate::cell::STABLE_FRACTION_OF_CONTACT_TIME {
-            return Err(Error::UnstableTimeStep {
-                requested: self.time_step_fraction,
-                limit: crate::cell::STABLE_FRACTION_OF_CONTACT_TIME,
-            });
+            return Err(Error::OutOfRange(
+                "time_step_fraction (at most 0.2 of the shortest contact duration)",
+            ));
         }
         self.law.validate()
     }
@@ -288,8 +286,8 @@ enum Kind {
 }
 
 /// Random sequential addition of `def.particles` particles without contact (true shapes:
-/// bounding spheres first, then the exact contact geometry), at random orientations, using
-/// the cell's bins as scratch. On failure the particles are removed again.
+/// bounding spheres first, then the exact contact geometry), at random orientations, through
+/// the cell's placement index. On failure the particles are removed again.
 fn place<S: Storage>(
     cell: &mut ShearCell<S>,
     def: &SampleDef,
@@ -298,26 +296,8 @@ fn place<S: Storage>(
     kind: impl Fn(usize) -> Kind,
 ) -> Result<()> {
     let l = def.cell_length;
-    let z0 = cell.bottom_z();
-    let z1 = cell.top_z();
-    let bin = 2.0 * r_max;
-    let nx = (libm::floor(l / bin) as usize).max(1);
-    let nz = (libm::floor((z1 - z0) / bin) as usize).max(1);
-    // Checked product: a huge cell must be refused, not wrap around or overflow.
-    let bins = nx
-        .checked_mul(nx)
-        .and_then(|b| b.checked_mul(nz))
-        .unwrap_or(usize::MAX);
-    if bins > cell.buf.bin_head.len() {
-        return Err(Error::CapacityExceeded("bins (for sample creation)"));
-    }
-    cell.buf.bin_head[..bins].fill(u32::MAX);
-    let index = |p: DVec3| -> usize {
-        let ix = ((p.x / l * nx as f64) as usize).min(nx - 1);
-        let iy = ((p.y / l * nx as f64) as usize).min(nx - 1);
-        let iz = (((p.z - z0) / (z1 - z0) * nz as f64) as usize).min(nz - 1);
-        (iz * nx + iy) * nx + ix
-    };
+    let (z0, z1) = (cell.bottom_z(), cell.top_z());
+    let grid = cell.placement_grid(l, r_max)?;
     const ATTEMPTS: usize = 50_000;
     let mut manifold = Manifold::new();
     for k in 0..def.particles {
@@ -330,51 +310,25 @@ fn place<S: Storage>(
             },
         };
         let mut placed = None;
-        'attempt: for _ in 0..ATTEMPTS {
-            let p = DVec3::new(
-                rng.range(0.0, l),
-                rng.range(radius, l - radius),
-                rng.range(z0 + radius, z1 - radius),
-            );
-            let q = if shape == SPHERE {
-                DQuat::IDENTITY
-            } else {
-                rng.rotation()
+        for _ in 0..ATTEMPTS {
+            let probe = Probe {
+                shape,
+                radius,
+                position: DVec3::new(
+                    rng.range(0.0, l),
+                    rng.range(radius, l - radius),
+                    rng.range(z0 + radius, z1 - radius),
+                ),
+                orientation: if shape == SPHERE {
+                    DQuat::IDENTITY
+                } else {
+                    rng.rotation()
+                },
             };
-            let ib = index(p);
-            let (ix, iy, iz) = (ib % nx, (ib / nx) % nx, ib / (nx * nx));
-            for dz in -1isize..=1 {
-                let z = iz as isize + dz;
-                if z < 0 || z >= nz as isize {
-                    continue;
-                }
-                for dy in -1isize..=1 {
-                    let y = iy as isize + dy;
-                    if y < 0 || y >= nx as isize {
-                        continue;
-                    }
-                    for dx in -1isize..=1 {
-                        let x = (ix as isize + dx).rem_euclid(nx as isize) as usize;
-                        let mut j = cell.buf.bin_head[(z as usize * nx + y as usize) * nx + x];
-                        while j != u32::MAX {
-                            let ju = j as usize;
-                            let b = cell.buf.bodies[ju];
-                            let mut other = b.position;
-                            let dxp = p.x - other.x;
-                            other.x += l * libm::round(dxp / l);
-                            let reach = radius + b.radius;
-                            if (p - other).length_squared() < reach * reach
-                                && overlaps(cell, shape, p, q, radius, ju, other, &mut manifold)
-                            {
-                                continue 'attempt;
-                            }
-                            j = cell.buf.bin_next[ju];
-                        }
-                    }
-                }
+            if !cell.overlaps_placed(&grid, &probe, &mut manifold) {
+                placed = Some((probe.position, probe.orientation));
+                break;
             }
-            placed = Some((p, q));
-            break;
         }
         let Some((p, q)) = placed else {
             cell.clear();
@@ -397,60 +351,13 @@ fn place<S: Storage>(
                 ..PolyhedronDef::default()
             }),
         };
-        let i = match added {
-            Ok(i) => i,
+        match added {
+            Ok(i) => cell.index_placed(&grid, i),
             Err(e) => {
                 cell.clear();
                 return Err(e);
             }
-        };
-        let b = index(p);
-        cell.buf.bin_next[i] = cell.buf.bin_head[b];
-        cell.buf.bin_head[b] = i as u32;
+        }
     }
     Ok(())
-}
-
-/// Whether a candidate (shape `shape` at `p`, `q`) overlaps particle `j` (centre moved to
-/// its periodic image `other`).
-#[allow(clippy::too_many_arguments)]
-fn overlaps<S: Storage>(
-    cell: &ShearCell<S>,
-    shape: u32,
-    p: DVec3,
-    q: DQuat,
-    radius: f64,
-    j: usize,
-    other: DVec3,
-    manifold: &mut Manifold,
-) -> bool {
-    let shape_j = cell.buf.props[j].shape;
-    let pose = |position, rotation| Pose { position, rotation };
-    match (shape, shape_j) {
-        (SPHERE, SPHERE) => true,
-        (SPHERE, s) => cell.shape(s).is_none_or(|poly| {
-            polyhedron::sphere_polyhedron(p, radius, poly, &pose(other, cell.buf.orientations[j]))
-                .is_some()
-        }),
-        (s, SPHERE) => cell.shape(s).is_none_or(|poly| {
-            polyhedron::sphere_polyhedron(other, cell.buf.bodies[j].radius, poly, &pose(p, q))
-                .is_some()
-        }),
-        (a, b) => match (cell.shape(a), cell.shape(b)) {
-            (Some(pa), Some(pb)) => {
-                let mut cache = PairCache::default();
-                polyhedron::polyhedron_polyhedron(
-                    pa,
-                    &pose(p, q),
-                    pb,
-                    &pose(other, cell.buf.orientations[j]),
-                    ManifoldMode::SinglePoint,
-                    &mut cache,
-                    manifold,
-                );
-                !manifold.is_empty()
-            }
-            _ => true,
-        },
-    }
 }

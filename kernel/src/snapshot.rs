@@ -646,7 +646,9 @@ impl WallOrder {
             return Err(Error::BadSnapshot("a wall contact's wall index"));
         }
         if self.last.is_some_and(|k| k >= (particle, wall)) {
-            return Err(Error::BadSnapshot("a wall list not in (particle, wall) order"));
+            return Err(Error::BadSnapshot(
+                "a wall list not in (particle, wall) order",
+            ));
         }
         self.last = Some((particle, wall));
         Ok(())
@@ -841,7 +843,11 @@ impl<S: Storage> ShearCell<S> {
     fn check_capacity_for(&self, c: &Counts) -> Result<()> {
         let b = &self.buf;
         let fits = [
-            (c.particles, b.bodies.len(), "particles (to restore the snapshot)"),
+            (
+                c.particles,
+                b.bodies.len(),
+                "particles (to restore the snapshot)",
+            ),
             (
                 c.sphere_pairs,
                 b.sphere_pairs.len(),
@@ -899,7 +905,9 @@ impl<S: Storage> ShearCell<S> {
             counts.shape_pairs,
             counts.shape_walls,
         ] {
-            return Err(Error::BadSnapshot("the state's counts differ from the header's"));
+            return Err(Error::BadSnapshot(
+                "the state's counts differ from the header's",
+            ));
         }
         // The shape of particle `i`, read from its record.
         let shape_of = |i: usize| -> Result<u32> {
@@ -920,7 +928,9 @@ impl<S: Storage> ShearCell<S> {
                     .get(props.shape as usize - 1)
                     .is_some_and(Option::is_some);
                 if !known {
-                    return Err(Error::BadSnapshot("a particle's shape id is not in the table"));
+                    return Err(Error::BadSnapshot(
+                        "a particle's shape id is not in the table",
+                    ));
                 }
                 polyhedra += 1;
             }
@@ -964,7 +974,9 @@ impl<S: Storage> ShearCell<S> {
                 return Err(Error::BadSnapshot("a polyhedron pair of two spheres"));
             }
             if p.points as usize > MAX_MANIFOLD_POINTS {
-                return Err(Error::BadSnapshot("a contact with too many manifold points"));
+                return Err(Error::BadSnapshot(
+                    "a contact with too many manifold points",
+                ));
             }
         }
         let mut order = WallOrder::new(n);
@@ -975,12 +987,16 @@ impl<S: Storage> ShearCell<S> {
                 return Err(Error::BadSnapshot("a polyhedron-wall contact of a sphere"));
             }
             if c.points as usize > MAX_MANIFOLD_POINTS {
-                return Err(Error::BadSnapshot("a contact with too many manifold points"));
+                return Err(Error::BadSnapshot(
+                    "a contact with too many manifold points",
+                ));
             }
         }
         if has_protocol {
             let run = ProtocolRun::load(&mut r)?;
-            if run.protocol.validate().is_err() || !(run.wall_mass.is_finite() && run.wall_mass > 0.0) {
+            if run.protocol.validate().is_err()
+                || !(run.wall_mass.is_finite() && run.wall_mass > 0.0)
+            {
                 return Err(Error::BadSnapshot("the protocol's parameters are invalid"));
             }
         }

@@ -12,11 +12,13 @@
 mod buffers;
 mod controls;
 mod particles;
+mod placement;
 mod rebuild;
 mod step;
 
 pub(crate) use buffers::ChunkStats;
 pub use buffers::{Buffers, FixedBuffers};
+pub(crate) use placement::Probe;
 
 use crate::blocks::BlockLayout;
 use crate::contact::{ManifoldMode, Plane};

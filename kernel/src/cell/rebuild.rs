@@ -3,9 +3,9 @@
 //! ([`crate::blocks`]). The search and the scatter run as work items of the step's schedule.
 
 use super::ShearCell;
-use crate::blocks::{self, BlockLayout};
 #[cfg(feature = "internals")]
 use crate::blocks::COLOURS;
+use crate::blocks::{self, BlockLayout};
 use crate::error::Result;
 use crate::neighbour::{self, BuildInput, Lists, OldLists};
 use crate::parallel::{self, PARTICLE_CHUNK, Schedule};
