@@ -11,6 +11,7 @@
 //!   list order) are reached too.
 
 use shearcell_kernel::hash::Hasher;
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::snapshot::HEADER_BYTES;
 use shearcell_kernel::{
     Buffers, Capacity, Error, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
@@ -22,9 +23,10 @@ const PARTICLES: usize = 30;
 /// Steps taken after a restore.
 const STEPS: usize = 3;
 
-/// The reference: a snapshot of a small mixed cell in contact, and its hashes.
+/// The reference: a snapshot of a small mixed cell in contact, its protocol run and hashes.
 struct Reference {
     snapshot: Vec<u8>,
+    run: ProtocolRun,
     hash: u64,
     hash_after_steps: u64,
 }
@@ -43,19 +45,35 @@ fn capacity() -> Capacity {
     sample().capacity()
 }
 
-/// An empty cell of the sample's definition and shape table (no particles yet).
+/// An empty cell of the sample's definition and shape table (the tetrahedron and the
+/// octahedron, as `populate` registers them), without particles: cheap to make.
 fn empty_cell() -> ShearCell<Heap> {
-    let def = sample();
-    let mut cell =
-        ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity())).expect("valid definition");
-    def.populate(&mut cell).expect("the sample fits");
+    let mut cell = ShearCell::new(&sample().cell_def(), Buffers::allocate(&capacity()))
+        .expect("valid definition");
+    for shape in &reference_shapes().0 {
+        cell.add_shape(shape.clone()).expect("room for the shapes");
+    }
     cell
+}
+
+/// The paper's tetrahedron and octahedron, made once.
+fn reference_shapes() -> &'static (Vec<ConvexPolyhedron>,) {
+    static SHAPES: OnceLock<(Vec<ConvexPolyhedron>,)> = OnceLock::new();
+    SHAPES.get_or_init(|| {
+        (vec![
+            ConvexPolyhedron::paper_tetrahedron(),
+            ConvexPolyhedron::paper_octahedron(),
+        ],)
+    })
 }
 
 fn reference() -> &'static Reference {
     static REFERENCE: OnceLock<Reference> = OnceLock::new();
     REFERENCE.get_or_init(|| {
-        let mut cell = empty_cell();
+        let def = sample();
+        let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity()))
+            .expect("valid definition");
+        def.populate(&mut cell).expect("the sample fits");
         let protocol = ShearProtocol {
             approach_velocity: 1.0,
             load_change_time: 0.02,
@@ -80,11 +98,13 @@ fn reference() -> &'static Reference {
         cell.write_snapshot_with_protocol(Some(&run), &mut snapshot)
             .expect("buffer sized");
         let hash = cell.state_hash();
+        let saved_run = run;
         for _ in 0..STEPS {
             run.step(&mut cell).expect("the reference steps");
         }
         Reference {
             snapshot,
+            run: saved_run,
             hash,
             hash_after_steps: cell.state_hash(),
         }
@@ -149,7 +169,7 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 "a refused restore changed the cell"
             );
             // Still steppable, exactly as before.
-            let mut run = reference_run();
+            let mut run = r.run;
             for _ in 0..STEPS {
                 run.step(&mut cell).expect("the untouched cell steps");
             }
@@ -194,15 +214,6 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
             true
         }
     }
-}
-
-/// The protocol run of the reference snapshot (restored from it).
-fn reference_run() -> ProtocolRun {
-    let mut scratch = empty_cell();
-    scratch
-        .restore_snapshot(&reference().snapshot)
-        .expect("the reference restores")
-        .expect("the reference holds its protocol")
 }
 
 /// A snapshot input that applies `edits` to the reference (`reseal`: recompute the checksum).
