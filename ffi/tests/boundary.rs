@@ -619,7 +619,9 @@ fn scenario_creation_refuses_bad_samples_and_protocols() {
     assert_eq!(call(&s, &p).0, S::OutOfRange);
     s = good;
     s.time_step_fraction = 0.5;
-    assert_eq!(call(&s, &p).0, S::UnstableTimeStep);
+    let (st, msg) = call(&s, &p);
+    assert_eq!(st, S::OutOfRange, "{msg}");
+    assert!(msg.contains("time_step_fraction"), "{msg}");
     let mut q = p;
     q.wall_mass_ratio = 0.0;
     assert_eq!(call(&good, &q).0, S::OutOfRange);

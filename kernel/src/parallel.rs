@@ -107,7 +107,7 @@ pub(crate) enum Schedule<'a> {
 
 impl Schedule<'_> {
     /// Run `item(k)` for every `k` in `0..count`, then `fold(result)` for each in order of
-    /// `k`. A pool too small for `count` items runs them serially (the same results).
+    /// `k`. Result slots too few for `count` items run them serially (the same results).
     pub(crate) fn run(
         &mut self,
         count: usize,
@@ -115,7 +115,7 @@ impl Schedule<'_> {
         mut fold: impl FnMut(&crate::cell::ChunkStats),
     ) {
         match self {
-            Schedule::Pool { pool, slots } if count > 1 && slots.len() >= count => {
+            Schedule::Pool { pool, slots } if count > 0 && slots.len() >= count => {
                 let shared = SharedSlice::new(&mut slots[..count]);
                 pool.run(count, &|k| {
                     // SAFETY: one slot per item, `k < count`.
