@@ -338,6 +338,37 @@ pub(crate) fn count_blocks(
     true
 }
 
+/// Pair entries per work item of [`scatter`].
+const SCATTER_CHUNK: usize = 2048;
+
+/// `to[order[k]] = from[k]` for every `k`, by work items of the schedule. `order` must be a
+/// permutation of `0..from.len()` (as [`block_order`] gives), so no two items write the
+/// same entry.
+pub(crate) fn scatter<T: Copy + Send + Sync>(
+    schedule: &mut Schedule<'_>,
+    order: &[u32],
+    from: &[T],
+    to: &mut [T],
+) {
+    let len = from.len();
+    assert!(order.len() == len && to.len() == len);
+    let to = SharedSlice::new(to);
+    schedule.run(
+        parallel::chunks(len, SCATTER_CHUNK),
+        &|t| {
+            for k in parallel::chunk_range(t, len, SCATTER_CHUNK) {
+                let at = order[k] as usize;
+                assert!(at < len);
+                // SAFETY: in bounds; `order` is a permutation, so no two items write the
+                // same entry.
+                unsafe { to.range(at..at + 1)[0] = from[k] };
+            }
+            Default::default()
+        },
+        |_| {},
+    );
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -456,35 +487,4 @@ mod tests {
         let sorted: std::vec::Vec<_> = order.iter().map(|&k| keys[k as usize]).collect();
         assert_eq!(sorted, [(0, 1), (0, 3), (1, 2), (2, 3), (2, 4), (2, 5)]);
     }
-}
-
-/// Pair entries per work item of [`scatter`].
-const SCATTER_CHUNK: usize = 2048;
-
-/// `to[order[k]] = from[k]` for every `k`, by work items of the schedule. `order` must be a
-/// permutation of `0..from.len()` (as [`block_order`] gives), so no two items write the
-/// same entry.
-pub(crate) fn scatter<T: Copy + Send + Sync>(
-    schedule: &mut Schedule<'_>,
-    order: &[u32],
-    from: &[T],
-    to: &mut [T],
-) {
-    let len = from.len();
-    assert!(order.len() == len && to.len() == len);
-    let to = SharedSlice::new(to);
-    schedule.run(
-        parallel::chunks(len, SCATTER_CHUNK),
-        &|t| {
-            for k in parallel::chunk_range(t, len, SCATTER_CHUNK) {
-                let at = order[k] as usize;
-                assert!(at < len);
-                // SAFETY: in bounds; `order` is a permutation, so no two items write the
-                // same entry.
-                unsafe { to.range(at..at + 1)[0] = from[k] };
-            }
-            Default::default()
-        },
-        |_| {},
-    );
 }
