@@ -26,13 +26,8 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn stepping_a_loaded_cell_allocates_nothing() {
-    let mut def = SampleDef::paper(Scenario::SpheresDense);
-    def.particles = 300;
-    def.cell_length = 0.08 * (300.0f64 / 5000.0).cbrt();
-    let mut cell = shearcell_tests::cell(
-        &def.cell_def(),
-        shearcell_kernel::Capacity::spheres(def.particles),
-    );
+    let def = SampleDef::scaled(Scenario::SpheresDense, 300);
+    let mut cell = shearcell_tests::cell(&def.cell_def(), def.capacity());
     def.populate(&mut cell).unwrap();
     // A quick protocol: compress, switch friction on, shear.
     let protocol = ShearProtocol {

@@ -101,10 +101,8 @@ fn an_isotropic_body_turns_about_a_fixed_axis() {
 
 #[test]
 fn the_sample_momentum_changes_by_the_wall_forces_exactly() {
-    let mut def = SampleDef::paper(Scenario::SpheresLoose);
-    def.particles = 200;
-    def.cell_length *= (200.0f64 / 5000.0).cbrt();
-    let mut c = cell(&def.cell_def(), Capacity::spheres(200));
+    let def = SampleDef::scaled(Scenario::SpheresLoose, 200);
+    let mut c = cell(&def.cell_def(), def.capacity());
     def.populate(&mut c).unwrap();
     let mut run = ProtocolRun::start(
         shearcell_kernel::ShearProtocol {

@@ -12,9 +12,7 @@ fn loaded_cell(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
 }
 
 fn loaded_cell_with(n: usize, capacity: Capacity) -> (ShearCell<Heap>, ProtocolRun) {
-    let mut def = SampleDef::paper(Scenario::SpheresLoose);
-    def.particles = n;
-    def.cell_length = 0.08 * (n as f64 / 5000.0).cbrt();
+    let def = SampleDef::scaled(Scenario::SpheresLoose, n);
     let mut c = cell(&def.cell_def(), capacity);
     def.populate(&mut c).unwrap();
     let protocol = ShearProtocol {

@@ -8,11 +8,9 @@ use shearcell_kernel::{
 use shearcell_tests::cell;
 
 fn small_sample(n: usize, seed: u64) -> (SampleDef, ShearCell<Heap>) {
-    let mut def = SampleDef::paper(Scenario::SpheresDense);
-    def.particles = n;
+    let mut def = SampleDef::scaled(Scenario::SpheresDense, n);
     def.seed = seed;
-    def.cell_length = 0.08 * (n as f64 / 5000.0).cbrt();
-    let mut c = cell(&def.cell_def(), Capacity::spheres(n));
+    let mut c = cell(&def.cell_def(), def.capacity());
     def.populate(&mut c).unwrap();
     (def, c)
 }

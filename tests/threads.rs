@@ -35,15 +35,8 @@ impl ParallelFor for ScopedPool {
 }
 
 fn loaded(scenario: Scenario, n: usize) -> (ShearCell<Heap>, ProtocolRun) {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = n;
-    def.cell_length *= (n as f64 / 5000.0).cbrt();
-    let cap = if scenario.is_mix() {
-        Capacity::mixed(n)
-    } else {
-        Capacity::spheres(n)
-    };
-    let mut c = shearcell_tests::cell(&def.cell_def(), cap);
+    let def = SampleDef::scaled(scenario, n);
+    let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
     def.populate(&mut c).unwrap();
     let protocol = ShearProtocol {
         approach_velocity: 0.5,
@@ -202,8 +195,7 @@ fn a_parallel_build_that_overflows_its_shares_falls_back_to_the_serial_search() 
     cap.sphere_pairs = pairs + pairs / 50;
     let mut hashes = Vec::new();
     for threads in [1usize, 2] {
-        let mut def = SampleDef::paper(Scenario::SpheresDense);
-        def.cell_length *= (600.0f64 / 5000.0).cbrt();
+        let def = SampleDef::scaled(Scenario::SpheresDense, 600);
         let mut cell = shearcell_tests::cell(&def.cell_def(), cap);
         cell.restore_snapshot(&snapshot).unwrap();
         let mut run = run;

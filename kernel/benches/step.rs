@@ -3,21 +3,14 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use shearcell_kernel::{
-    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
+    Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
 };
 use std::hint::black_box;
 
 /// A sample compressed under load with friction on and shear started.
 fn loaded(scenario: Scenario, n: usize) -> ShearCell<Heap> {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = n;
-    def.cell_length *= (n as f64 / 5000.0).cbrt();
-    let cap = if scenario.is_mix() {
-        Capacity::mixed(n)
-    } else {
-        Capacity::spheres(n)
-    };
-    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&cap)).unwrap();
+    let def = SampleDef::scaled(scenario, n);
+    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&def.capacity())).unwrap();
     def.populate(&mut cell).unwrap();
     let protocol = ShearProtocol {
         approach_velocity: 0.5,
