@@ -12,10 +12,11 @@ use crate::cputime::process_cpu_seconds;
 use crate::pool::{PoolKind, StepPool};
 use clap::Args;
 use shearcell_cli::figure::{ScatterPoint, scatter_figure};
+use shearcell_cli::series::{Column, RowSource};
+use shearcell_cli::stats::median;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::{
-    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
-    WallId,
+    Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage, WallId,
 };
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -72,12 +73,18 @@ impl Setting {
     }
 }
 
-/// What a run gives: curves against shear strain, K0 and the cost.
+/// The curves compared against shear strain, as the `series.csv` columns they are (in the
+/// order of the table's error columns).
+const CURVES: [Column; 3] = [
+    Column::RatioXzZz,
+    Column::SolidFractionCell,
+    Column::AngleStressDeg,
+];
+
+/// What a run gives: the [`CURVES`] against shear strain, K0 and the cost.
 struct Outcome {
     strain: Vec<f64>,
-    ratio: Vec<f64>,
-    solid: Vec<f64>,
-    angle: Vec<f64>,
+    curves: [Vec<f64>; 3],
     k0: f64,
     cpu_seconds: f64,
     inertial: f64,
@@ -102,22 +109,15 @@ fn simulate(
     strain_end: f64,
     pool: &StepPool,
 ) -> Result<Outcome, String> {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = particles;
+    let mut def = SampleDef::scaled(scenario, particles);
     def.seed = seed;
-    def.cell_length *= (particles as f64 / 5000.0).cbrt();
     def.time_step_fraction = s.dt_fraction;
     def.skin_fraction = s.skin_fraction;
     def.law.normal_stiffness *= s.stiffness_factor;
-    let cap = if scenario.is_mix() {
-        Capacity::mixed(particles)
-    } else {
-        Capacity::spheres(particles)
-    };
     let mut cell_def = def.cell_def();
     cell_def.manifold = s.manifold;
     let mut cell: ShearCell<Heap> =
-        ShearCell::new(&cell_def, Buffers::allocate(&cap)).map_err(|e| e.to_string())?;
+        ShearCell::new(&cell_def, Buffers::allocate(&def.capacity())).map_err(|e| e.to_string())?;
     def.populate(&mut cell).map_err(|e| e.to_string())?;
     let protocol = protocol_of(&def);
     let mut run = ProtocolRun::start(protocol, &mut cell).map_err(|e| e.to_string())?;
@@ -125,9 +125,7 @@ fn simulate(
     let t_end = protocol.shear_start_time + strain_end / protocol.shear_rate;
     let mut out = Outcome {
         strain: Vec::new(),
-        ratio: Vec::new(),
-        solid: Vec::new(),
-        angle: Vec::new(),
+        curves: Default::default(),
         k0: f64::NAN,
         cpu_seconds: 0.0,
         inertial: f64::NAN,
@@ -147,16 +145,23 @@ fn simulate(
         let m = cell.measure(&region).map_err(|e| e.to_string())?;
         let rel = cell.wall(WallId::Bottom).displacement.x - cell.wall(WallId::Top).displacement.x;
         let x_start = *x0.get_or_insert(rel);
+        let row = RowSource {
+            measurement: &m,
+            interval_strain_rate: None,
+            stage: run.stage() as u32,
+            shear_strain: (rel - x_start) / cell.gap(),
+            k0: None,
+        };
         if out.k0.is_nan() {
-            out.k0 = m.ratio_xx_zz;
+            out.k0 = Column::RatioXxZz.value(&row);
         }
         if run.stage() == Stage::Shear {
-            inertial.push(m.inertial_number);
+            inertial.push(Column::InertialNumber.value(&row));
         }
-        out.strain.push((rel - x_start) / cell.gap());
-        out.ratio.push(m.ratio_xz_zz);
-        out.solid.push(m.solid_fraction_cell);
-        out.angle.push(m.angle_stress_deg.unwrap_or(f64::NAN));
+        out.strain.push(row.shear_strain);
+        for (curve, column) in out.curves.iter_mut().zip(CURVES) {
+            curve.push(column.value(&row));
+        }
     }
     out.cpu_seconds = process_cpu_seconds() - cpu0;
     inertial.retain(|x| x.is_finite());
@@ -178,20 +183,15 @@ fn interpolate(x: &[f64], y: &[f64], at: f64) -> f64 {
     }
 }
 
-/// Root-mean-square difference of two curves on a common strain grid.
-fn rms_difference(
-    a: &Outcome,
-    b: &Outcome,
-    pick: impl Fn(&Outcome) -> &Vec<f64>,
-    strain: f64,
-) -> f64 {
+/// Root-mean-square difference of curve `k` of two runs on a common strain grid.
+fn rms_difference(a: &Outcome, b: &Outcome, k: usize, strain: f64) -> f64 {
     let grid: Vec<f64> = (1..=40).map(|k| strain * k as f64 / 40.0).collect();
     let mut sum = 0.0;
     let mut count = 0;
     for g in grid {
         let (u, v) = (
-            interpolate(&a.strain, pick(a), g),
-            interpolate(&b.strain, pick(b), g),
+            interpolate(&a.strain, &a.curves[k], g),
+            interpolate(&b.strain, &b.curves[k], g),
         );
         if u.is_finite() && v.is_finite() {
             sum += (u - v) * (u - v);
@@ -205,18 +205,11 @@ fn rms_difference(
     }
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.retain(|x| x.is_finite());
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+/// The errors of `run` against `reference`: the RMS difference of each of the [`CURVES`],
+/// then the difference of K0.
+fn errors(run: &Outcome, reference: &Outcome, strain: f64) -> [f64; 4] {
+    let curve = |k| rms_difference(run, reference, k, strain);
+    [curve(0), curve(1), curve(2), (run.k0 - reference.k0).abs()]
 }
 
 /// Run the sweep.
@@ -304,25 +297,12 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
     let mut scatter = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     for a in 0..refs.len() {
         for b in a + 1..refs.len() {
-            scatter[0].push(rms_difference(
-                &refs[a],
-                &refs[b],
-                |o| &o.ratio,
-                args.strain,
-            ));
-            scatter[1].push(rms_difference(
-                &refs[a],
-                &refs[b],
-                |o| &o.solid,
-                args.strain,
-            ));
-            scatter[2].push(rms_difference(
-                &refs[a],
-                &refs[b],
-                |o| &o.angle,
-                args.strain,
-            ));
-            scatter[3].push((refs[a].k0 - refs[b].k0).abs());
+            for (q, e) in scatter
+                .iter_mut()
+                .zip(errors(&refs[a], &refs[b], args.strain))
+            {
+                q.push(e);
+            }
         }
     }
     let scatter: Vec<f64> = scatter
@@ -339,7 +319,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
     writeln!(
         table,
         "| reference (dt/2, 4 k_n) | {:.1} | scatter {:.4} | scatter {:.5} | scatter {:.2} | scatter {:.3} | — |",
-        median(refs.iter().map(|r| r.cpu_seconds).collect()),
+        median(refs.iter().map(|r| r.cpu_seconds)),
         scatter[0],
         scatter[1],
         scatter[2],
@@ -355,10 +335,9 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
             eprintln!("{}, seed {seed} ...", s.label);
             let o =
                 pool.install(|| simulate(scenario, args.particles, seed, s, args.strain, &pool))?;
-            errs[0].push(rms_difference(&o, &refs[k], |o| &o.ratio, args.strain));
-            errs[1].push(rms_difference(&o, &refs[k], |o| &o.solid, args.strain));
-            errs[2].push(rms_difference(&o, &refs[k], |o| &o.angle, args.strain));
-            errs[3].push((o.k0 - refs[k].k0).abs());
+            for (q, e) in errs.iter_mut().zip(errors(&o, &refs[k], args.strain)) {
+                q.push(e);
+            }
             costs.push(o.cpu_seconds);
             inertial.push(o.inertial);
         }

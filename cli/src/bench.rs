@@ -8,6 +8,7 @@
 use crate::cputime::process_cpu_seconds;
 use crate::pool::{PoolKind, StepPool};
 use clap::Args;
+use shearcell_cli::stats::median;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::law::ContactLaw;
 use shearcell_kernel::{Buffers, Capacity, Heap, Scenario, ShearCell};
@@ -46,17 +47,24 @@ struct Prepared {
     snapshot: Vec<u8>,
 }
 
+impl Prepared {
+    /// `cell` and its snapshot.
+    fn new(name: &'static str, cell: ShearCell<Heap>) -> Result<Self, String> {
+        let mut snapshot = vec![0u8; cell.snapshot_size()];
+        cell.write_snapshot(&mut snapshot)
+            .map_err(|e| e.to_string())?;
+        Ok(Prepared {
+            name,
+            cell,
+            snapshot,
+        })
+    }
+}
+
 /// Compress and shear a sample briefly (a quick protocol), then snapshot it.
 fn prepare(scenario: Scenario, particles: usize, seed: u64) -> Result<Prepared, String> {
     let cell = shearcell_cli::sample::loaded(scenario, particles, seed)?;
-    let mut snapshot = vec![0u8; cell.snapshot_size()];
-    cell.write_snapshot(&mut snapshot)
-        .map_err(|e| e.to_string())?;
-    Ok(Prepared {
-        name: scenario.name(),
-        cell,
-        snapshot,
-    })
+    Prepared::new(scenario.name(), cell)
 }
 
 /// One timed configuration.
@@ -72,6 +80,37 @@ struct Variant {
     pool: PoolKind,
     /// Contact manifold of polyhedra (None: the sample's, multi-point).
     manifold: Option<ManifoldMode>,
+}
+
+impl Variant {
+    /// The serial step of sample `sample` as prepared, unmeasured.
+    fn serial(label: impl Into<String>, sample: usize) -> Self {
+        Variant {
+            label: label.into(),
+            sample,
+            law: None,
+            measure_every: None,
+            threads: 1,
+            pool: PoolKind::Builtin,
+            manifold: None,
+        }
+    }
+
+    /// The same with another contact law.
+    fn with_law(self, law: ContactLaw) -> Self {
+        Variant {
+            law: Some(law),
+            ..self
+        }
+    }
+
+    /// The same, measuring the central region every `every` steps.
+    fn measured_every(self, every: usize) -> Self {
+        Variant {
+            measure_every: Some(every),
+            ..self
+        }
+    }
 }
 
 /// The parallel step's decomposition run on the calling thread (a pool that claims two
@@ -145,16 +184,6 @@ fn time_variant(
     })
 }
 
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// Run the benchmark.
 pub fn run(args: &BenchArgs) -> Result<(), String> {
     if args.particles < 50 || args.steps == 0 || args.rounds == 0 {
@@ -185,14 +214,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             threads: 1,
             pool: PoolKind::Builtin,
         })?;
-        let mut snapshot = vec![0u8; cell.snapshot_size()];
-        cell.write_snapshot(&mut snapshot)
-            .map_err(|e| e.to_string())?;
-        vec![Prepared {
-            name: "peer-scene",
-            cell,
-            snapshot,
-        }]
+        vec![Prepared::new("peer-scene", cell)?]
     } else {
         eprintln!(
             "preparing loaded samples of {} particles ...",
@@ -206,89 +228,33 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let law = *samples[0].cell.law();
     let mut variants = Vec::new();
     if suites.contains(&"shape") {
+        variants.push(Variant::serial("spheres", 0));
+        variants.push(Variant::serial("mix (1/3 tetra, 1/3 octa)", 1));
         variants.push(Variant {
-            label: "spheres".into(),
-            sample: 0,
-            law: None,
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "mix (1/3 tetra, 1/3 octa)".into(),
-            sample: 1,
-            law: None,
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "mix, single-point manifold".into(),
-            sample: 1,
-            law: None,
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
             manifold: Some(ManifoldMode::SinglePoint),
+            ..Variant::serial("mix, single-point manifold", 1)
         });
     }
     if suites.contains(&"features") {
-        variants.push(Variant {
-            label: "spheres, full law".into(),
-            sample: 0,
-            law: None,
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "spheres, no rolling resistance".into(),
-            sample: 0,
-            law: Some(ContactLaw {
+        variants.push(Variant::serial("spheres, full law", 0));
+        variants.push(
+            Variant::serial("spheres, no rolling resistance", 0).with_law(ContactLaw {
                 rolling_friction: 0.0,
                 ..law
             }),
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "spheres, frictionless".into(),
-            sample: 0,
-            law: Some(ContactLaw {
+        );
+        variants.push(
+            Variant::serial("spheres, frictionless", 0).with_law(ContactLaw {
                 friction: 0.0,
                 wall_friction: 0.0,
                 side_wall_friction: 0.0,
                 rolling_friction: 0.0,
                 ..law
             }),
-            measure_every: None,
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "spheres, measured every 1000 steps".into(),
-            sample: 0,
-            law: None,
-            measure_every: Some(1000),
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
-        variants.push(Variant {
-            label: "spheres, measured every step".into(),
-            sample: 0,
-            law: None,
-            measure_every: Some(1),
-            threads: 1,
-            pool: PoolKind::Builtin,
-            manifold: None,
-        });
+        );
+        variants
+            .push(Variant::serial("spheres, measured every 1000 steps", 0).measured_every(1000));
+        variants.push(Variant::serial("spheres, measured every step", 0).measured_every(1));
     }
     let threaded = suites.contains(&"threads");
     let mut pools = Vec::new();
@@ -305,21 +271,18 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
                 (2, PoolKind::Builtin),
                 (2, PoolKind::Rayon),
             ] {
+                let label = match (threads, pool) {
+                    (0, _) => format!("{name}, parallel path on 1 thread"),
+                    (1, _) => format!("{name}, 1 thread (serial step)"),
+                    (_, PoolKind::Builtin) => {
+                        format!("{name}, {threads} threads (built-in pool)")
+                    }
+                    (_, PoolKind::Rayon) => format!("{name}, {threads} threads (rayon)"),
+                };
                 variants.push(Variant {
-                    label: match (threads, pool) {
-                        (0, _) => format!("{name}, parallel path on 1 thread"),
-                        (1, _) => format!("{name}, 1 thread (serial step)"),
-                        (_, PoolKind::Builtin) => {
-                            format!("{name}, {threads} threads (built-in pool)")
-                        }
-                        (_, PoolKind::Rayon) => format!("{name}, {threads} threads (rayon)"),
-                    },
-                    sample,
-                    law: None,
-                    measure_every: None,
                     threads,
                     pool,
-                    manifold: None,
+                    ..Variant::serial(label, sample)
                 });
             }
         }
@@ -353,8 +316,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         println!("|---|---:|---:|---:|---|");
         let mut base = (f64::NAN, 0u64);
         for (k, v) in variants.iter().enumerate() {
-            let wall = median(&mut times[k].iter().map(|t| t.wall_ns).collect::<Vec<_>>());
-            let cpu = median(&mut times[k].iter().map(|t| t.cpu_ns).collect::<Vec<_>>());
+            let wall = median(times[k].iter().map(|t| t.wall_ns));
+            let cpu = median(times[k].iter().map(|t| t.cpu_ns));
             let hash = times[k][0].hash;
             if times[k].iter().any(|t| t.hash != hash) {
                 return Err(format!("{}: state hash differs between rounds", v.label));
@@ -382,7 +345,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         println!("|---|---:|---:|");
         let mut base = f64::NAN;
         for (k, v) in variants.iter().enumerate() {
-            let m = median(&mut times[k].iter().map(|t| t.cpu_ns).collect::<Vec<_>>());
+            let m = median(times[k].iter().map(|t| t.cpu_ns));
             if k == 0 || v.label == "spheres, full law" {
                 base = m;
             }

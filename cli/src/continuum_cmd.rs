@@ -15,7 +15,9 @@
 //! options (`--friction`, `--k0`, ...).
 
 use crate::figure::{Table, continuum_figure};
+use crate::series::Column;
 use clap::Args;
+use shearcell_kernel::Stage;
 use shearcell_kernel::continuum::{
     ContinuumCell, ContinuumMeasurement, ContinuumParams, PaperCase, RowProfile, StepReport,
 };
@@ -217,12 +219,6 @@ pub fn read_dem(path: &Path) -> Result<Table, String> {
     Table::from_csv(path).map_err(|e| format!("DEM series {}: {e}", path.display()))
 }
 
-fn need<'a>(table: &'a Table, name: &str, what: &str) -> Result<&'a [f64], String> {
-    table
-        .column(name)
-        .ok_or_else(|| format!("DEM series has no column '{name}' (needed for {what})"))
-}
-
 /// The continuum's initial state from a DEM series (columns of `series.csv`).
 ///
 /// Shear start is the first row with `stage` = 2 (shear), or, if there is no `stage` column
@@ -238,24 +234,27 @@ fn need<'a>(table: &'a Table, name: &str, what: &str) -> Result<&'a [f64], Strin
 /// A missing column, no row at or after shear start, or a non-finite or non-positive value at
 /// that row, described in one line.
 pub fn dem_initial_state(table: &Table, shear_start: f64) -> Result<DemInitialState, String> {
-    let t = need(table, "t", "the times")?;
-    let szz = need(table, "sigma_zz", "the initial stress")?;
-    let eta = need(table, "solid_fraction_region", "η0 and ηc")?;
-    let k0_col = table.column("k0");
-    let ratio_col = table.column("ratio_xx_zz");
-    let sxx_col = table.column("sigma_xx");
+    let t = Column::Time.require(table, "the times")?;
+    let szz = Column::SigmaZz.require(table, "the initial stress")?;
+    let eta = Column::SolidFractionRegion.require(table, "η0 and ηc")?;
+    let k0_col = Column::K0.read(table);
+    let ratio_col = Column::RatioXxZz.read(table);
+    let sxx_col = Column::SigmaXx.read(table);
     if k0_col.is_none() && ratio_col.is_none() && sxx_col.is_none() {
-        return Err(
-            "DEM series has none of the columns 'k0', 'ratio_xx_zz', 'sigma_xx' (needed for K0)"
-                .into(),
-        );
+        return Err(format!(
+            "DEM series has none of the columns '{}', '{}', '{}' (needed for K0)",
+            Column::K0.name(),
+            Column::RatioXxZz.name(),
+            Column::SigmaXx.name()
+        ));
     }
     if t.is_empty() {
         return Err("DEM series has no data rows".into());
     }
-    let by_stage = table
-        .column("stage")
-        .and_then(|s| s.iter().position(|&v| v == 2.0));
+    let shear = f64::from(Stage::Shear as u32);
+    let by_stage = Column::Stage
+        .read(table)
+        .and_then(|s| s.iter().position(|&v| v == shear));
     let row = by_stage
         .or_else(|| t.iter().position(|&v| v >= shear_start - 1e-9))
         .ok_or_else(|| {
@@ -274,10 +273,10 @@ pub fn dem_initial_state(table: &Table, shear_start: f64) -> Result<DemInitialSt
             ))
         }
     };
-    let sigma_zz = at(szz[row], "sigma_zz")?;
+    let sigma_zz = at(szz[row], Column::SigmaZz.name())?;
     let candidates = [
-        ("k0", k0_col.map(|k| k[row])),
-        ("ratio_xx_zz", ratio_col.map(|r| r[row])),
+        (Column::K0.name(), k0_col.map(|k| k[row])),
+        (Column::RatioXxZz.name(), ratio_col.map(|r| r[row])),
         ("sigma_xx/sigma_zz", sxx_col.map(|s| s[row] / sigma_zz)),
     ];
     let (k0_column, k0) = candidates
@@ -287,7 +286,7 @@ pub fn dem_initial_state(table: &Table, shear_start: f64) -> Result<DemInitialSt
         .map(|(name, v)| (*name, v.unwrap_or(f64::NAN)))
         .expect("one of the K0 columns exists (checked above)");
     let k0 = at(k0, k0_column)?;
-    let eta0 = at(eta[row], "solid_fraction_region")?;
+    let eta0 = at(eta[row], Column::SolidFractionRegion.name())?;
     // ηc: the tail of the rows from shear start on.
     let n = t.len() - row;
     let tail = ((n as f64 * ETA_C_TAIL).round() as usize).clamp(1, n);

@@ -10,7 +10,10 @@
 //! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
 //!   [`optim`], a bounded Levenberg–Marquardt minimiser;
 //! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's);
-//! - [`sample`]: the loaded sample the benchmarks time.
+//! - [`sample`]: the loaded sample the benchmarks time;
+//! - [`series`]: the columns of `series.csv` (one typed list) and its writer;
+//! - [`stats`]: the median of measured values;
+//! - [`summary`]: a run's `summary.txt`, and the run's name that titles its figures.
 #![warn(missing_docs)]
 
 pub mod continuum_cmd;
@@ -19,4 +22,7 @@ pub mod fit;
 pub mod optim;
 pub mod pool;
 pub mod sample;
+pub mod series;
+pub mod stats;
+pub mod summary;
 pub mod vtk;

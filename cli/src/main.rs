@@ -7,7 +7,6 @@ mod output;
 mod peer;
 
 mod run;
-mod series;
 
 use clap::{Parser, Subcommand};
 use shearcell_cli::{continuum_cmd, fit, pool};

@@ -1,6 +1,8 @@
 //! Figures and VTK snapshots of a run.
 
 use shearcell_cli::figure::{Table, dem_figure};
+use shearcell_cli::series::SERIES_FILE;
+use shearcell_cli::summary::{RunName, series_label};
 use shearcell_cli::vtk::{self, CellBounds, ParticleView, PolyShape, PvdWriter};
 use shearcell_kernel::{Heap, SampleDef, ShearCell};
 use std::path::{Path, PathBuf};
@@ -111,18 +113,18 @@ pub struct FigureArgs {
     /// Start of the time axis of figure.svg, s.
     #[arg(long, default_value_t = 2.8)]
     pub t_min: f64,
-    /// Title (default: the directory name).
+    /// Title (default: the run's scenario, particles and seed from its summary.txt, else
+    /// "series").
     #[arg(long)]
     pub title: Option<String>,
 }
 
 /// `shearcell figure`: redraw the figures of a run.
 pub fn figure_command(args: &FigureArgs) -> Result<(), String> {
-    let title = args.title.clone().unwrap_or_else(|| {
-        args.run
-            .file_name()
-            .map_or("shearcell run".into(), |n| n.to_string_lossy().into_owned())
-    });
+    let title = args
+        .title
+        .clone()
+        .unwrap_or_else(|| series_label(&args.run.join(SERIES_FILE)));
     draw(&args.run, &title, args.t_min)?;
     println!(
         "wrote {}/figure.svg and figure_full.svg",
@@ -135,17 +137,12 @@ pub fn figure_command(args: &FigureArgs) -> Result<(), String> {
 /// `figure_full.svg` (the whole run) from `dir/series.csv`.
 pub fn write_figure(dir: &Path, def: &SampleDef) -> Result<(), String> {
     let start = def.protocol().shear_start_time - 0.2;
-    let title = format!(
-        "{} — {} particles, seed {}",
-        def.scenario.name(),
-        def.particles,
-        def.seed
-    );
-    draw(dir, &title, start)
+    draw(dir, &RunName::of(def).label(), start)
 }
 
 fn draw(dir: &Path, title: &str, start: f64) -> Result<(), String> {
-    let table = Table::from_csv(&dir.join("series.csv")).map_err(|e| format!("series.csv: {e}"))?;
+    let table =
+        Table::from_csv(&dir.join(SERIES_FILE)).map_err(|e| format!("{SERIES_FILE}: {e}"))?;
     dem_figure(title, &table, Some(start))
         .write_svg(&dir.join("figure.svg"))
         .map_err(|e| format!("figure.svg: {e}"))?;

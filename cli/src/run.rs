@@ -1,14 +1,13 @@
 //! `shearcell run`: one of the paper's four shear-cell scenarios, from sample creation to the
 //! end of shear, writing `series.csv`, `summary.txt`, `figure.svg` and VTK snapshots.
 
-use crate::series::{self, SeriesWriter};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use shearcell_cli::series::{RowSource, SERIES_FILE, SeriesWriter};
+use shearcell_cli::summary::{RunName, RunSummary};
 use shearcell_kernel::{
-    Buffers, Capacity, Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, Stage,
-    WallId,
+    Buffers, Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, Stage, WallId,
 };
-use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -80,8 +79,9 @@ pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
             args.particles
         ));
     }
-    let mut def = SampleDef::paper(scenario);
-    def.particles = args.particles as usize;
+    // The paper's cell scaled by the cube root of the count, keeping its solid fraction
+    // (exactly the paper's cell at 5000 particles), unless --cell-length says otherwise.
+    let mut def = SampleDef::scaled(scenario, args.particles as usize);
     def.seed = args.seed;
     def.size_spread = args.size_spread;
     if let Some(f) = args.dt_fraction {
@@ -90,9 +90,6 @@ pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
     def.skin_fraction = args.skin_fraction;
     if let Some(l) = args.cell_length {
         def.cell_length = l;
-    } else if def.particles != 5000 {
-        // Keep the paper's solid fraction: scale the cell with the cube root of the count.
-        def.cell_length *= (def.particles as f64 / 5000.0).cbrt();
     }
     if let Some(k) = args.stiffness {
         def.law.normal_stiffness = k;
@@ -122,12 +119,7 @@ fn check_args(args: &RunArgs) -> Result<(), String> {
 
 /// A cell of the right capacity, populated with the sample.
 pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
-    let capacity = if def.scenario.is_mix() {
-        Capacity::mixed(def.particles)
-    } else {
-        Capacity::spheres(def.particles)
-    };
-    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity))
+    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&def.capacity()))
         .map_err(|e| format!("cannot create the cell: {e}"))?;
     def.populate(&mut cell)
         .map_err(|e| format!("cannot create the sample: {e}"))?;
@@ -155,7 +147,7 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
     let dt = cell.time_step();
     let steps_per_row = ((args.output_interval / dt).round() as usize).max(1);
     let total_steps = (args.t_end / dt).ceil() as u64;
-    let mut series = SeriesWriter::create(&out.join("series.csv"))?;
+    let mut series = SeriesWriter::create(&out.join(SERIES_FILE))?;
     let mut vtk_pending: Vec<f64> = args
         .vtk_times
         .iter()
@@ -212,13 +204,13 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
             protocol.record_k0(m.ratio_xx_zz);
         }
         let strain = x_at_shear_start.map_or(0.0, |x0| (relative_x - x0) / cell.gap());
-        series.write(&series::row(
-            &m,
-            interval_rate,
-            protocol.stage() as u32,
-            strain,
-            protocol.k0(),
-        ))?;
+        series.write(&RowSource {
+            measurement: &m,
+            interval_strain_rate: interval_rate,
+            stage: protocol.stage() as u32,
+            shear_strain: strain,
+            k0: protocol.k0(),
+        })?;
         bar.set_position(cell.steps());
         bar.set_message(format!(
             "t={:.3}/{:.2} s  {:?}  σzz={:.2} kPa  η={:.3}",
@@ -236,30 +228,21 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
     bar.finish_and_clear();
     snapshots.finish()?;
     let elapsed = started.elapsed().as_secs_f64();
-    let summary = format!(
-        "scenario={}\nparticles={}\nseed={}\ncell_length_m={}\ntime_step_s={:e}\nsteps={}\n\
-         neighbour_builds={}\nk0={}\nwall_seconds={:.1}\nparticle_steps_per_s={:.4e}\n\
-         threads={}\nstate_hash={:016x}\n",
-        def.scenario.name(),
-        def.particles,
-        def.seed,
-        def.cell_length,
-        dt,
-        cell.steps(),
-        cell.neighbour_builds(),
-        protocol
-            .k0()
-            .map_or("undefined".to_string(), |k| format!("{k:.4}")),
-        elapsed,
-        cell.len() as f64 * cell.steps() as f64 / elapsed,
-        pool.threads(),
-        cell.state_hash()
-    );
-    std::fs::File::create(out.join("summary.txt"))
-        .and_then(|mut f| f.write_all(summary.as_bytes()))
-        .map_err(|e| format!("cannot write summary: {e}"))?;
+    let summary = RunSummary {
+        name: RunName::of(&def),
+        cell_length: def.cell_length,
+        time_step: dt,
+        steps: cell.steps(),
+        neighbour_builds: cell.neighbour_builds(),
+        k0: protocol.k0(),
+        wall_seconds: elapsed,
+        particle_steps_per_s: cell.len() as f64 * cell.steps() as f64 / elapsed,
+        threads: pool.threads(),
+        state_hash: cell.state_hash(),
+    };
+    summary.write(&out)?;
     crate::output::write_figure(&out, &def)?;
-    print!("{summary}");
+    print!("{}", summary.text());
     println!("wrote {}", out.display());
     Ok(())
 }

@@ -2,23 +2,17 @@
 //! compressed under load with friction on and shear started (a quick protocol).
 
 use shearcell_kernel::{
-    Buffers, Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
+    Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
 };
 
 /// `particles` of `scenario` (seed `seed`) in a cell scaled from the paper's by the cube root
-/// of the count, run through a short protocol into shear (simulated time 0.4 s).
+/// of the count ([`SampleDef::scaled`]), run through a short protocol into shear (simulated
+/// time 0.4 s).
 pub fn loaded(scenario: Scenario, particles: usize, seed: u64) -> Result<ShearCell<Heap>, String> {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = particles;
+    let mut def = SampleDef::scaled(scenario, particles);
     def.seed = seed;
-    def.cell_length *= (particles as f64 / 5000.0).cbrt();
-    let capacity = if scenario.is_mix() {
-        Capacity::mixed(particles)
-    } else {
-        Capacity::spheres(particles)
-    };
-    let mut cell =
-        ShearCell::new(&def.cell_def(), Buffers::allocate(&capacity)).map_err(|e| e.to_string())?;
+    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&def.capacity()))
+        .map_err(|e| e.to_string())?;
     def.populate(&mut cell).map_err(|e| e.to_string())?;
     let protocol = ShearProtocol {
         approach_velocity: 0.5,

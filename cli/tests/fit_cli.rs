@@ -3,12 +3,12 @@
 
 mod common;
 
-use common::{shearcell, temp_dir, write_synthetic_dem};
+use common::{Output, shearcell, temp_dir, write_synthetic_dem};
 use shearcell_cli::continuum_cmd::{ModelArgs, dem_initial_state, resolve_params};
 use shearcell_cli::figure::Table;
 use shearcell_cli::fit::{FitOptions, FitParam, Problem, Target, fit};
 use shearcell_kernel::continuum::ContinuumParams;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Rows of `fit.csv`: (stage, quantity, start, fitted).
 fn read_fit(path: &Path) -> Vec<(String, String, f64, f64)> {
@@ -35,6 +35,29 @@ fn value(rows: &[(String, String, f64, f64)], stage: &str, q: &str) -> (f64, f64
     (r.2, r.3)
 }
 
+/// `shearcell fit` (with the generator's ηc, dt = 0.02 s and `extra` options) of a
+/// synthetic DEM series of `p` written to `dir/series.csv`: the output and its directory.
+fn fit_synthetic(dir: &Path, p: &ContinuumParams, extra: &[&str]) -> (Output, PathBuf) {
+    let dem = dir.join("series.csv");
+    write_synthetic_dem(&dem, p, 0.02, 5.0, |_, _| 0.0);
+    let out_dir = dir.join("out");
+    let mut args = vec![
+        "fit",
+        "--dem",
+        dem.to_str().unwrap(),
+        "--eta-c",
+        "0.47", // the generator's; the DEM's final η would be another
+        "--dt",
+        "0.02",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let out = shearcell(&args);
+    assert!(out.success, "{}", out.stderr);
+    (out, out_dir)
+}
+
 /// The dense case with non-default friction, n_str, χz and damping.
 fn truth() -> ContinuumParams {
     let mut p = ContinuumParams::paper_dense();
@@ -48,24 +71,7 @@ fn truth() -> ContinuumParams {
 #[test]
 fn fit_recovers_known_parameters_from_a_synthetic_dem() {
     let dir = temp_dir("fit-recover");
-    let dem = dir.join("series.csv");
-    let p = truth();
-    write_synthetic_dem(&dem, &p, 0.02, 5.0, |_, _| 0.0);
-    let out_dir = dir.join("out");
-    let out = shearcell(&[
-        "fit",
-        "--dem",
-        dem.to_str().unwrap(),
-        "--eta-c",
-        "0.47", // the generator's; the DEM's final η would be another
-        "--dt",
-        "0.02",
-        "--restarts",
-        "0",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert!(out.success, "{}", out.stderr);
+    let (out, out_dir) = fit_synthetic(&dir, &truth(), &["--restarts", "0"]);
     let rows = read_fit(&out_dir.join("fit.csv"));
     let stage = "constant_friction";
     for (name, truth, start, tolerance) in [
@@ -122,6 +128,31 @@ fn fit_recovers_known_parameters_from_a_synthetic_dem() {
     );
 }
 
+/// The paper's four fitted parameters.
+const FOUR: [FitParam; 4] = [
+    FitParam::Friction,
+    FitParam::NStr,
+    FitParam::ChiZ,
+    FitParam::Damping,
+];
+
+/// The model options with the generator's ηc (the DEM's final η would be another).
+fn eta_c_047() -> ModelArgs {
+    ModelArgs {
+        eta_c: Some(0.47),
+        ..ModelArgs::default()
+    }
+}
+
+/// A budget of one start of `max_evaluations` continuum runs, no deadline.
+fn one_start(max_evaluations: usize) -> FitOptions {
+    FitOptions {
+        restarts: 0,
+        max_evaluations,
+        deadline: None,
+    }
+}
+
 /// Problem against a synthetic DEM made with `p` plus deterministic noise of the given
 /// amplitudes (σxz/σzz, σzz in Pa, η, degrees), fitting `free`.
 fn problem(
@@ -149,22 +180,14 @@ fn problem(
 #[test]
 fn the_fit_never_ends_above_its_start_and_its_cost_is_real() {
     let dir = temp_dir("fit-monotone");
-    let free = vec![
-        FitParam::Friction,
-        FitParam::NStr,
-        FitParam::ChiZ,
-        FitParam::Damping,
-    ];
-    let model = ModelArgs {
-        eta_c: Some(0.47),
-        ..ModelArgs::default()
-    };
-    let pr = problem(&dir, &truth(), [0.02, 80.0, 0.001, 2.0], free, model);
-    let opts = FitOptions {
-        restarts: 0,
-        max_evaluations: 60,
-        deadline: None,
-    };
+    let pr = problem(
+        &dir,
+        &truth(),
+        [0.02, 80.0, 0.001, 2.0],
+        FOUR.to_vec(),
+        eta_c_047(),
+    );
+    let opts = one_start(60);
     let paper = pr.start();
     let starts = [
         paper.clone(),
@@ -227,11 +250,7 @@ fn eta_c_is_fitted_from_the_dem_final_fraction_as_start() {
     // ηc starts at the DEM's final solid fraction, not at 0.475.
     let start = pr.start();
     assert!((start[3] - 0.475).abs() > 0.003, "{start:?}");
-    let opts = FitOptions {
-        restarts: 0,
-        max_evaluations: 300,
-        deadline: None,
-    };
+    let opts = one_start(300);
     let o = fit(&pr, &start, &opts);
     assert!(o.cost <= 1e-18 * o.start_cost, "{o:?}");
     for (j, truth) in [0.5, 14.0, 0.2, 0.475].iter().enumerate() {
@@ -242,24 +261,10 @@ fn eta_c_is_fitted_from_the_dem_final_fraction_as_start() {
 #[test]
 fn restarts_rescue_a_start_where_the_minimiser_stalls() {
     let dir = temp_dir("fit-restarts");
-    let free = vec![
-        FitParam::Friction,
-        FitParam::NStr,
-        FitParam::ChiZ,
-        FitParam::Damping,
-    ];
-    let model = ModelArgs {
-        eta_c: Some(0.47),
-        ..ModelArgs::default()
-    };
-    let pr = problem(&dir, &truth(), [0.0; 4], free, model);
+    let pr = problem(&dir, &truth(), [0.0; 4], FOUR.to_vec(), eta_c_047());
     // From the upper corner of the box a single descent stalls far from the truth.
     let start = pr.upper.clone();
-    let opts = FitOptions {
-        restarts: 0,
-        max_evaluations: 400,
-        deadline: None,
-    };
+    let opts = one_start(400);
     let alone = fit(&pr, &start, &opts);
     assert!(alone.cost > 0.1 && alone.starts == 1, "{alone:?}");
     // Halton restarts find it; the result reports which start won.
@@ -295,24 +300,7 @@ fn eta_dependent_friction_is_found_when_the_dem_has_it() {
     let dir = temp_dir("fit-slope");
     let mut p = truth();
     p.friction_slope = 6.0; // μ = 0.5 + 6 (η − ηc): 0.644 at η0 = 0.494
-    let dem = dir.join("series.csv");
-    write_synthetic_dem(&dem, &p, 0.02, 5.0, |_, _| 0.0);
-    let out_dir = dir.join("out");
-    let out = shearcell(&[
-        "fit",
-        "--dem",
-        dem.to_str().unwrap(),
-        "--eta-c",
-        "0.47",
-        "--dt",
-        "0.02",
-        "--restarts",
-        "1",
-        "--eta-dependent-friction",
-        "--out",
-        out_dir.to_str().unwrap(),
-    ]);
-    assert!(out.success, "{}", out.stderr);
+    let (_, out_dir) = fit_synthetic(&dir, &p, &["--restarts", "1", "--eta-dependent-friction"]);
     let rows = read_fit(&out_dir.join("fit.csv"));
     let (_, constant) = value(&rows, "constant_friction", "residual");
     let (start, variable) = value(&rows, "eta_dependent_friction", "residual");

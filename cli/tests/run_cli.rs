@@ -1,7 +1,9 @@
 //! `shearcell run` and `shearcell peer-scene` from the command line: a short real run writes
 //! its files; bad options and values give one clear error line and a non-zero exit.
 
-use std::path::PathBuf;
+use shearcell_cli::series::Column;
+use shearcell_cli::summary::RunName;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn shearcell(args: &[&str]) -> (i32, String, String) {
@@ -22,11 +24,10 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-#[test]
-fn a_short_run_writes_series_figure_vtk_and_summary() {
-    let out = temp_dir("run");
-    let dir = out.to_str().unwrap();
-    let (code, stdout, stderr) = shearcell(&[
+/// A 60-particle spheres-loose run to 0.05 s on `threads` threads into a fresh `out`.
+fn short_run(out: &Path, vtk_times: &str, threads: &str) -> (i32, String, String) {
+    let _ = std::fs::remove_dir_all(out);
+    shearcell(&[
         "run",
         "--scenario",
         "spheres-loose",
@@ -36,26 +37,24 @@ fn a_short_run_writes_series_figure_vtk_and_summary() {
         "0.05",
         "--quiet",
         "--vtk-times",
-        "0.0,0.05",
+        vtk_times,
         "--threads",
-        "2",
+        threads,
         "--out",
-        dir,
-    ]);
+        out.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn a_short_run_writes_series_figure_vtk_and_summary() {
+    let out = temp_dir("run");
+    let (code, stdout, stderr) = short_run(&out, "0.0,0.05", "2");
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("state_hash="));
     let series = std::fs::read_to_string(out.join("series.csv")).unwrap();
     let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
-    for col in [
-        "t",
-        "sigma_xz",
-        "angle_stress_deg",
-        "solid_fraction_region",
-        "wall_sigma_top",
-        "k0",
-    ] {
-        assert!(header.contains(&col), "{col}");
-    }
+    let columns: Vec<&str> = Column::ALL.iter().map(|c| c.name()).collect();
+    assert_eq!(header, columns);
     assert!(series.lines().count() > 3);
     for f in [
         "figure.svg",
@@ -66,24 +65,15 @@ fn a_short_run_writes_series_figure_vtk_and_summary() {
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
+    // The figures are titled by the run, not by its directory.
+    let name = RunName::read(&out).expect("summary.txt names the run");
+    assert_eq!(name.label(), "spheres-loose, 60 particles, seed 1");
+    let svg = std::fs::read_to_string(out.join("figure.svg")).unwrap();
+    assert!(svg.contains(&name.label()));
+    assert!(!svg.contains(out.to_str().unwrap()));
     // The same run on one thread gives the same bits.
     let out1 = temp_dir("run1");
-    let (code, stdout1, _) = shearcell(&[
-        "run",
-        "--scenario",
-        "spheres-loose",
-        "--particles",
-        "60",
-        "--t-end",
-        "0.05",
-        "--quiet",
-        "--vtk-times",
-        "0.0",
-        "--threads",
-        "1",
-        "--out",
-        out1.to_str().unwrap(),
-    ]);
+    let (code, stdout1, _) = short_run(&out1, "0.0", "1");
     assert_eq!(code, 0);
     let hash = |s: &str| {
         s.lines()

@@ -2,6 +2,7 @@
 //! series.
 #![allow(dead_code)]
 
+use shearcell_cli::series::Column;
 use shearcell_kernel::continuum::{ContinuumCell, ContinuumParams};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -70,10 +71,22 @@ pub fn write_synthetic_dem(
     noise: impl Fn(usize, usize) -> f64,
 ) {
     let mut cell = ContinuumCell::new_heap(*p).unwrap();
-    let mut csv = String::from(
-        "t,stage,shear_strain,sigma_xx,sigma_zz,sigma_xz,angle_stress_deg,angle_strain_rate_deg,\
-         ratio_xx_zz,ratio_xz_zz,k0,solid_fraction_region\n",
-    );
+    let header = [
+        Column::Time,
+        Column::Stage,
+        Column::ShearStrain,
+        Column::SigmaXx,
+        Column::SigmaZz,
+        Column::SigmaXz,
+        Column::AngleStressDeg,
+        Column::AngleStrainRateDeg,
+        Column::RatioXxZz,
+        Column::RatioXzZz,
+        Column::K0,
+        Column::SolidFractionRegion,
+    ]
+    .map(Column::name);
+    let mut csv = header.join(",") + "\n";
     let mut k0 = None;
     let steps = (t_end / dt).round() as usize;
     for i in 0..=steps {
