@@ -16,6 +16,7 @@
 
 use crate::figure::{Table, continuum_figure};
 use crate::series::Column;
+use crate::summary::series_label;
 use clap::Args;
 use shearcell_kernel::Stage;
 use shearcell_kernel::continuum::{
@@ -127,7 +128,8 @@ pub struct ContinuumArgs {
     /// Start of the time axis of figure.svg, s (default: 0.2 s before shear start).
     #[arg(long)]
     pub t_min: Option<f64>,
-    /// Figure title.
+    /// Figure title (default: the case and its parameters, and with --dem the DEM run's
+    /// scenario, particles and seed from the summary.txt beside its series).
     #[arg(long)]
     pub title: Option<String>,
     /// Model parameters.
@@ -783,7 +785,7 @@ pub fn run(args: &ContinuumArgs) -> Result<(), String> {
             p.k0
         );
         if let Some((path, _, _)) = &dem {
-            let _ = write!(t, " — DEM {}", path.display());
+            let _ = write!(t, " — DEM {}", series_label(path));
         }
         t
     });

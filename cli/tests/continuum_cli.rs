@@ -10,6 +10,17 @@ use shearcell_cli::continuum_cmd::{
 use shearcell_cli::figure::Table;
 use shearcell_kernel::continuum::{ContinuumCell, ContinuumParams, RowProfile};
 
+/// The figure title: the first text of the SVG.
+fn title_of(svg: &str) -> String {
+    let doc = roxmltree::Document::parse(svg).unwrap();
+    doc.descendants()
+        .find(|n| n.has_tag_name("text"))
+        .and_then(|n| n.text())
+        .unwrap_or("")
+        .trim()
+        .to_owned()
+}
+
 fn bits(v: f64) -> u64 {
     // NaN (an empty cell) compares equal to NaN.
     if v.is_nan() { u64::MAX } else { v.to_bits() }
@@ -203,6 +214,9 @@ fn dem_series_sets_sigma_zz_k0_eta0_and_eta_c_exactly() {
     assert!((t[t.len() - 1] - 3.3).abs() < 1e-9);
     let svg = std::fs::read_to_string(out_dir.join("figure.svg")).unwrap();
     assert!(svg.contains("DEM"));
+    // Titled by the series (no summary.txt beside it: its file stem), never by its path.
+    assert!(svg.contains("— DEM series"), "{}", title_of(&svg));
+    assert!(!svg.contains(dir.to_str().unwrap()));
 
     // An explicit option wins over the DEM value.
     let out2 = dir.join("out2");

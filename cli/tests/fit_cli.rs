@@ -121,11 +121,15 @@ fn fit_recovers_known_parameters_from_a_synthetic_dem() {
             .iter()
             .any(|&r| r > 0.4)
     );
+    let svg = std::fs::read_to_string(out_dir.join("figure.svg")).unwrap();
+    assert!(svg.contains("DEM"));
+    // The title names the fitted case and the series (no summary.txt: its file stem), not
+    // the directory it was read from.
     assert!(
-        std::fs::read_to_string(out_dir.join("figure.svg"))
-            .unwrap()
-            .contains("DEM")
+        svg.contains("Continuum fit (dense case) to series: friction = 0.5000"),
+        "{svg:.400}"
     );
+    assert!(!svg.contains(dir.to_str().unwrap()));
 }
 
 /// The paper's four fitted parameters.
@@ -300,6 +304,12 @@ fn eta_dependent_friction_is_found_when_the_dem_has_it() {
     let dir = temp_dir("fit-slope");
     let mut p = truth();
     p.friction_slope = 6.0; // μ = 0.5 + 6 (η − ηc): 0.644 at η0 = 0.494
+    // A summary.txt beside the series names the run in the titles.
+    std::fs::write(
+        dir.join("summary.txt"),
+        "scenario=mix-loose\nparticles=300\nseed=4\nk0=0.6600\n",
+    )
+    .unwrap();
     let (_, out_dir) = fit_synthetic(&dir, &p, &["--restarts", "1", "--eta-dependent-friction"]);
     let rows = read_fit(&out_dir.join("fit.csv"));
     let (_, constant) = value(&rows, "constant_friction", "residual");
@@ -320,7 +330,12 @@ fn eta_dependent_friction_is_found_when_the_dem_has_it() {
     assert!((mu - 0.5).abs() < 1e-4, "{mu}");
     let report = std::fs::read_to_string(out_dir.join("fit.txt")).unwrap();
     assert!(report.contains("η-dependent friction lowers the residual"));
-    assert!(out_dir.join("eta_friction_figure.svg").exists());
+    let svg = std::fs::read_to_string(out_dir.join("eta_friction_figure.svg")).unwrap();
+    assert!(
+        svg.contains("Continuum fit with μ(η) (dense case) to mix-loose, 300 particles, seed 4: ")
+    );
+    let svg = std::fs::read_to_string(out_dir.join("figure.svg")).unwrap();
+    assert!(svg.contains("Continuum fit (dense case) to mix-loose, 300 particles, seed 4: "));
     assert!(out_dir.join("eta_friction_continuum.csv").exists());
 }
 

@@ -71,6 +71,18 @@ fn a_short_run_writes_series_figure_vtk_and_summary() {
     let svg = std::fs::read_to_string(out.join("figure.svg")).unwrap();
     assert!(svg.contains(&name.label()));
     assert!(!svg.contains(out.to_str().unwrap()));
+    // `shearcell figure` redraws them with the same title; without a summary.txt the title is
+    // the series' file stem.
+    let redraw = |title: &str| {
+        let (code, _, stderr) = shearcell(&["figure", "--run", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{stderr}");
+        let svg = std::fs::read_to_string(out.join("figure_full.svg")).unwrap();
+        assert!(svg.contains(&format!("{title} (whole run)")), "{title}");
+        assert!(!svg.contains(out.to_str().unwrap()));
+    };
+    redraw(&name.label());
+    std::fs::rename(out.join("summary.txt"), out.join("summary.bak")).unwrap();
+    redraw("series");
     // The same run on one thread gives the same bits.
     let out1 = temp_dir("run1");
     let (code, stdout1, _) = short_run(&out1, "0.0", "1");

@@ -11,24 +11,60 @@ struct Curve {
     label: &'static str,
     colour: usize,
     style: LineStyle,
-    scale: f64,
+    map: Map,
 }
 
-const KPA: f64 = 1e-3;
+/// How a curve's values are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Map {
+    /// Multiplied by a factor (1e-3: Pa shown in kPa).
+    Scale(f64),
+    /// An axial direction in degrees, drawn on the branch of [`direction_on_branch`].
+    Direction,
+}
+
+impl Map {
+    fn apply(self, v: f64) -> f64 {
+        match self {
+            Map::Scale(k) => v * k,
+            Map::Direction => direction_on_branch(v),
+        }
+    }
+}
+
+const KPA: Map = Map::Scale(1e-3);
+const ONE: Map = Map::Scale(1.0);
+const DIRECTION: Map = Map::Direction;
+
+/// Lower end, in degrees, of the branch on which figures draw axial directions (defined
+/// modulo 180°): `[−45°, 135°)`, centred on the 45° that simple shear drives the directions
+/// towards. The stress direction of a dense sample (near 0°, K0 > 1) or a loose one (near
+/// 90°, K0 < 1) and the strain-rate direction (about 45°) then fluctuate on a continuous
+/// curve instead of jumping between 0° and 180°. (`series.csv` keeps `[0°, 180°)`.)
+pub const DIRECTION_BRANCH_START: f64 = -45.0;
+
+/// The direction `deg` (degrees, modulo 180°) on the figures' branch
+/// `[DIRECTION_BRANCH_START, DIRECTION_BRANCH_START + 180)`; NaN stays NaN.
+pub fn direction_on_branch(deg: f64) -> f64 {
+    let r = (deg - DIRECTION_BRANCH_START).rem_euclid(180.0);
+    // rem_euclid may round up to the modulus itself for a tiny negative input.
+    let r = if r >= 180.0 { r - 180.0 } else { r };
+    r + DIRECTION_BRANCH_START
+}
 
 const fn curve(
     column: &'static str,
     label: &'static str,
     colour: usize,
     style: LineStyle,
-    scale: f64,
+    map: Map,
 ) -> Curve {
     Curve {
         column,
         label,
         colour,
         style,
-        scale,
+        map,
     }
 }
 
@@ -38,9 +74,9 @@ const fn dem(
     label: &'static str,
     colour: usize,
     style: LineStyle,
-    scale: f64,
+    map: Map,
 ) -> Curve {
-    curve(column.name(), label, colour, style, scale)
+    curve(column.name(), label, colour, style, map)
 }
 
 use LineStyle::{Dashed, Solid};
@@ -60,19 +96,13 @@ const DEM_STRESS: [Curve; 8] = [
     dem(Column::WallTauBottom, "wall τ bottom", 7, Dashed, KPA),
 ];
 const DEM_ANGLE: [Curve; 2] = [
-    dem(Column::AngleStressDeg, STRESS_DIRECTION, 0, Solid, 1.0),
-    dem(
-        Column::AngleStrainRateDeg,
-        STRAIN_RATE_DIRECTION,
-        3,
-        Solid,
-        1.0,
-    ),
+    dem(Column::AngleStressDeg, STRESS_DIR, 0, Solid, DIRECTION),
+    dem(Column::AngleStrainRateDeg, RATE_DIR, 3, Solid, DIRECTION),
 ];
 const DEM_RATIO: [Curve; 3] = [
-    dem(Column::RatioXxZz, "σxx/σzz", 0, Solid, 1.0),
-    dem(Column::RatioYyZz, "σyy/σzz", 1, Solid, 1.0),
-    dem(Column::RatioXzZz, "σxz/σzz", 3, Solid, 1.0),
+    dem(Column::RatioXxZz, "σxx/σzz", 0, Solid, ONE),
+    dem(Column::RatioYyZz, "σyy/σzz", 1, Solid, ONE),
+    dem(Column::RatioXzZz, "σxz/σzz", 3, Solid, ONE),
 ];
 const DEM_FRACTION: [Curve; 2] = [
     dem(
@@ -80,13 +110,14 @@ const DEM_FRACTION: [Curve; 2] = [
         "measurement sphere",
         0,
         Solid,
-        1.0,
+        ONE,
     ),
-    dem(Column::SolidFractionCell, "whole cell", 1, Solid, 1.0),
+    dem(Column::SolidFractionCell, "whole cell", 1, Solid, ONE),
 ];
 
-const STRESS_DIRECTION: &str = "major principal stress";
-const STRAIN_RATE_DIRECTION: &str = "major principal strain rate";
+/// Labels of the direction curves.
+const STRESS_DIR: &str = "major principal stress";
+const RATE_DIR: &str = "major principal strain rate";
 
 /// Continuum panels (columns of `continuum.csv`), with the DEM column overlaid on each
 /// (colours match the DEM figure).
@@ -97,32 +128,26 @@ const CONT_STRESS: [(Curve, Column); 3] = [
 ];
 const CONT_ANGLE: [(Curve, Column); 2] = [
     (
-        curve("angle_stress_deg", STRESS_DIRECTION, 0, Solid, 1.0),
+        curve("angle_stress_deg", STRESS_DIR, 0, Solid, DIRECTION),
         Column::AngleStressDeg,
     ),
     (
-        curve(
-            "angle_strain_rate_deg",
-            STRAIN_RATE_DIRECTION,
-            3,
-            Solid,
-            1.0,
-        ),
+        curve("angle_strain_rate_deg", RATE_DIR, 3, Solid, DIRECTION),
         Column::AngleStrainRateDeg,
     ),
 ];
 const CONT_RATIO: [(Curve, Column); 2] = [
     (
-        curve("ratio_xx_zz", "σxx/σzz", 0, Solid, 1.0),
+        curve("ratio_xx_zz", "σxx/σzz", 0, Solid, ONE),
         Column::RatioXxZz,
     ),
     (
-        curve("ratio_xz_zz", "σxz/σzz", 3, Solid, 1.0),
+        curve("ratio_xz_zz", "σxz/σzz", 3, Solid, ONE),
         Column::RatioXzZz,
     ),
 ];
 const CONT_FRACTION: [(Curve, Column); 1] = [(
-    curve("solid_fraction", "solid volume fraction", 0, Solid, 1.0),
+    curve("solid_fraction", "solid volume fraction", 0, Solid, ONE),
     Column::SolidFractionRegion,
 )];
 
@@ -149,7 +174,7 @@ fn series_of(
     Some(Series {
         label,
         x: t.to_vec(),
-        y: y.iter().map(|v| v * c.scale).collect(),
+        y: y.iter().map(|&v| c.map.apply(v)).collect(),
         style,
         colour: Colour::Palette(c.colour),
         width,
@@ -172,8 +197,13 @@ fn time_range(tables: &[&Table], t_min: Option<f64>) -> Option<(f64, f64)> {
     (lo.is_finite() && hi.is_finite() && hi > lo).then_some((lo, hi))
 }
 
-/// Angle axis: 0–90° if the data (in the time range) fit, else 0–180°, else automatic.
-fn angle_range(series: &[Series], x_range: Option<(f64, f64)>) -> Option<(f64, f64)> {
+/// Direction axis and its ticks: from 0° (or −45° if a direction in the time range lies
+/// below 0°) to 90° (or 135° if one lies above 90°); ticks every 15°, every 45° over the whole
+/// branch. `None` without data (an automatic axis).
+fn direction_axis(
+    series: &[Series],
+    x_range: Option<(f64, f64)>,
+) -> Option<((f64, f64), Vec<f64>)> {
     let inside = |t: f64| x_range.is_none_or(|(a, b)| t >= a && t <= b);
     let vals = series
         .iter()
@@ -182,15 +212,22 @@ fn angle_range(series: &[Series], x_range: Option<(f64, f64)>) -> Option<(f64, f
     let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (_, &y)| {
         (lo.min(y), hi.max(y))
     });
-    if !lo.is_finite() || lo < 0.0 {
-        None
-    } else if hi <= 90.0 {
-        Some((0.0, 90.0))
-    } else if hi <= 180.0 {
-        Some((0.0, 180.0))
-    } else {
-        None
+    if !(lo.is_finite() && hi.is_finite()) {
+        return None;
     }
+    let end = DIRECTION_BRANCH_START + 180.0;
+    let lo = if lo >= 0.0 {
+        0.0
+    } else {
+        DIRECTION_BRANCH_START
+    };
+    let hi = if hi <= 90.0 { 90.0 } else { end };
+    let step = if hi - lo < 180.0 { 15.0 } else { 45.0 };
+    let ticks = (0..)
+        .map(|k| lo + step * f64::from(k))
+        .take_while(|t| *t <= hi)
+        .collect();
+    Some(((lo, hi), ticks))
 }
 
 fn four_panels(title: &str, panels: [Vec<Series>; 4], x_range: Option<(f64, f64)>) -> Figure {
@@ -204,12 +241,11 @@ fn four_panels(title: &str, panels: [Vec<Series>; 4], x_range: Option<(f64, f64)
     ] {
         let mut p = Panel::new(t, X_LABEL, y);
         p.x_range = x_range;
-        if t == TITLE_B {
-            p.y_range = angle_range(&series, x_range);
-            if let Some((_, hi)) = p.y_range {
-                let step = hi / 6.0;
-                p.y_ticks = Some((0..=6).map(|k| k as f64 * step).collect());
-            }
+        if t == TITLE_B
+            && let Some((range, ticks)) = direction_axis(&series, x_range)
+        {
+            p.y_range = Some(range);
+            p.y_ticks = Some(ticks);
         }
         p.series = series;
         fig.panels.push(p);
@@ -224,8 +260,9 @@ fn four_panels(title: &str, panels: [Vec<Series>; 4], x_range: Option<(f64, f64)
 /// - `t` (s) — without it every panel is empty;
 /// - (a) `sigma_xx`, `sigma_yy`, `sigma_zz`, `sigma_xz` (internal, solid lines);
 ///   `wall_sigma_top`, `wall_sigma_bottom`, `wall_tau_top`, `wall_tau_bottom` (dashed);
-/// - (b) `angle_stress_deg`, `angle_strain_rate_deg`: degrees from `x` in the x–z plane;
-///   the axis is 0–90° when the data fit, else 0–180°;
+/// - (b) `angle_stress_deg`, `angle_strain_rate_deg`: degrees from `x` in the x–z plane,
+///   drawn on the branch −45°…135° ([`direction_on_branch`]); the axis is 0–90° when the
+///   data fit, else widened to −45° and/or 135°;
 /// - (c) `ratio_xx_zz`, `ratio_yy_zz`, `ratio_xz_zz`;
 /// - (d) `solid_fraction_region` (measurement sphere), `solid_fraction_cell`.
 ///
@@ -694,7 +731,43 @@ mod tests {
     }
 
     #[test]
-    fn angle_axis_is_0_90_or_0_180() {
+    fn directions_are_drawn_on_the_branch_minus_45_to_135() {
+        for (deg, drawn) in [
+            (0.0, 0.0),
+            (45.0, 45.0),
+            (90.0, 90.0),
+            (134.5, 134.5),
+            (135.0, -45.0),
+            (179.0, -1.0),
+            (180.0, 0.0),
+            (-45.0, -45.0),
+            (-46.0, 134.0),
+            (-1e-300, 0.0),
+            // (x + 45) rem 180 rounds up to 180 itself here: still on the branch.
+            ((-45.0f64).next_down(), -45.0),
+        ] {
+            assert_eq!(direction_on_branch(deg), drawn, "{deg}");
+        }
+        assert!(direction_on_branch(f64::NAN).is_nan());
+        // A dense sample's stress direction wobbling about 0° (stored as 1° and 179°) is a
+        // small fluctuation on the figure, not a jump across the axis.
+        let t: Vec<f64> = (0..20).map(|i| 3.0 + 0.1 * f64::from(i)).collect();
+        let wobble: Vec<f64> = (0..20)
+            .map(|i| if i % 2 == 0 { 1.0 } else { 179.0 })
+            .collect();
+        let table = Table::from_columns(vec![
+            (Column::Time.name(), t),
+            (Column::AngleStressDeg.name(), wobble),
+        ])
+        .unwrap();
+        let fig = dem_figure("wobble", &table, None);
+        let y = &fig.panels[1].series[0].y;
+        assert!(y.windows(2).all(|w| (w[1] - w[0]).abs() == 2.0), "{y:?}");
+        assert_eq!(fig.panels[1].y_range, Some((-45.0, 90.0)));
+    }
+
+    #[test]
+    fn direction_axis_grows_from_0_90_to_the_branch() {
         let s = |ys: Vec<f64>| {
             vec![Series::new(
                 "a",
@@ -702,16 +775,32 @@ mod tests {
                 ys,
             )]
         };
-        assert_eq!(
-            angle_range(&s(vec![10.0, 90.0, 45.0]), None),
-            Some((0.0, 90.0))
-        );
-        assert_eq!(angle_range(&s(vec![10.0, 135.0]), None), Some((0.0, 180.0)));
-        assert_eq!(angle_range(&s(vec![-10.0, 45.0]), None), None);
+        let axis = |ys: Vec<f64>, x| direction_axis(&s(ys), x).map(|(r, t)| (r, t.len()));
+        assert_eq!(axis(vec![10.0, 90.0, 45.0], None), Some(((0.0, 90.0), 7)));
+        assert_eq!(axis(vec![-10.0, 45.0], None), Some(((-45.0, 90.0), 10)));
+        assert_eq!(axis(vec![10.0, 120.0], None), Some(((0.0, 135.0), 10)));
+        assert_eq!(axis(vec![-10.0, 120.0], None), Some(((-45.0, 135.0), 5)));
+        assert_eq!(axis(vec![f64::NAN], None), None);
         // Only the shown time range counts.
         assert_eq!(
-            angle_range(&s(vec![135.0, 45.0, 50.0]), Some((1.0, 2.0))),
-            Some((0.0, 90.0))
+            axis(vec![120.0, 45.0, 50.0], Some((1.0, 2.0))),
+            Some(((0.0, 90.0), 7))
         );
+        let (_, ticks) = direction_axis(&s(vec![-10.0, 120.0]), None).unwrap();
+        assert_eq!(ticks, [-45.0, 0.0, 45.0, 90.0, 135.0]);
+    }
+
+    #[test]
+    fn continuum_curves_read_columns_of_continuum_csv() {
+        use crate::continuum_cmd::CONTINUUM_COLUMNS;
+        let curves = CONT_STRESS
+            .iter()
+            .chain(&CONT_ANGLE)
+            .chain(&CONT_RATIO)
+            .chain(&CONT_FRACTION);
+        for (c, _) in curves {
+            assert!(CONTINUUM_COLUMNS.contains(&c.column), "{}", c.column);
+        }
+        assert!(CONTINUUM_COLUMNS.contains(&TIME));
     }
 }

@@ -19,7 +19,9 @@
 //! - ranges not given are taken from the data with a margin (5 % of the span each side;
 //!   constant data get ±5 % of the value, or ±1 around zero, or ±½ decade on a log axis);
 //!   the automatic `y` range only looks at points inside the `x` range;
-//! - panels without data get empty axes reading "no data".
+//! - panels without data get empty axes reading "no data";
+//! - the paper's layouts draw axial directions on the branch −45°…135°
+//!   ([`direction_on_branch`]), so that they fluctuate instead of wrapping at 0°/180°.
 //!
 //! The files: this one holds the data model ([`Figure`], [`Panel`], [`Series`]) and renders
 //! a figure; `prepare` turns a panel into clipped polylines in data space, `draw` draws them
@@ -33,7 +35,10 @@ mod table;
 #[cfg(test)]
 mod test_support;
 
-pub use layout::{ScatterPoint, continuum_figure, dem_figure, scatter_figure};
+pub use layout::{
+    DIRECTION_BRANCH_START, ScatterPoint, continuum_figure, dem_figure, direction_on_branch,
+    scatter_figure,
+};
 pub use table::{Table, TableError};
 
 use std::error::Error as StdError;

@@ -35,6 +35,7 @@ pub use target::{DEM_COLUMNS, QUANTITIES, SCALES, Target, angle_difference};
 use crate::continuum_cmd::{self as cc, DemInitialState, ModelArgs};
 use crate::figure::{Table, continuum_figure};
 use crate::series::Column;
+use crate::summary::series_label;
 use clap::Args;
 use shearcell_kernel::continuum::ContinuumParams;
 use std::fmt::Write as _;
@@ -429,55 +430,44 @@ pub fn run(args: &FitArgs) -> Result<(), String> {
     std::fs::write(args.out.join("params.txt"), cc::params_text(&fitted))
         .map_err(|e| format!("cannot write params.txt: {e}"))?;
 
-    let describe = |free: &[FitParam], x: &[f64]| {
-        free.iter()
+    // Figures are titled by the DEM run (its summary.txt) and the case, never by its path.
+    let dem_name = series_label(&args.dem);
+    let case = args.case.to_ascii_lowercase();
+    let write = |prefix: &str, what: &str, problem: &Problem, x: &[f64]| {
+        let values: Vec<String> = problem
+            .free
+            .iter()
             .zip(x)
             .map(|(f, v)| format!("{} = {v:.4}", f.name()))
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
-    let s0 = &stages[0];
-    write_fitted_run(
-        &args.out,
-        "",
-        &s0.problem.params(&s0.outcome.x),
-        args.dt,
-        t1,
-        &table,
-        &format!(
-            "Continuum fit to {}: {}",
-            args.dem.display(),
-            describe(&s0.problem.free, &s0.outcome.x)
-        ),
-    )?;
-    // The starting values may not run (e.g. outside the kernel's limits): best effort.
-    let p_start = s0.problem.params(&s0.outcome.start);
-    if s0.outcome.start_cost.is_finite() {
+            .collect();
+        let title = format!("{what} ({case} case) to {dem_name}: {}", values.join(", "));
         write_fitted_run(
             &args.out,
-            "start_",
-            &p_start,
+            prefix,
+            &problem.params(x),
             args.dt,
             t1,
             &table,
-            &format!(
-                "Continuum at the starting values: {}",
-                describe(&s0.problem.free, &s0.outcome.start)
-            ),
+            &title,
+        )
+    };
+    let s0 = &stages[0];
+    write("", "Continuum fit", &s0.problem, &s0.outcome.x)?;
+    // The starting values may not run (e.g. outside the kernel's limits): best effort.
+    if s0.outcome.start_cost.is_finite() {
+        write(
+            "start_",
+            "Continuum at the starting values",
+            &s0.problem,
+            &s0.outcome.start,
         )?;
     }
     if let Some(s1) = stages.get(1) {
-        write_fitted_run(
-            &args.out,
+        write(
             "eta_friction_",
-            &s1.problem.params(&s1.outcome.x),
-            args.dt,
-            t1,
-            &table,
-            &format!(
-                "Continuum fit with μ(η): {}",
-                describe(&s1.problem.free, &s1.outcome.x)
-            ),
+            "Continuum fit with μ(η)",
+            &s1.problem,
+            &s1.outcome.x,
         )?;
     }
     print!("{text}");
