@@ -274,6 +274,13 @@ impl Figure {
         )
     }
 
+    /// Font size of the title, pixels: 24, smaller for a title too long to fit the width
+    /// (about 0.55 em per character of a sans-serif font).
+    pub fn title_font_size(&self) -> f64 {
+        let chars = self.title.chars().count().max(1) as f64;
+        (0.95 * f64::from(self.size().0) / (0.55 * chars)).clamp(10.0, 24.0)
+    }
+
     /// The figure as an SVG document.
     pub fn render_svg_string(&self) -> Result<String, FigureError> {
         let mut buf = String::new();
@@ -287,12 +294,13 @@ impl Figure {
                 top.draw(&Text::new(
                     self.title.clone(),
                     (self.size().0 as i32 / 2, TITLE_HEIGHT as i32 / 2),
-                    (FONT, 24).into_font().color(&BLACK).pos(
-                        plotters::style::text_anchor::Pos::new(
+                    (FONT, self.title_font_size())
+                        .into_font()
+                        .color(&BLACK)
+                        .pos(plotters::style::text_anchor::Pos::new(
                             plotters::style::text_anchor::HPos::Center,
                             plotters::style::text_anchor::VPos::Center,
-                        ),
-                    ),
+                        )),
                 ))
                 .map_err(plot_err)?;
                 rest
@@ -418,6 +426,14 @@ mod tests {
         roxmltree::Document::parse(&svg).unwrap();
         assert_eq!(fig.grid(), (2, 3));
         assert_eq!(fig.panels.len(), 6);
+        // A long title is set smaller so that it fits the width; a short one is not.
+        assert_eq!(fig.title_font_size(), 24.0);
+        fig.title = "x".repeat(200);
+        let size = fig.title_font_size();
+        assert!(
+            size < 24.0 && 200.0 * 0.55 * size <= f64::from(fig.size().0),
+            "{size}"
+        );
     }
 
     #[test]
