@@ -274,11 +274,12 @@ impl Figure {
         )
     }
 
-    /// Font size of the title, pixels: 24, smaller for a title too long to fit the width
-    /// (about 0.55 em per character of a sans-serif font).
+    /// Font size of the title as given to plotters: 24, smaller for a title too long to fit
+    /// the width (a rendered sans-serif title takes about 0.41 of this size per character;
+    /// 0.45 leaves a margin).
     pub fn title_font_size(&self) -> f64 {
         let chars = self.title.chars().count().max(1) as f64;
-        (0.95 * f64::from(self.size().0) / (0.55 * chars)).clamp(10.0, 24.0)
+        (0.95 * f64::from(self.size().0) / (0.45 * chars)).clamp(10.0, 24.0)
     }
 
     /// The figure as an SVG document.
@@ -431,7 +432,7 @@ mod tests {
         fig.title = "x".repeat(200);
         let size = fig.title_font_size();
         assert!(
-            size < 24.0 && 200.0 * 0.55 * size <= f64::from(fig.size().0),
+            size < 24.0 && 200.0 * 0.45 * size <= f64::from(fig.size().0),
             "{size}"
         );
     }
