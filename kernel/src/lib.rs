@@ -33,6 +33,7 @@ mod neighbour;
 pub mod parallel;
 pub mod particle;
 pub mod protocol;
+pub mod rve;
 pub mod scenario;
 pub mod shape;
 pub mod snapshot;

@@ -246,3 +246,40 @@ impl ProtocolRun {
         cell.step()
     }
 }
+
+// ----- runs of steps (the stepping loop every host shares) -----------------------------------
+
+impl ProtocolRun {
+    /// Advance `count` steps under the protocol on `pool` ([`crate::Serial`] for the serial
+    /// step; any pool gives the serial bits): before each step [`ProtocolRun::update`] sets
+    /// the wall load, friction and shear velocities for the current time, then `observe`
+    /// sees the run (to record the states it passes through; `|_| {}` otherwise).
+    ///
+    /// Refused before anything changes (no update, `done` 0) when a velocity gradient is
+    /// imposed (the protocol drives the walls itself: release it first) or a step cannot be
+    /// taken ([`ShearCell::check_time_step`]), so that an update never moves a wall for a
+    /// step that will not be taken. A failure during a step leaves the state reached at
+    /// detection; [`crate::rve::StepsError::done`] says how many steps were completed.
+    pub fn run_steps<S: Storage>(
+        &mut self,
+        cell: &mut ShearCell<S>,
+        count: usize,
+        pool: &dyn crate::parallel::ParallelFor,
+        mut observe: impl FnMut(&ProtocolRun),
+    ) -> core::result::Result<(), crate::rve::StepsError> {
+        if cell.imposed_velocity_gradient().is_some() {
+            return Err(crate::rve::StepsError {
+                error: Error::InvalidState(
+                    "a velocity gradient is imposed: release it before stepping the protocol",
+                ),
+                done: 0,
+                requested: count,
+            });
+        }
+        cell.run_steps_with(count, pool, |cell| {
+            let updated = self.update(cell);
+            observe(self);
+            updated
+        })
+    }
+}

@@ -188,6 +188,21 @@ impl<S: AsRef<[f64]> + AsMut<[f64]>> ContinuumCell<S> {
         &self.storage.as_ref()[..state_len(self.params.columns, self.params.rows)]
     }
 
+    /// A 64-bit hash of the state ([`ContinuumCell::state`], then time, steps, driven speed
+    /// and external load) with the kernel's [`Hasher`](crate::hash::Hasher): equal states
+    /// give equal hashes, so runs can be compared bit for bit without copying the state.
+    pub fn state_hash(&self) -> u64 {
+        let mut h = crate::hash::Hasher::new();
+        for v in self.state() {
+            h.write_f64(*v);
+        }
+        h.write_f64(self.time);
+        h.write_u64(self.steps);
+        h.write_f64(self.driven_speed);
+        h.write_f64(self.params.external_load);
+        h.finish()
+    }
+
     /// Give the storage back.
     pub fn into_storage(self) -> S {
         self.storage
