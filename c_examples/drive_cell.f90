@@ -8,6 +8,7 @@
 ! row-major: sxx sxy sxz syx syy syz szx szy szz), printed with 17 significant digits.
 program drive_cell
   use, intrinsic :: iso_c_binding
+  use, intrinsic :: ieee_arithmetic, only: ieee_value, ieee_quiet_nan
   use shearcell
   implicit none
 
@@ -44,12 +45,9 @@ program drive_cell
     read (arg, *) time_scale
   end if
 
-  call check(shearcell_sample_def_default(SHEARCELL_SCENARIO_SPHERES_LOOSE, sample), "sample")
-  sample%particles = particles
-  ! Keep the paper's solid fraction: the cell side scales with the cube root of the count.
-  if (particles /= 5000_c_size_t) then
-    sample%cell_length = sample%cell_length * (real(particles, c_double) / 5000.0_c_double)**(1.0_c_double / 3.0_c_double)
-  end if
+  ! The paper's sample at this count: the cell side scales with the cube root of the count,
+  ! which keeps the paper's solid fraction.
+  call check(shearcell_sample_scaled(SHEARCELL_SCENARIO_SPHERES_LOOSE, particles, sample), "sample")
   call check(shearcell_protocol_default(sample, protocol), "protocol")
   protocol%shear_start_time = protocol%shear_start_time * time_scale
 
@@ -62,6 +60,13 @@ program drive_cell
   ! A refused call: the status, the handle's message, and the state is unchanged.
   call check(shearcell_cell_time_step(cell, dt), "time step")
   status = shearcell_cell_set_time_step(cell, -1.0_c_double)
+  write (*, '(a)') "refused: " // shearcell_status_text(status)
+  write (*, '(a)') "message: " // shearcell_last_error_text(cell)
+  ! Vectors go by value: no gravity (as in the paper), and a NaN component is refused by name.
+  call check(shearcell_cell_set_gravity(cell, ShearcellVec3(0.0_c_double, 0.0_c_double, 0.0_c_double)), &
+             "gravity")
+  status = shearcell_cell_set_gravity(cell, &
+      ShearcellVec3(0.0_c_double, ieee_value(0.0_c_double, ieee_quiet_nan), 0.0_c_double))
   write (*, '(a)') "refused: " // shearcell_status_text(status)
   write (*, '(a)') "message: " // shearcell_last_error_text(cell)
 

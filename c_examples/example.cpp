@@ -77,8 +77,8 @@ int main(int argc, char **argv) {
 
         // Shear: walls in opposite x directions.
         const double v = 0.5 * shear_rate * cell.info().gap;
-        cell.set_wall_velocity(SHEARCELL_WALL_TOP, -v, 0.0, 0.0);
-        cell.set_wall_velocity(SHEARCELL_WALL_BOTTOM, v, 0.0, 0.0);
+        cell.set_wall_velocity(SHEARCELL_WALL_TOP, {-v, 0.0, 0.0});
+        cell.set_wall_velocity(SHEARCELL_WALL_BOTTOM, {v, 0.0, 0.0});
         cell.step(shear_steps);
         print_row("sheared", cell);
 

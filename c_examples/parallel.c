@@ -12,7 +12,6 @@
 
 #include "shearcell.h"
 
-#include <math.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -91,13 +90,11 @@ static ShearcellCell *create(size_t particles, uint32_t scenario) {
     ShearcellProtocol protocol;
     ShearcellMessage msg;
     ShearcellCell *cell = NULL;
-    ShearcellStatus s = shearcell_sample_def_default(scenario, &sample);
+    /* the paper's number density: the side scaled by (n / 5000)^(1/3) */
+    ShearcellStatus s = shearcell_sample_scaled(scenario, particles, &sample);
     if (s != SHEARCELL_STATUS_OK) {
-        fail(NULL, s, "shearcell_sample_def_default");
+        fail(NULL, s, "shearcell_sample_scaled");
     }
-    sample.particles = particles;
-    /* the paper's number density: L * (n / 5000)^(1/3) */
-    sample.cell_length *= cbrt((double)particles / 5000.0);
     shearcell_protocol_default(&sample, &protocol);
     protocol.approach_velocity = 0.5;
     s = shearcell_cell_create_scenario(&sample, &protocol, &cell, &msg);

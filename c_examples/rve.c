@@ -59,9 +59,8 @@ int main(int argc, char **argv) {
     int k, failures = 0;
 
     /* 1. A compressed sample. */
-    check(shearcell_sample_def_default(SHEARCELL_SCENARIO_SPHERES_DENSE, &sample), "sample");
-    sample.particles = particles;
-    sample.cell_length *= cbrt((double)particles / 5000.0);
+    /* The paper's sample at this count: the cell side scaled by (particles / 5000)^(1/3). */
+    check(shearcell_sample_scaled(SHEARCELL_SCENARIO_SPHERES_DENSE, particles, &sample), "sample");
     check(shearcell_protocol_default(&sample, &protocol), "protocol");
     protocol.load_change_time = 0.5 * prep_time;
     protocol.friction_start_time = 0.5 * prep_time;

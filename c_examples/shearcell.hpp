@@ -70,6 +70,13 @@ inline ShearcellSampleDef sample_def_default(ShearcellScenario scenario) {
     return def;
 }
 
+// The paper's sample with `particles` particles in a cell scaled by (particles / 5000)^(1/3).
+inline ShearcellSampleDef sample_scaled(ShearcellScenario scenario, std::size_t particles) {
+    ShearcellSampleDef def;
+    detail::check(shearcell_sample_scaled(scenario, particles, &def), "shearcell_sample_scaled");
+    return def;
+}
+
 inline ShearcellProtocol protocol_default(const ShearcellSampleDef &sample) {
     ShearcellProtocol protocol;
     detail::check(shearcell_protocol_default(&sample, &protocol), "shearcell_protocol_default");
@@ -133,9 +140,18 @@ public:
         check(shearcell_cell_protocol_step(handle_, count, nullptr), "shearcell_cell_protocol_step");
     }
 
-    void set_wall_velocity(ShearcellWall wall, double vx, double vy, double vz) {
-        const double v[3] = {vx, vy, vz};
-        check(shearcell_cell_set_wall_velocity(handle_, wall, v), "shearcell_cell_set_wall_velocity");
+    // Vectors by value, m/s: cell.set_wall_velocity(SHEARCELL_WALL_TOP, {-v, 0.0, 0.0}).
+    void set_wall_velocity(ShearcellWall wall, ShearcellVec3 velocity) {
+        check(shearcell_cell_set_wall_velocity(handle_, wall, velocity),
+              "shearcell_cell_set_wall_velocity");
+    }
+    void set_particle_velocity(std::size_t index, ShearcellVec3 velocity,
+                               ShearcellVec3 angular_velocity) {
+        check(shearcell_cell_set_particle_velocity(handle_, index, velocity, angular_velocity),
+              "shearcell_cell_set_particle_velocity");
+    }
+    void set_gravity(ShearcellVec3 gravity) {
+        check(shearcell_cell_set_gravity(handle_, gravity), "shearcell_cell_set_gravity");
     }
     void set_wall_load(ShearcellWall wall, double mass, double load) {
         check(shearcell_cell_set_wall_load(handle_, wall, mass, load), "shearcell_cell_set_wall_load");

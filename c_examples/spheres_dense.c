@@ -6,7 +6,7 @@
  *
  * usage: spheres_dense [particles [t_end [output_interval [seed [time_scale]]]]]
  *   particles        default 5000 (the paper); the cell side scales with the cube root of
- *                    the count to keep the paper's solid fraction
+ *                    the count to keep the paper's solid fraction (shearcell_sample_scaled)
  *   t_end            simulated seconds, default 6.0
  *   output_interval  seconds between rows, default 0.01
  *   seed             placement seed, default 1
@@ -59,13 +59,9 @@ int main(int argc, char **argv) {
     size_t total_steps, steps_per_row, done = 0;
     int k0_recorded = 0;
 
-    check(shearcell_sample_def_default(SHEARCELL_SCENARIO_SPHERES_DENSE, &sample), NULL,
-          "shearcell_sample_def_default");
-    sample.particles = particles;
+    check(shearcell_sample_scaled(SHEARCELL_SCENARIO_SPHERES_DENSE, particles, &sample), NULL,
+          "shearcell_sample_scaled");
     sample.seed = seed;
-    if (particles != 5000) {
-        sample.cell_length *= cbrt((double)particles / 5000.0);
-    }
     check(shearcell_protocol_default(&sample, &protocol), NULL, "shearcell_protocol_default");
     protocol.load_change_time *= time_scale;
     protocol.friction_start_time *= time_scale;

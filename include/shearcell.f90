@@ -5,8 +5,8 @@
 ! - bind(c) derived types mirror the C structs field by field (uint32_t fields are
 !   integer(c_int32_t): Fortran has no unsigned kinds; the values used fit).
 ! - Every C function has an interface with the same name. Handles are type(c_ptr) passed by
-!   value; scalars are passed by value; structs and arrays by reference. Arguments that the C
-!   ABI accepts as NULL are `optional` (absent = NULL).
+!   value; scalars and ShearcellVec3 vectors are passed by value; other structs and arrays by
+!   reference. Arguments that the C ABI accepts as NULL are `optional` (absent = NULL).
 ! - Every function returns an integer(c_int32_t) status, SHEARCELL_STATUS_OK (0) on success.
 ! - Matrices are 9 doubles in row-major order, as in C: sigma_ij is stress(3*(i-1) + j) with
 !   1-based i, j (equivalently transpose(reshape(stress, [3, 3]))).
@@ -121,6 +121,12 @@ module shearcell
     integer(c_int32_t) :: kernel_snapshot_format
     integer(c_int32_t) :: snapshot_format
   end type ShearcellVersion
+
+  type, bind(c) :: ShearcellVec3
+    real(c_double) :: x
+    real(c_double) :: y
+    real(c_double) :: z
+  end type ShearcellVec3
 
   type, bind(c) :: ShearcellCellDef
     real(c_double) :: length_x
@@ -435,6 +441,15 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_sample_scaled(scenario_id, particles, out) bind(c, name="shearcell_sample_scaled") &
+        result(status)
+      import :: c_int32_t, c_size_t, ShearcellSampleDef
+      integer(c_int32_t), value :: scenario_id
+      integer(c_size_t), value :: particles
+      type(ShearcellSampleDef), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
     function shearcell_protocol_default(sample, out) bind(c, name="shearcell_protocol_default") &
         result(status)
       import :: c_int32_t, ShearcellSampleDef, ShearcellProtocol
@@ -490,11 +505,11 @@ module shearcell
 
     function shearcell_cell_set_particle_velocity(cell, index, velocity, angular_velocity) &
         bind(c, name="shearcell_cell_set_particle_velocity") result(status)
-      import :: c_int32_t, c_ptr, c_size_t, c_double
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellVec3
       type(c_ptr), value :: cell
       integer(c_size_t), value :: index
-      real(c_double), intent(in) :: velocity(3)
-      real(c_double), intent(in) :: angular_velocity(3)
+      type(ShearcellVec3), value :: velocity
+      type(ShearcellVec3), value :: angular_velocity
       integer(c_int32_t) :: status
     end function
 
@@ -541,10 +556,10 @@ module shearcell
 
     function shearcell_cell_set_wall_velocity(cell, wall, velocity) bind(c, name="shearcell_cell_set_wall_velocity") &
         result(status)
-      import :: c_int32_t, c_ptr, c_double
+      import :: c_int32_t, c_ptr, ShearcellVec3
       type(c_ptr), value :: cell
       integer(c_int32_t), value :: wall
-      real(c_double), intent(in) :: velocity(3)
+      type(ShearcellVec3), value :: velocity
       integer(c_int32_t) :: status
     end function
 
@@ -631,9 +646,9 @@ module shearcell
     end function
 
     function shearcell_cell_set_gravity(cell, gravity) bind(c, name="shearcell_cell_set_gravity") result(status)
-      import :: c_int32_t, c_ptr, c_double
+      import :: c_int32_t, c_ptr, ShearcellVec3
       type(c_ptr), value :: cell
-      real(c_double), intent(in) :: gravity(3)
+      type(ShearcellVec3), value :: gravity
       integer(c_int32_t) :: status
     end function
 

@@ -12,151 +12,127 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/*
- Largest `columns * rows` a continuum grid may have (2^24 cells).
- */
-#define SHEARCELL_MAX_CONTINUUM_CELLS 16777216
+/* SHEARCELL_API marks every function of the library. Define it before including this header
+ * to override; SHEARCELL_DLL selects dllimport for a Windows DLL build of the library. */
+#ifndef SHEARCELL_API
+#  if defined(_WIN32) && defined(SHEARCELL_DLL)
+#    define SHEARCELL_API __declspec(dllimport)
+#  elif defined(__GNUC__) && __GNUC__ >= 4
+#    define SHEARCELL_API __attribute__((visibility("default")))
+#  else
+#    define SHEARCELL_API
+#  endif
+#endif
 
 /*
- Most threads a pool or a host callback may declare.
+ * Rules for every call (docs/c-api.md has them in full):
+ * - Every function returns a ShearcellStatus (SHEARCELL_STATUS_OK is 0), except
+ *   shearcell_status_string. Outputs go through pointers and are written only on success;
+ *   exceptions: the `count`/`written` size of BUFFER_TOO_SMALL, `steps_done` of the stepping
+ *   calls, the truncated text of *_last_error.
+ * - A handle argument is NULL (refused) or a live handle of its type, used by one thread at a
+ *   time (a concurrent call gets BUSY) and destroyed exactly once.
+ * - Every other pointer is NULL or points to memory of the documented size: readable when
+ *   const, writable otherwise, not aliased by another argument. NULL is refused with
+ *   NULL_POINTER, except for the optional `message` of the create calls, `protocol` of
+ *   shearcell_cell_create_scenario, `steps_done` of the stepping calls and `frame` of
+ *   shearcell_cell_add_convex_shape. The library keeps no pointer after a call.
+ * - Doubles must be finite; enum-like uint32_t values and 0/1 flags are checked.
+ * - A failed call changes nothing, except a run of steps that fails part-way (see below);
+ *   the handle's *_last_error names the call and the argument.
+ *
+ * Families:
+ * - Defaults and library (shearcell_*_default, shearcell_version, ...): no handle; they fail
+ *   only on a NULL output or a bad argument, through the status alone.
+ * - Lifecycle (shearcell_cell_create*, shearcell_continuum_create): `message` is optional and
+ *   receives the reason of a failure; the caller owns the new handle.
+ * - Buffers (particle data, shape vertices, continuum columns): `*count` is in/out: the room
+ *   of the buffer in items on entry, the items written on return. Too small: nothing is
+ *   written to the buffer, `*count` receives the need, status BUFFER_TOO_SMALL.
+ * - Stepping (shearcell_cell_*step*, shearcell_continuum_step): `count` in
+ *   1 ..= SHEARCELL_MAX_STEPS_PER_CALL; `steps_done` is optional and receives the steps
+ *   completed, also on a failure during a step, which leaves the state reached then.
+ *   shearcell_cell_apply_strain_increment is all or nothing.
+ * - Host threads (ShearcellParallelFor): `run` calls task(task_ctx, k) once for every k in
+ *   0 .. count on any threads and returns after all have returned; a broken contract gives
+ *   PANIC and poisons the handle.
+ * - Snapshots: plain little-endian bytes, checked whole before anything changes.
  */
-#define SHEARCELL_MAX_THREADS 1024
 
-/*
- Bytes in a `ShearcellMessage` (including the terminating NUL).
- */
+
+/// Bytes in a `ShearcellMessage` (including the terminating NUL).
 #define SHEARCELL_MESSAGE_CAPACITY 256
 
-/*
- The shape id of a sphere (`shearcell_cell_shape_ids`). Polyhedra get `1 + index` into
- the cell's shape table (the id `shearcell_cell_add_*_shape` returns).
- */
+/// The shape id of a sphere; a polyhedron's id is 1 + its index in the cell's shape table.
 #define SHEARCELL_SHAPE_SPHERE 0
 
-/*
- Largest particle capacity a cell accepts (2^26).
- */
+/// Largest particle capacity a cell accepts (2^26).
 #define SHEARCELL_MAX_PARTICLES 67108864
 
-/*
- Largest capacity of each neighbour or contact store (`sphere_pairs`, `shape_pairs`,
- `wall_contacts`, `bins`): 2^31.
- */
+/// Largest capacity of each neighbour or contact store (2^31).
 #define SHEARCELL_MAX_PAIRS 2147483648
 
-/*
- Largest shape-table capacity (2^16).
- */
+/// Largest shape-table capacity (2^16).
 #define SHEARCELL_MAX_SHAPES 65536
 
-/*
- Most steps one call of `shearcell_cell_step`, `shearcell_cell_protocol_step` or
- `shearcell_cell_apply_strain_increment` takes (a negative count cast to `size_t` lands
- above it and is refused): 2^31 - 1.
- */
+/// Most steps one stepping call takes (2^31 - 1; a negative count cast to size_t is above it).
 #define SHEARCELL_MAX_STEPS_PER_CALL 2147483647
 
-/*
- Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
- */
+/// Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
 #define SHEARCELL_MAX_SHAPE_POINTS 64
 
-/*
- Most core vertices a polyhedron may have (after the convex hull).
- */
+/// Most core vertices a polyhedron may have (after the convex hull).
 #define SHEARCELL_MAX_SHAPE_VERTICES 32
 
-/*
- Result of every call (except `shearcell_status_string`). `SHEARCELL_STATUS_OK` is 0;
- every other value names what went wrong. After a failed call the cell is unchanged
- (except where a function documents otherwise: a step that fails part-way through a run
- of steps), and `shearcell_cell_last_error` gives a readable message.
- */
+/// Most threads a pool or a host callback may declare.
+#define SHEARCELL_MAX_THREADS 1024
+
+/// Largest `columns * rows` a continuum grid may have (2^24 cells).
+#define SHEARCELL_MAX_CONTINUUM_CELLS 16777216
+
+/// Result of every call but shearcell_status_string: 0 is success, every other value a failure.
 enum ShearcellStatus
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : int32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     Success.
-     */
+    /// Success.
     SHEARCELL_STATUS_OK = 0,
-    /*
-     A required pointer argument was NULL.
-     */
+    /// A required pointer argument was NULL.
     SHEARCELL_STATUS_NULL_POINTER = 1,
-    /*
-     A pointer argument was not aligned for its type.
-     */
+    /// A pointer argument was not aligned for its type.
     SHEARCELL_STATUS_MISALIGNED = 2,
-    /*
-     A floating-point argument (or a field of a definition struct) was NaN or infinite.
-     */
+    /// A floating-point argument (or a field of a definition struct) was NaN or infinite.
     SHEARCELL_STATUS_NOT_FINITE = 3,
-    /*
-     An argument was out of its admissible range: a negative size, a zero or oversize
-     count, an unknown wall/scenario/enum value, a flag other than 0 or 1.
-     */
+    /// A value was out of range: a negative size, a bad count, enum value or flag.
     SHEARCELL_STATUS_OUT_OF_RANGE = 4,
-    /*
-     A fixed-capacity store of the cell is full (particles, neighbour pairs, wall
-     contacts, bins).
-     */
+    /// A fixed-capacity store of the cell is full (particles, pairs, wall contacts, bins).
     SHEARCELL_STATUS_CAPACITY_EXCEEDED = 5,
-    /*
-     The requested time step exceeds the stable limit.
-     */
+    /// The requested time step exceeds the stable limit.
     SHEARCELL_STATUS_UNSTABLE_TIME_STEP = 6,
-    /*
-     The state became non-finite or overlaps grew past the admissible limit during a step.
-     */
+    /// The state became non-finite or overlaps grew past the admissible limit during a step.
     SHEARCELL_STATUS_NUMERICAL_INSTABILITY = 7,
-    /*
-     A shape definition is degenerate (reserved for polyhedra).
-     */
+    /// A shape definition is degenerate (reserved for polyhedra).
     SHEARCELL_STATUS_DEGENERATE_SHAPE = 8,
-    /*
-     A measurement cannot be formed (empty or ill-conditioned region).
-     */
+    /// A measurement cannot be formed (empty or ill-conditioned region).
     SHEARCELL_STATUS_ILL_CONDITIONED = 9,
-    /*
-     A caller buffer is too small; the count/size argument now holds what is needed.
-     */
+    /// A caller buffer is too small; the count/size argument now holds what is needed.
     SHEARCELL_STATUS_BUFFER_TOO_SMALL = 10,
-    /*
-     A caller buffer has the wrong size (it must match exactly, e.g. one entry per
-     particle).
-     */
+    /// A caller buffer has the wrong size (it must match exactly, e.g. one entry per particle).
     SHEARCELL_STATUS_WRONG_BUFFER_SIZE = 11,
-    /*
-     A particle (or other object) index does not exist.
-     */
+    /// A particle (or other object) index does not exist.
     SHEARCELL_STATUS_NO_SUCH_OBJECT = 12,
-    /*
-     A snapshot buffer is not a valid snapshot for this cell.
-     */
+    /// A snapshot buffer is not a valid snapshot for this cell.
     SHEARCELL_STATUS_BAD_SNAPSHOT = 13,
-    /*
-     The call is not valid in the current state (e.g. a protocol step on a cell that has
-     no protocol, or a mixture sample before polyhedra are available).
-     */
+    /// The call is not valid in the current state (e.g. a protocol step without a protocol).
     SHEARCELL_STATUS_INVALID_STATE = 14,
-    /*
-     Memory for the requested capacity could not be allocated.
-     */
+    /// Memory for the requested capacity could not be allocated.
     SHEARCELL_STATUS_OUT_OF_MEMORY = 15,
-    /*
-     Another thread is using this handle right now (a handle serves one thread at a time).
-     */
+    /// Another thread is using this handle right now (a handle serves one thread at a time).
     SHEARCELL_STATUS_BUSY = 16,
-    /*
-     An earlier call on this handle panicked; the handle can only be destroyed.
-     */
+    /// An earlier call on this handle panicked; the handle can only be destroyed.
     SHEARCELL_STATUS_POISONED = 17,
-    /*
-     A panic inside the library was caught at the boundary. The handle, if any, is now
-     poisoned.
-     */
+    /// A panic inside the library was caught at the boundary. The handle, if any, is now poisoned.
     SHEARCELL_STATUS_PANIC = 18,
 };
 #ifndef __cplusplus
@@ -167,29 +143,19 @@ typedef int32_t ShearcellStatus;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- The four walls of the cell (values of the `wall` arguments).
- */
+/// The four walls of the cell (values of the `wall` arguments).
 enum ShearcellWall
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     `z = z_bottom`, normal `+z`: the load-controlled wall of the paper's protocol.
-     */
+    /// `z = z_bottom`, normal `+z`: the load-controlled wall of the paper's protocol.
     SHEARCELL_WALL_BOTTOM = 0,
-    /*
-     `z = z_top`, normal `-z`.
-     */
+    /// `z = z_top`, normal `-z`.
     SHEARCELL_WALL_TOP = 1,
-    /*
-     `y = 0`, normal `+y`.
-     */
+    /// `y = 0`, normal `+y`.
     SHEARCELL_WALL_FRONT = 2,
-    /*
-     `y = L_y`, normal `-y`.
-     */
+    /// `y = L_y`, normal `-y`.
     SHEARCELL_WALL_BACK = 3,
 };
 #ifndef __cplusplus
@@ -200,22 +166,15 @@ typedef uint32_t ShearcellWall;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- How a wall moves along its normal (`ShearcellWallState.control`).
- */
+/// How a wall moves along its normal (`ShearcellWallState.control`).
 enum ShearcellWallControl
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     The wall moves with its prescribed velocity.
-     */
+    /// The wall moves with its prescribed velocity.
     SHEARCELL_WALL_CONTROL_KINEMATIC = 0,
-    /*
-     The wall is free along its normal under a constant external force (`load`, N) with a
-     mass (`mass`, kg); its tangential velocity stays prescribed.
-     */
+    /// Free along its normal under the force `load` (N) with the mass `mass` (kg).
     SHEARCELL_WALL_CONTROL_LOAD = 1,
 };
 #ifndef __cplusplus
@@ -226,22 +185,15 @@ typedef uint32_t ShearcellWallControl;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- How the normal dashpot is specified (`ShearcellContactLaw.damping_kind`).
- */
+/// How the normal dashpot is specified (`ShearcellContactLaw.damping_kind`).
 enum ShearcellDamping
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     `damping_value` is a coefficient of restitution in (0, 1] that every pair attains
-     (above e^-2 when `clip_normal_force` is 1).
-     */
+    /// `damping_value` is a coefficient of restitution in (0, 1] that every pair attains.
     SHEARCELL_DAMPING_RESTITUTION = 0,
-    /*
-     `damping_value` is a rate `gamma_n` in 1/s: dashpot `c = m_eff * gamma_n`.
-     */
+    /// `damping_value` is a rate `gamma_n` in 1/s: dashpot `c = m_eff * gamma_n`.
     SHEARCELL_DAMPING_RATE = 1,
 };
 #ifndef __cplusplus
@@ -252,29 +204,19 @@ typedef uint32_t ShearcellDamping;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- The paper's four samples (`ShearcellSampleDef.scenario`).
- */
+/// The paper's four samples (`ShearcellSampleDef.scenario`).
 enum ShearcellScenario
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     All spheres, dense preparation.
-     */
+    /// All spheres, dense preparation.
     SHEARCELL_SCENARIO_SPHERES_DENSE = 0,
-    /*
-     All spheres, loose preparation.
-     */
+    /// All spheres, loose preparation.
     SHEARCELL_SCENARIO_SPHERES_LOOSE = 1,
-    /*
-     Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
-     */
+    /// Equal numbers of tetrahedra, octahedra and spheres, dense preparation.
     SHEARCELL_SCENARIO_MIX_DENSE = 2,
-    /*
-     The mixture, loose preparation.
-     */
+    /// The mixture, loose preparation.
     SHEARCELL_SCENARIO_MIX_LOOSE = 3,
 };
 #ifndef __cplusplus
@@ -285,25 +227,17 @@ typedef uint32_t ShearcellScenario;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- Stage of a protocol run (`ShearcellProtocolState.stage`).
- */
+/// Stage of a protocol run (`ShearcellProtocolState.stage`).
 enum ShearcellStage
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     The bottom wall rises at the approach velocity; it does not yet carry the load.
-     */
+    /// The bottom wall rises at the approach velocity; it does not yet carry the load.
     SHEARCELL_STAGE_APPROACH = 0,
-    /*
-     Normal compression under the load, no shear.
-     */
+    /// Normal compression under the load, no shear.
     SHEARCELL_STAGE_COMPRESSION = 1,
-    /*
-     Simple shear.
-     */
+    /// Simple shear.
     SHEARCELL_STAGE_SHEAR = 2,
 };
 #ifndef __cplusplus
@@ -314,23 +248,15 @@ typedef uint32_t ShearcellStage;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- How contacts involving a polyhedron are represented (`ShearcellCellDef.manifold`).
- */
+/// How contacts involving a polyhedron are represented (`ShearcellCellDef.manifold`).
 enum ShearcellManifold
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     One point per touching pair, at the largest overlap.
-     */
+    /// One point per touching pair, at the largest overlap.
     SHEARCELL_MANIFOLD_SINGLE_POINT = 0,
-    /*
-     One point per touching feature pair (vertex-face, edge-edge), each with its own
-     tangential history: a resting face or edge is supported at several points (the
-     kernel's default).
-     */
+    /// One point per touching feature pair (vertex-face, edge-edge): the kernel's default.
     SHEARCELL_MANIFOLD_MULTI_POINT = 1,
 };
 #ifndef __cplusplus
@@ -341,26 +267,17 @@ typedef uint32_t ShearcellManifold;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- The built-in rounded regular shapes (`shearcell_cell_add_regular_shape`).
- */
+/// The built-in rounded regular shapes (`shearcell_cell_add_regular_shape`).
 enum ShearcellShapeKind
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     Regular tetrahedron; `core_size` is the core circumradius, m.
-     */
+    /// Regular tetrahedron; `core_size` is the core circumradius, m.
     SHEARCELL_SHAPE_KIND_TETRAHEDRON = 0,
-    /*
-     Regular octahedron (vertices on the axes); `core_size` is the core circumradius, m.
-     */
+    /// Regular octahedron (vertices on the axes); `core_size` is the core circumradius, m.
     SHEARCELL_SHAPE_KIND_OCTAHEDRON = 1,
-    /*
-     Axis-aligned cube; `core_size` is the core **half edge**, m (the kernel's parameter;
-     the circumradius is `sqrt(3)` times it).
-     */
+    /// Axis-aligned cube; `core_size` is the core **half edge**, m (circumradius sqrt(3) times it).
     SHEARCELL_SHAPE_KIND_CUBE = 2,
 };
 #ifndef __cplusplus
@@ -371,21 +288,15 @@ typedef uint32_t ShearcellShapeKind;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- The paper's two continuum fits (`shearcell_continuum_params_default`).
- */
+/// The paper's two continuum fits (`shearcell_continuum_params_default`).
 enum ShearcellContinuumCase
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
   : uint32_t
 #endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
  {
-    /*
-     Fig. 9: mixture, dense (eta0 = 0.494, eta_c = 0.470, K0 = 1.4).
-     */
+    /// Fig. 9: mixture, dense (eta0 = 0.494, eta_c = 0.470, K0 = 1.4).
     SHEARCELL_CONTINUUM_CASE_DENSE = 0,
-    /*
-     Fig. 10: mixture, loose (eta0 = 0.435, eta_c = 0.457, K0 = 0.66).
-     */
+    /// Fig. 10: mixture, loose (eta0 = 0.435, eta_c = 0.457, K0 = 0.66).
     SHEARCELL_CONTINUUM_CASE_LOOSE = 1,
 };
 #ifndef __cplusplus
@@ -396,1502 +307,818 @@ typedef uint32_t ShearcellContinuumCase;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
-/*
- An opaque shear-cell handle. Create it with `shearcell_cell_create` or
- `shearcell_cell_create_scenario`, destroy it with `shearcell_cell_destroy`. A handle may
- be used from any thread, by one thread at a time: a call that overlaps another call on
- the same handle returns `SHEARCELL_STATUS_BUSY` and does nothing. Different handles are
- independent and may be used concurrently.
- */
+/// An opaque shear-cell handle, used by one thread at a time (a concurrent call gets BUSY).
 typedef struct ShearcellCell ShearcellCell;
 
-/*
- An opaque continuum-model handle. Create it with `shearcell_continuum_create`, destroy it
- with `shearcell_continuum_destroy`. Same threading rules as `ShearcellCell`: one thread
- at a time (`SHEARCELL_STATUS_BUSY` otherwise), handles independent.
- */
+/// An opaque continuum-model handle, used by one thread at a time (as `ShearcellCell`).
 typedef struct ShearcellContinuum ShearcellContinuum;
 
-/*
- Contact law and materials (Table 1 of the paper by default; see
- `shearcell_contact_law_paper`).
- */
-typedef struct ShearcellContactLaw {
-    /*
-     Normal spring stiffness `k_n`, N/m (> 0), for particle-particle and particle-wall
-     contacts.
-     */
-    double normal_stiffness;
-    /*
-     Tangential stiffness as a fraction of `k_n` (>= 0; 2/7 by default).
-     */
-    double tangential_stiffness_ratio;
-    /*
-     Kind of the particle-particle normal dashpot: a `ShearcellDamping` value.
-     */
-    uint32_t damping_kind;
-    /*
-     Restitution (dimensionless) or rate (1/s), by `damping_kind`.
-     */
-    double damping_value;
-    /*
-     Kind of the particle-wall normal dashpot: a `ShearcellDamping` value.
-     */
-    uint32_t wall_damping_kind;
-    /*
-     Restitution (dimensionless) or rate (1/s), by `wall_damping_kind`.
-     */
-    double wall_damping_value;
-    /*
-     Tangential dashpot rate `gamma_t`, 1/s (>= 0; 0 disables it).
-     */
-    double tangential_damping;
-    /*
-     Coulomb friction coefficient between particles (>= 0).
-     */
-    double friction;
-    /*
-     Coulomb friction coefficient particle - top/bottom wall (>= 0).
-     */
-    double wall_friction;
-    /*
-     Coulomb friction coefficient particle - front/back wall (>= 0).
-     */
-    double side_wall_friction;
-    /*
-     Rolling resistance coefficient `mu_r` (>= 0, dimensionless; 0 disables it).
-     */
-    double rolling_friction;
-    /*
-     Rolling dashpot as a fraction of critical (>= 0).
-     */
-    double rolling_damping_ratio;
-    /*
-     1: the normal force is floored at zero (no attraction); 0: it is not (LAMMPS
-     `gran/hooke/history`).
-     */
-    uint32_t clip_normal_force;
-} ShearcellContactLaw;
-
-/*
- Definition of an empty cell: periodic in x, walls at `z = bottom_z`, `z = top_z`,
- `y = 0` and `y = length_y`. Start from `shearcell_cell_def_default`.
- */
-typedef struct ShearcellCellDef {
-    /*
-     Periodic length in x, m (> 0).
-     */
-    double length_x;
-    /*
-     Distance between the front (y = 0) and back (y = length_y) walls, m (> 0).
-     */
-    double length_y;
-    /*
-     Initial height of the bottom wall, m.
-     */
-    double bottom_z;
-    /*
-     Height of the top wall, m (> bottom_z).
-     */
-    double top_z;
-    /*
-     Contact law.
-     */
-    struct ShearcellContactLaw law;
-    /*
-     Neighbour-list skin, m (> 0).
-     */
-    double skin;
-    /*
-     Time step, s (>= 0); 0 picks 1/25 of the shortest contact duration whenever
-     particles are added.
-     */
-    double time_step;
-    /*
-     Body force per unit mass, m/s^2 (the paper has none).
-     */
-    double gravity[3];
-    /*
-     1: the front and back walls exist; 0: y is unbounded.
-     */
-    uint32_t side_walls;
-    /*
-     How polyhedral contacts are represented: a `ShearcellManifold` value
-     (`SHEARCELL_MANIFOLD_MULTI_POINT` by default). Spheres are unaffected.
-     */
-    uint32_t manifold;
-} ShearcellCellDef;
-
-/*
- How many items of each kind a cell can hold; fixed at creation.
- */
-typedef struct ShearcellCapacity {
-    /*
-     Particles (1 ..= SHEARCELL_MAX_PARTICLES).
-     */
-    size_t particles;
-    /*
-     Sphere-sphere neighbour-list entries (<= SHEARCELL_MAX_PAIRS).
-     */
-    size_t sphere_pairs;
-    /*
-     Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; 0 refuses
-     polyhedra).
-     */
-    size_t shape_pairs;
-    /*
-     Particle-wall candidate entries (<= SHEARCELL_MAX_PAIRS).
-     */
-    size_t wall_contacts;
-    /*
-     Spatial bins of the neighbour search (3 ..= SHEARCELL_MAX_PAIRS).
-     */
-    size_t bins;
-    /*
-     Shape-table entries (<= SHEARCELL_MAX_SHAPES): distinct polyhedral shapes.
-     */
-    size_t shapes;
-} ShearcellCapacity;
-
-/*
- A message for calls that fail before a handle exists (`shearcell_cell_create*`):
- NUL-terminated ASCII text, empty on success.
- */
-typedef struct ShearcellMessage {
-    /*
-     The message, NUL-terminated (truncated to fit).
-     */
-    char text[SHEARCELL_MESSAGE_CAPACITY];
-} ShearcellMessage;
-
-/*
- One of the paper's samples (Section 2.2, Table 1). Start from
- `shearcell_sample_def_default`.
- */
-typedef struct ShearcellSampleDef {
-    /*
-     A `ShearcellScenario` value.
-     */
-    uint32_t scenario;
-    /*
-     Number of particles (>= 1; 5000 in the paper).
-     */
-    size_t particles;
-    /*
-     Cell side `L_x = L_y`, m (0.08 for spheres, 0.085 for the mixture).
-     */
-    double cell_length;
-    /*
-     Seed of the random placement and size spread.
-     */
-    uint64_t seed;
-    /*
-     Half-width of the uniform diameter spread of the spheres, as a fraction of the mean
-     diameter (in [0, 0.5); 0.05 by default).
-     */
-    double size_spread;
-    /*
-     Solid fraction of the column the particles are created in (in (0, 0.35]).
-     */
-    double initial_solid_fraction;
-    /*
-     Particle solid density, kg/m^3 (> 0).
-     */
-    double density;
-    /*
-     Neighbour-list skin as a fraction of the volume-equivalent diameter (> 0).
-     */
-    double skin_fraction;
-    /*
-     Time step as a fraction of the shortest contact duration (in (0, 0.2]).
-     */
-    double time_step_fraction;
-    /*
-     Contact law with friction on.
-     */
-    struct ShearcellContactLaw law;
-} ShearcellSampleDef;
-
-/*
- The paper's shear protocol. All times are simulated seconds from creation.
- */
-typedef struct ShearcellProtocol {
-    /*
-     External normal stress on the bottom wall during preparation, Pa (>= 0).
-     */
-    double preparation_stress;
-    /*
-     External normal stress from `load_change_time` on, Pa (>= 0).
-     */
-    double shear_stress;
-    /*
-     Time at which the load changes from the preparation to the shear value, s.
-     */
-    double load_change_time;
-    /*
-     Time at which particle and wall friction are switched on, s (0: throughout).
-     */
-    double friction_start_time;
-    /*
-     Time at which shear starts, s.
-     */
-    double shear_start_time;
-    /*
-     Nominal shear rate `(v_bottom - v_top) / gap`, 1/s (>= 0).
-     */
-    double shear_rate;
-    /*
-     Initial upward velocity of the bottom wall and of every particle, m/s (>= 0).
-     */
-    double approach_velocity;
-    /*
-     Mass of the bottom wall as a multiple of the total particle mass (> 0; 0.2).
-     */
-    double wall_mass_ratio;
-    /*
-     Contact law once friction is on (before, the same law without friction and rolling
-     resistance).
-     */
-    struct ShearcellContactLaw law;
-} ShearcellProtocol;
-
-/*
- Definition of a sphere to add. Start from `shearcell_sphere_def_default`.
- */
-typedef struct ShearcellSphereDef {
-    /*
-     Centre, m (inside the walls; x is wrapped into [0, length_x)).
-     */
-    double position[3];
-    /*
-     Radius, m (> 0).
-     */
-    double radius;
-    /*
-     Solid density, kg/m^3 (> 0).
-     */
-    double density;
-    /*
-     Initial velocity, m/s.
-     */
-    double velocity[3];
-    /*
-     Initial angular velocity, rad/s.
-     */
-    double angular_velocity[3];
-} ShearcellSphereDef;
-
-/*
- Where a protocol run is.
- */
-typedef struct ShearcellProtocolState {
-    /*
-     1 if a protocol drives this cell (`shearcell_cell_protocol_step` is allowed), else 0
-     and every other field is zero.
-     */
-    uint32_t active;
-    /*
-     A `ShearcellStage` value.
-     */
-    uint32_t stage;
-    /*
-     1 once K0 has been recorded (`shearcell_cell_protocol_record_k0`).
-     */
-    uint32_t k0_valid;
-    /*
-     K0 = sigma_xx / sigma_zz at shear start (dimensionless); NaN until recorded.
-     */
-    double k0;
-    /*
-     Mass of the load-controlled bottom wall, kg.
-     */
-    double wall_mass;
-    /*
-     External normal stress the protocol applies now, Pa.
-     */
-    double applied_stress;
-    /*
-     The protocol.
-     */
-    struct ShearcellProtocol protocol;
-} ShearcellProtocolState;
-
-/*
- One work item of a parallel phase: the host calls it as `task(task_ctx, k)`. It never
- unwinds and may be called from any thread.
- */
-typedef void (*ShearcellTaskFn)(void *task_ctx, size_t k);
-
-/*
- The host's "parallel for": it must call `task(task_ctx, k)` exactly once for every `k` in
- `0 .. count`, in any order, on any of its threads (the calling thread included), and
- return only after every call has returned. `user` is `ShearcellParallelFor.user`.
- */
-typedef void (*ShearcellRunFn)(void *user, size_t count, ShearcellTaskFn task, void *task_ctx);
-
-/*
- A host's threads, for `shearcell_cell_step_parallel` (in the manner of Box2D v3's task
- callbacks). The library calls `run` several times per step, from the thread that made
- the stepping call, never concurrently, and keeps no pointer after the call returns.
- */
-typedef struct ShearcellParallelFor {
-    /*
-     The parallel for (required; see `ShearcellRunFn` for the contract).
-     */
-    ShearcellRunFn run;
-    /*
-     Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS: a hint for the kernel (1 steps
-     serially without calling `run`).
-     */
-    size_t threads;
-    /*
-     Passed back to `run` unchanged (the library never dereferences it).
-     */
-    void *user;
-} ShearcellParallelFor;
-
-/*
- State of a wall.
- */
-typedef struct ShearcellWallState {
-    /*
-     Unit normal, pointing into the particles.
-     */
-    double normal[3];
-    /*
-     Position of the wall along its axis, m: z for the bottom and top walls, y for the
-     front and back walls.
-     */
-    double position;
-    /*
-     Velocity, m/s.
-     */
-    double velocity[3];
-    /*
-     Force the particles exerted on the wall during the last step, N.
-     */
-    double force[3];
-    /*
-     Tangential displacement since creation, m.
-     */
-    double displacement[3];
-    /*
-     A `ShearcellWallControl` value.
-     */
-    uint32_t control;
-    /*
-     Wall mass, kg (0 for a kinematic wall).
-     */
-    double mass;
-    /*
-     External force along the normal, N (0 for a kinematic wall).
-     */
-    double load;
-    /*
-     1 if the wall exists.
-     */
-    uint32_t enabled;
-} ShearcellWallState;
-
-/*
- A summary of the cell's state.
- */
-typedef struct ShearcellCellInfo {
-    /*
-     Particles in the cell.
-     */
-    size_t particles;
-    /*
-     The capacities fixed at creation.
-     */
-    struct ShearcellCapacity capacity;
-    /*
-     Simulated time, s.
-     */
-    double time;
-    /*
-     Steps taken.
-     */
-    uint64_t steps;
-    /*
-     Time step, s (0 while unset: an empty cell with `time_step` 0 in its definition).
-     */
-    double time_step;
-    /*
-     Largest accepted time step, s (+Inf for an empty cell).
-     */
-    double stable_time_step;
-    /*
-     Undamped duration of the shortest contact, s (+Inf for an empty cell).
-     */
-    double contact_time;
-    /*
-     Periodic length in x, m.
-     */
-    double length_x;
-    /*
-     Distance between the front and back walls, m.
-     */
-    double length_y;
-    /*
-     Current height of the bottom wall, m.
-     */
-    double bottom_z;
-    /*
-     Current height of the top wall, m.
-     */
-    double top_z;
-    /*
-     Gap between the bottom and top walls, m.
-     */
-    double gap;
-    /*
-     Neighbour-list skin, m.
-     */
-    double skin;
-    /*
-     Body force per unit mass, m/s^2.
-     */
-    double gravity[3];
-    /*
-     Neighbour-list builds so far.
-     */
-    uint64_t neighbour_builds;
-    /*
-     Particle-particle contacts during the last step.
-     */
-    size_t pair_contacts;
-    /*
-     Particle-wall contacts during the last step.
-     */
-    size_t wall_contacts;
-    /*
-     Largest overlap over the smaller radius during the last step (dimensionless).
-     */
-    double max_overlap_ratio;
-    /*
-     1 if the neighbour lists were rebuilt during the last step.
-     */
-    uint32_t rebuilt;
-    /*
-     Translational plus rotational kinetic energy, J.
-     */
-    double kinetic_energy;
-    /*
-     1 while a velocity gradient is imposed (`shearcell_cell_impose_velocity_gradient`).
-     */
-    uint32_t velocity_gradient_imposed;
-    /*
-     1 if a protocol drives the cell.
-     */
-    uint32_t protocol_active;
-} ShearcellCellInfo;
-
-/*
- A spherical measurement region.
- */
-typedef struct ShearcellRegion {
-    /*
-     Centre, m (x is taken modulo the periodic length).
-     */
-    double center[3];
-    /*
-     Radius, m (> 0).
-     */
-    double radius;
-} ShearcellRegion;
-
-/*
- Everything the paper reads off the cell at one instant. SI units; stresses and strain
- rates **compression positive**. An undefined value is NaN and its `*_valid` flag is 0.
- */
-typedef struct ShearcellMeasurement {
-    /*
-     Simulated time, s.
-     */
-    double time;
-    /*
-     Stress tensor (eq. 2), Pa, compression positive, row-major:
-     `stress[3*i + j] = -(1/V) sum_k sum_c (x_c - x_k)_i f_j`.
-     */
-    double stress[9];
-    /*
-     Strain-rate tensor (eq. 3, symmetric part of the least-squares velocity gradient),
-     1/s, compression positive, row-major; NaN when `strain_rate_valid` is 0.
-     */
-    double strain_rate[9];
-    /*
-     1 if the strain-rate fit was well conditioned (>= 4 particles, not coplanar).
-     */
-    uint32_t strain_rate_valid;
-    /*
-     Particles whose centre lies in the region.
-     */
-    size_t particles_in_region;
-    /*
-     Solid volume of the particles in the region over its volume.
-     */
-    double solid_fraction_region;
-    /*
-     Solid volume of all particles over `L_x L_y gap`.
-     */
-    double solid_fraction_cell;
-    /*
-     Major principal stress direction in the x-z plane, degrees from +x towards +z, in
-     [0, 180); NaN when `angle_stress_valid` is 0 (isotropic in x-z).
-     */
-    double angle_stress_deg;
-    /*
-     1 if `angle_stress_deg` is defined.
-     */
-    uint32_t angle_stress_valid;
-    /*
-     Major principal strain-rate direction in the x-z plane, degrees; NaN when
-     `angle_strain_rate_valid` is 0.
-     */
-    double angle_strain_rate_deg;
-    /*
-     1 if `angle_strain_rate_deg` is defined.
-     */
-    uint32_t angle_strain_rate_valid;
-    /*
-     Mean stress `tr(sigma)/3`, Pa.
-     */
-    double mean_stress;
-    /*
-     `sigma_xx / sigma_zz`; NaN when `ratios_valid` is 0.
-     */
-    double ratio_xx_zz;
-    /*
-     `sigma_yy / sigma_zz`; NaN when `ratios_valid` is 0.
-     */
-    double ratio_yy_zz;
-    /*
-     `sym(sigma)_xz / sigma_zz`; NaN when `ratios_valid` is 0.
-     */
-    double ratio_xz_zz;
-    /*
-     1 if the three ratios are finite (sigma_zz != 0).
-     */
-    uint32_t ratios_valid;
-    /*
-     Inertial number `I = gamma_dot d sqrt(rho_s / p)` (eq. 1, dimensionless); NaN when
-     `inertial_number_valid` is 0 (no particles or mean stress <= 0).
-     */
-    double inertial_number;
-    /*
-     1 if `inertial_number` is defined.
-     */
-    uint32_t inertial_number_valid;
-    /*
-     Nominal shear rate `|v_top,x - v_bottom,x| / gap`, 1/s.
-     */
-    double shear_rate;
-    /*
-     Normal stress on the top wall (force of the particles / wall area), Pa.
-     */
-    double wall_sigma_top;
-    /*
-     Normal stress on the bottom wall, Pa.
-     */
-    double wall_sigma_bottom;
-    /*
-     Shear stress on the top wall, Pa, with the sign of sigma_xz.
-     */
-    double wall_tau_top;
-    /*
-     Shear stress on the bottom wall, Pa, with the sign of sigma_xz.
-     */
-    double wall_tau_bottom;
-    /*
-     Particle-particle contacts per particle (each contact counted on both).
-     */
-    double contacts_per_particle;
-    /*
-     Mean overlap of particle-particle contacts over the pair's mean diameter.
-     */
-    double mean_overlap_ratio;
-    /*
-     Largest such overlap ratio.
-     */
-    double max_overlap_ratio;
-    /*
-     Translational plus rotational kinetic energy, J.
-     */
-    double kinetic_energy;
-    /*
-     Gap between the bottom and top walls, m.
-     */
-    double gap;
-} ShearcellMeasurement;
-
-/*
- Everything that defines a continuum run (Table 2 of the paper). SI units, stresses
- compression positive. Start from `shearcell_continuum_params_default`.
- */
-typedef struct ShearcellContinuumParams {
-    /*
-     Columns, periodic in x (>= 1; the state is uniform along x).
-     */
-    size_t columns;
-    /*
-     Rows, bottom to top (>= 2 * boundary_rows + 1; 11 in the paper).
-     */
-    size_t rows;
-    /*
-     Side of the square sub-cells, m (> 0; 0.1).
-     */
-    double cell_size;
-    /*
-     Driven rows at the bottom and at the top (>= 1); the sample is every other row.
-     */
-    size_t boundary_rows;
-    /*
-     External normal load on the top face, Pa (>= 0; 5 kPa).
-     */
-    double external_load;
-    /*
-     Nominal shear rate of the sample rows, 1/s (any sign; 0.1).
-     */
-    double shear_rate;
-    /*
-     Time at which the boundary rows start to move, s (>= 0; 3.0).
-     */
-    double shear_start;
-    /*
-     1: mass flows through the open top face to hold the load (the paper); 0: closed.
-     */
-    uint32_t mass_flux;
-    /*
-     Young's modulus E of eq. 7, Pa (> 0; 50 kPa).
-     */
-    double youngs_modulus;
-    /*
-     Poisson's ratio, in (-1, 0.5) (0.3).
-     */
-    double poisson_ratio;
-    /*
-     Cohesion c of eq. 9, Pa (>= 0).
-     */
-    double cohesion;
-    /*
-     Particle solid density, kg/m^3 (> 0; 2600).
-     */
-    double solid_density;
-    /*
-     Internal friction coefficient mu0 = tan(phi) (>= 0; 0.4).
-     */
-    double friction;
-    /*
-     Slope mu1 of the solid-fraction dependent friction (0: constant).
-     */
-    double friction_slope;
-    /*
-     Lower clamp of mu(eta) (>= 0).
-     */
-    double friction_min;
-    /*
-     Upper clamp of mu(eta) (>= friction_min).
-     */
-    double friction_max;
-    /*
-     Damping proportional factor alpha (>= 0; 0.1).
-     */
-    double damping_factor;
-    /*
-     Time scale of the damping viscosity, s (> 0; 1).
-     */
-    double damping_time;
-    /*
-     Exponent n_str of eq. 7 (1.5).
-     */
-    double n_str;
-    /*
-     Strain-rate factor chi_x of eq. 6 (0).
-     */
-    double chi_x;
-    /*
-     Strain-rate factor chi_z of eq. 6 (9).
-     */
-    double chi_z;
-    /*
-     Initial solid volume fraction, in (0, 1).
-     */
-    double eta0;
-    /*
-     Critical solid volume fraction, in (0, 1).
-     */
-    double eta_c;
-    /*
-     Initial stress ratio K0 = sigma_xx / sigma_zz (> 0).
-     */
-    double k0;
-    /*
-     Initial vertical stress, Pa (>= 0).
-     */
-    double initial_sigma_zz;
-    /*
-     Time weighting of the implicit step, in [0.5, 1] (0.5: the paper's mid-step scheme).
-     */
-    double theta;
-    /*
-     Convergence tolerance of the implicit iteration (> 0; 1e-10).
-     */
-    double tolerance;
-    /*
-     Iterations allowed per step (>= 1; 200).
-     */
-    uint32_t max_iterations;
-} ShearcellContinuumParams;
-
-/*
- Sample-region averages of a continuum cell (rows that are not boundary rows, all
- columns). Stresses (bulk: static + viscous) and strain rates compression positive;
- angles in degrees from x towards z, in [0, 180). An undefined value is NaN with its
- `*_valid` flag 0.
- */
-typedef struct ShearcellContinuumMeasurement {
-    /*
-     Time, s.
-     */
-    double time;
-    /*
-     Nominal shear strain `shear_rate * (t - shear_start)` once shear has started, else 0.
-     */
-    double nominal_shear_strain;
-    /*
-     Bulk sigma_xx, Pa.
-     */
-    double sigma_xx;
-    /*
-     Bulk sigma_zz, Pa.
-     */
-    double sigma_zz;
-    /*
-     Bulk sigma_xz, Pa.
-     */
-    double sigma_xz;
-    /*
-     Static (elastic-plastic) sigma_xx, Pa.
-     */
-    double static_sigma_xx;
-    /*
-     Static sigma_zz, Pa.
-     */
-    double static_sigma_zz;
-    /*
-     Static sigma_xz, Pa.
-     */
-    double static_sigma_xz;
-    /*
-     Strain rate xx, 1/s.
-     */
-    double strain_rate_xx;
-    /*
-     Strain rate zz, 1/s.
-     */
-    double strain_rate_zz;
-    /*
-     Strain rate xz (tensor component), 1/s.
-     */
-    double strain_rate_xz;
-    /*
-     sigma_xz / sigma_zz (NaN if sigma_zz = 0).
-     */
-    double stress_ratio;
-    /*
-     1 if `stress_ratio` is defined.
-     */
-    uint32_t stress_ratio_valid;
-    /*
-     sigma_xx / sigma_zz (NaN if sigma_zz = 0).
-     */
-    double lateral_ratio;
-    /*
-     1 if `lateral_ratio` is defined.
-     */
-    uint32_t lateral_ratio_valid;
-    /*
-     Major principal stress direction, degrees (NaN if isotropic).
-     */
-    double principal_stress_angle_deg;
-    /*
-     1 if `principal_stress_angle_deg` is defined.
-     */
-    uint32_t principal_stress_angle_valid;
-    /*
-     Major principal strain-rate direction, degrees (NaN if isotropic, e.g. at rest).
-     */
-    double principal_strain_rate_angle_deg;
-    /*
-     1 if `principal_strain_rate_angle_deg` is defined.
-     */
-    uint32_t principal_strain_rate_angle_valid;
-    /*
-     Mean solid volume fraction eta of the sample.
-     */
-    double eta;
-    /*
-     Mass of the whole grid per metre of depth, kg/m.
-     */
-    double mass;
-    /*
-     Mass of the sample region per metre of depth, kg/m.
-     */
-    double sample_mass;
-} ShearcellContinuumMeasurement;
-
-/*
- A summary of a continuum cell.
- */
-typedef struct ShearcellContinuumInfo {
-    /*
-     Simulated time, s.
-     */
-    double time;
-    /*
-     Steps taken.
-     */
-    uint64_t steps;
-    /*
-     Speed of the driven bottom rows now (top rows: the opposite), m/s.
-     */
-    double driven_speed;
-    /*
-     The explicit (wave-speed) stability limit, s; for reference only (the step is
-     implicit).
-     */
-    double explicit_time_step_limit;
-    /*
-     Velocity corrections the last step needed (0 before the first step).
-     */
-    uint32_t last_iterations;
-    /*
-     Final scaled momentum residual of the last step (0 before the first step).
-     */
-    double last_residual;
-    /*
-     Time weighting the last step used (0 before the first step).
-     */
-    double last_theta;
-    /*
-     The parameters (the external load as last set).
-     */
-    struct ShearcellContinuumParams params;
-} ShearcellContinuumInfo;
-
-/*
- One row of a column profile (`shearcell_continuum_profile`); static stresses.
- */
-typedef struct ShearcellContinuumRow {
-    /*
-     Height of the row centre above the bottom of the grid, m.
-     */
-    double z;
-    /*
-     Solid volume fraction.
-     */
-    double eta;
-    /*
-     u_x at the row centre (mean of its faces), m/s.
-     */
-    double u_x;
-    /*
-     u_z at the row centre, m/s.
-     */
-    double u_z;
-    /*
-     sigma_xx, Pa.
-     */
-    double sigma_xx;
-    /*
-     sigma_zz, Pa.
-     */
-    double sigma_zz;
-    /*
-     sigma_xz, Pa.
-     */
-    double sigma_xz;
-    /*
-     Accumulated strain xx.
-     */
-    double strain_xx;
-    /*
-     Accumulated strain zz.
-     */
-    double strain_zz;
-    /*
-     Accumulated tensor shear strain xz.
-     */
-    double strain_xz;
-} ShearcellContinuumRow;
-
-/*
- Library version.
- */
+/// Library version.
 typedef struct ShearcellVersion {
-    /*
-     Major version.
-     */
+    /// Major version.
     uint32_t major;
-    /*
-     Minor version.
-     */
+    /// Minor version.
     uint32_t minor;
-    /*
-     Patch version.
-     */
+    /// Patch version.
     uint32_t patch;
-    /*
-     Version of the kernel's snapshot format (inside a C-ABI snapshot).
-     */
+    /// Version of the kernel's snapshot format (inside a C-ABI snapshot).
     uint32_t kernel_snapshot_format;
-    /*
-     Version of the C-ABI snapshot framing written by `shearcell_cell_write_snapshot`.
-     */
+    /// Version of the C-ABI snapshot framing written by `shearcell_cell_write_snapshot`.
     uint32_t snapshot_format;
 } ShearcellVersion;
 
-/*
- Definition of a rounded polyhedron to add. Start from `shearcell_polyhedron_def_default`
- and set at least `shape` (an id from `shearcell_cell_add_regular_shape` or
- `shearcell_cell_add_convex_shape`).
- */
-typedef struct ShearcellPolyhedronDef {
-    /*
-     Shape id (>= 1; 0 is the sphere and is refused).
-     */
-    uint32_t shape;
-    /*
-     Centre of mass, m (inside the walls; x is wrapped into [0, length_x)).
-     */
+/// Contact law and materials (Table 1 of the paper by default; see `shearcell_contact_law_paper`).
+typedef struct ShearcellContactLaw {
+    /// Normal spring stiffness `k_n`, N/m (> 0), for particle-particle and particle-wall contacts.
+    double normal_stiffness;
+    /// Tangential stiffness as a fraction of `k_n` (>= 0; 2/7 by default).
+    double tangential_stiffness_ratio;
+    /// Kind of the particle-particle normal dashpot: a `ShearcellDamping` value.
+    uint32_t damping_kind;
+    /// Restitution (dimensionless) or rate (1/s), by `damping_kind`.
+    double damping_value;
+    /// Kind of the particle-wall normal dashpot: a `ShearcellDamping` value.
+    uint32_t wall_damping_kind;
+    /// Restitution (dimensionless) or rate (1/s), by `wall_damping_kind`.
+    double wall_damping_value;
+    /// Tangential dashpot rate `gamma_t`, 1/s (>= 0; 0 disables it).
+    double tangential_damping;
+    /// Coulomb friction coefficient between particles (>= 0).
+    double friction;
+    /// Coulomb friction coefficient particle - top/bottom wall (>= 0).
+    double wall_friction;
+    /// Coulomb friction coefficient particle - front/back wall (>= 0).
+    double side_wall_friction;
+    /// Rolling resistance coefficient `mu_r` (>= 0, dimensionless; 0 disables it).
+    double rolling_friction;
+    /// Rolling dashpot as a fraction of critical (>= 0).
+    double rolling_damping_ratio;
+    /// 1: the normal force is floored at zero (no attraction); 0: not (LAMMPS gran/hooke/history).
+    uint32_t clip_normal_force;
+} ShearcellContactLaw;
+
+/// Definition of an empty cell. Start from `shearcell_cell_def_default`.
+typedef struct ShearcellCellDef {
+    /// Periodic length in x, m (> 0).
+    double length_x;
+    /// Distance between the front (y = 0) and back (y = length_y) walls, m (> 0).
+    double length_y;
+    /// Initial height of the bottom wall, m.
+    double bottom_z;
+    /// Height of the top wall, m (> bottom_z).
+    double top_z;
+    /// Contact law.
+    struct ShearcellContactLaw law;
+    /// Neighbour-list skin, m (> 0).
+    double skin;
+    /// Time step, s (>= 0; 0: 1/25 of the shortest contact duration, re-derived as particles come).
+    double time_step;
+    /// Body force per unit mass, m/s^2 (the paper has none).
+    double gravity[3];
+    /// 1: the front and back walls exist; 0: y is unbounded.
+    uint32_t side_walls;
+    /// How polyhedral contacts are represented: a `ShearcellManifold` value (default multi point).
+    uint32_t manifold;
+} ShearcellCellDef;
+
+/// Definition of a sphere to add. Start from `shearcell_sphere_def_default`.
+typedef struct ShearcellSphereDef {
+    /// Centre, m (inside the walls; x is wrapped into [0, length_x)).
     double position[3];
-    /*
-     Orientation, body to world, as a quaternion `{x, y, z, w}` (w scalar); normalised on
-     use, must not be zero.
-     */
-    double orientation[4];
-    /*
-     Solid density, kg/m^3 (> 0).
-     */
+    /// Radius, m (> 0).
+    double radius;
+    /// Solid density, kg/m^3 (> 0).
     double density;
-    /*
-     Initial velocity, m/s.
-     */
+    /// Initial velocity, m/s.
     double velocity[3];
-    /*
-     Initial angular velocity, rad/s (world frame).
-     */
+    /// Initial angular velocity, rad/s.
+    double angular_velocity[3];
+} ShearcellSphereDef;
+
+/// How many items of each kind a cell can hold; fixed at creation.
+typedef struct ShearcellCapacity {
+    /// Particles (1 ..= SHEARCELL_MAX_PARTICLES).
+    size_t particles;
+    /// Sphere-sphere neighbour-list entries (<= SHEARCELL_MAX_PAIRS).
+    size_t sphere_pairs;
+    /// Neighbour-list entries involving a polyhedron (<= SHEARCELL_MAX_PAIRS; 0 refuses polyhedra).
+    size_t shape_pairs;
+    /// Particle-wall candidate entries (<= SHEARCELL_MAX_PAIRS).
+    size_t wall_contacts;
+    /// Spatial bins of the neighbour search (3 ..= SHEARCELL_MAX_PAIRS).
+    size_t bins;
+    /// Shape-table entries (<= SHEARCELL_MAX_SHAPES): distinct polyhedral shapes.
+    size_t shapes;
+} ShearcellCapacity;
+
+/// Definition of a rounded polyhedron to add. Start from `shearcell_polyhedron_def_default`.
+typedef struct ShearcellPolyhedronDef {
+    /// Shape id (>= 1; 0 is the sphere and is refused).
+    uint32_t shape;
+    /// Centre of mass, m (inside the walls; x is wrapped into [0, length_x)).
+    double position[3];
+    /// Orientation, body to world, quaternion `{x, y, z, w}` (normalised on use; not zero).
+    double orientation[4];
+    /// Solid density, kg/m^3 (> 0).
+    double density;
+    /// Initial velocity, m/s.
+    double velocity[3];
+    /// Initial angular velocity, rad/s (world frame).
     double angular_velocity[3];
 } ShearcellPolyhedronDef;
 
-/*
- How the caller's coordinates of a convex core map to the shape's body frame:
- `p_user = translation + rotate(rotation, p_body)`. The body origin is the centroid of the
- rounded body and its axes are the principal axes of inertia.
- */
+/// One of the paper's samples (Section 2.2, Table 1). Start from `shearcell_sample_def_default`.
+typedef struct ShearcellSampleDef {
+    /// A `ShearcellScenario` value.
+    uint32_t scenario;
+    /// Number of particles (>= 1; 5000 in the paper).
+    size_t particles;
+    /// Cell side `L_x = L_y`, m (0.08 for spheres, 0.085 for the mixture).
+    double cell_length;
+    /// Seed of the random placement and size spread.
+    uint64_t seed;
+    /// Half-width of the uniform diameter spread, a fraction of the mean diameter (in [0, 0.5)).
+    double size_spread;
+    /// Solid fraction of the column the particles are created in (in (0, 0.35]).
+    double initial_solid_fraction;
+    /// Particle solid density, kg/m^3 (> 0).
+    double density;
+    /// Neighbour-list skin as a fraction of the volume-equivalent diameter (> 0).
+    double skin_fraction;
+    /// Time step as a fraction of the shortest contact duration (in (0, 0.2]).
+    double time_step_fraction;
+    /// Contact law with friction on.
+    struct ShearcellContactLaw law;
+} ShearcellSampleDef;
+
+/// The paper's shear protocol. All times are simulated seconds from creation.
+typedef struct ShearcellProtocol {
+    /// External normal stress on the bottom wall during preparation, Pa (>= 0).
+    double preparation_stress;
+    /// External normal stress from `load_change_time` on, Pa (>= 0).
+    double shear_stress;
+    /// Time at which the load changes from the preparation to the shear value, s.
+    double load_change_time;
+    /// Time at which particle and wall friction are switched on, s (0: throughout).
+    double friction_start_time;
+    /// Time at which shear starts, s.
+    double shear_start_time;
+    /// Nominal shear rate `(v_bottom - v_top) / gap`, 1/s (>= 0).
+    double shear_rate;
+    /// Initial upward velocity of the bottom wall and of every particle, m/s (>= 0).
+    double approach_velocity;
+    /// Mass of the bottom wall as a multiple of the total particle mass (> 0; 0.2).
+    double wall_mass_ratio;
+    /// Contact law once friction is on (before: the same without friction and rolling resistance).
+    struct ShearcellContactLaw law;
+} ShearcellProtocol;
+
+/// The message of a creation call: NUL-terminated ASCII text, empty on success.
+typedef struct ShearcellMessage {
+    /// The message, NUL-terminated (truncated to fit).
+    char text[SHEARCELL_MESSAGE_CAPACITY];
+} ShearcellMessage;
+
+/// A vector `{x, y, z}` passed by value (its unit is the argument's).
+typedef struct ShearcellVec3 {
+    /// The x component.
+    double x;
+    /// The y component.
+    double y;
+    /// The z component.
+    double z;
+} ShearcellVec3;
+
+/// Where a shape's body frame is in the caller's coordinates: p = translation + rotate(q, p_body).
 typedef struct ShearcellBodyFrame {
-    /*
-     The body origin in the caller's coordinates, m.
-     */
+    /// The body origin in the caller's coordinates, m.
     double translation[3];
-    /*
-     Rotation from body to caller axes, quaternion `{x, y, z, w}`.
-     */
+    /// Rotation from body to caller axes, quaternion `{x, y, z, w}`.
     double rotation[4];
 } ShearcellBodyFrame;
 
-/*
- Geometry and mass properties of a registered shape (`shearcell_cell_shape_info`), in its
- body frame.
- */
+/// Geometry and mass properties of a registered shape, in its body frame.
 typedef struct ShearcellShapeInfo {
-    /*
-     Volume of the rounded body, m^3.
-     */
+    /// Volume of the rounded body, m^3.
     double volume;
-    /*
-     Volume of the core polyhedron, m^3.
-     */
+    /// Volume of the core polyhedron, m^3.
     double core_volume;
-    /*
-     Surface area of the core, m^2.
-     */
+    /// Surface area of the core, m^2.
     double core_area;
-    /*
-     Integrated mean curvature of the core, m.
-     */
+    /// Integrated mean curvature of the core, m.
     double core_mean_curvature;
-    /*
-     Rounding radius, m.
-     */
+    /// Rounding radius, m.
     double rounding;
-    /*
-     Largest distance of a core vertex from the body origin, m.
-     */
+    /// Largest distance of a core vertex from the body origin, m.
     double core_radius;
-    /*
-     Radius of the smallest origin-centred sphere holding the rounded body, m (the
-     particle radius reported by `shearcell_cell_radii`).
-     */
+    /// Radius of the smallest origin-centred sphere holding the rounded body, m.
     double bounding_radius;
-    /*
-     Diameter of the sphere of the same volume, m.
-     */
+    /// Diameter of the sphere of the same volume, m.
     double equivalent_sphere_diameter;
-    /*
-     Principal moments of inertia per unit density about the body axes, m^5 (multiply by
-     the density for kg m^2; `shearcell_cell_principal_inertias` gives each particle's).
-     */
+    /// Principal moments of inertia per unit density about the body axes, m^5.
     double unit_principal_inertia[3];
-    /*
-     Core vertices.
-     */
+    /// Core vertices.
     size_t vertex_count;
-    /*
-     Core faces.
-     */
+    /// Core faces.
     size_t face_count;
-    /*
-     Core edges.
-     */
+    /// Core edges.
     size_t edge_count;
 } ShearcellShapeInfo;
+
+/// Where a protocol run is.
+typedef struct ShearcellProtocolState {
+    /// 1 if a protocol drives this cell; 0 and every other field zero otherwise.
+    uint32_t active;
+    /// A `ShearcellStage` value.
+    uint32_t stage;
+    /// 1 once K0 has been recorded (`shearcell_cell_protocol_record_k0`).
+    uint32_t k0_valid;
+    /// K0 = sigma_xx / sigma_zz at shear start (dimensionless); NaN until recorded.
+    double k0;
+    /// Mass of the load-controlled bottom wall, kg.
+    double wall_mass;
+    /// External normal stress the protocol applies now, Pa.
+    double applied_stress;
+    /// The protocol.
+    struct ShearcellProtocol protocol;
+} ShearcellProtocolState;
+
+/// One work item of a parallel phase, called by the host as `task(task_ctx, k)` on any thread.
+typedef void (*ShearcellTaskFn)(void *task_ctx, size_t k);
+
+/// The host's parallel for: call `task(task_ctx, k)` once for each k in 0 .. count, then return.
+typedef void (*ShearcellRunFn)(void *user, size_t count, ShearcellTaskFn task, void *task_ctx);
+
+/// A host's threads for `shearcell_cell_step_parallel` (Box2D v3-style task callbacks).
+typedef struct ShearcellParallelFor {
+    /// The parallel for (required; see `ShearcellRunFn` for its contract).
+    ShearcellRunFn run;
+    /// Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS (a hint; 1 steps serially).
+    size_t threads;
+    /// Passed back to `run` unchanged (the library never dereferences it).
+    void *user;
+} ShearcellParallelFor;
+
+/// State of a wall.
+typedef struct ShearcellWallState {
+    /// Unit normal, pointing into the particles.
+    double normal[3];
+    /// Position along the wall's axis, m: z for the bottom and top walls, y for the side walls.
+    double position;
+    /// Velocity, m/s.
+    double velocity[3];
+    /// Force the particles exerted on the wall during the last step, N.
+    double force[3];
+    /// Tangential displacement since creation, m.
+    double displacement[3];
+    /// A `ShearcellWallControl` value.
+    uint32_t control;
+    /// Wall mass, kg (0 for a kinematic wall).
+    double mass;
+    /// External force along the normal, N (0 for a kinematic wall).
+    double load;
+    /// 1 if the wall exists.
+    uint32_t enabled;
+} ShearcellWallState;
+
+/// A summary of the cell's state.
+typedef struct ShearcellCellInfo {
+    /// Particles in the cell.
+    size_t particles;
+    /// The capacities fixed at creation.
+    struct ShearcellCapacity capacity;
+    /// Simulated time, s.
+    double time;
+    /// Steps taken.
+    uint64_t steps;
+    /// Time step, s (0 while unset: an empty cell with `time_step` 0 in its definition).
+    double time_step;
+    /// Largest accepted time step, s (+Inf for an empty cell).
+    double stable_time_step;
+    /// Undamped duration of the shortest contact, s (+Inf for an empty cell).
+    double contact_time;
+    /// Periodic length in x, m.
+    double length_x;
+    /// Distance between the front and back walls, m.
+    double length_y;
+    /// Current height of the bottom wall, m.
+    double bottom_z;
+    /// Current height of the top wall, m.
+    double top_z;
+    /// Gap between the bottom and top walls, m.
+    double gap;
+    /// Neighbour-list skin, m.
+    double skin;
+    /// Body force per unit mass, m/s^2.
+    double gravity[3];
+    /// Neighbour-list builds so far.
+    uint64_t neighbour_builds;
+    /// Particle-particle contacts during the last step.
+    size_t pair_contacts;
+    /// Particle-wall contacts during the last step.
+    size_t wall_contacts;
+    /// Largest overlap over the smaller radius during the last step (dimensionless).
+    double max_overlap_ratio;
+    /// 1 if the neighbour lists were rebuilt during the last step.
+    uint32_t rebuilt;
+    /// Translational plus rotational kinetic energy, J.
+    double kinetic_energy;
+    /// 1 while a velocity gradient is imposed (`shearcell_cell_impose_velocity_gradient`).
+    uint32_t velocity_gradient_imposed;
+    /// 1 if a protocol drives the cell.
+    uint32_t protocol_active;
+} ShearcellCellInfo;
+
+/// A spherical measurement region.
+typedef struct ShearcellRegion {
+    /// Centre, m (x is taken modulo the periodic length).
+    double center[3];
+    /// Radius, m (> 0).
+    double radius;
+} ShearcellRegion;
+
+/// Everything the paper reads off the cell at one instant, SI units, compression positive.
+typedef struct ShearcellMeasurement {
+    /// Simulated time, s.
+    double time;
+    /// Stress tensor (eq. 2), Pa, compression positive, row-major.
+    double stress[9];
+    /// Strain-rate tensor (eq. 3), 1/s, compression positive, row-major; NaN when not valid.
+    double strain_rate[9];
+    /// 1 if the strain-rate fit was well conditioned (>= 4 particles, not coplanar).
+    uint32_t strain_rate_valid;
+    /// Particles whose centre lies in the region.
+    size_t particles_in_region;
+    /// Solid volume of the particles in the region over its volume.
+    double solid_fraction_region;
+    /// Solid volume of all particles over `L_x L_y gap`.
+    double solid_fraction_cell;
+    /// Major principal stress direction in x-z, degrees from +x towards +z, in [0, 180).
+    double angle_stress_deg;
+    /// 1 if `angle_stress_deg` is defined.
+    uint32_t angle_stress_valid;
+    /// Major principal strain-rate direction in x-z, degrees; NaN when not valid.
+    double angle_strain_rate_deg;
+    /// 1 if `angle_strain_rate_deg` is defined.
+    uint32_t angle_strain_rate_valid;
+    /// Mean stress `tr(sigma)/3`, Pa.
+    double mean_stress;
+    /// `sigma_xx / sigma_zz`; NaN when `ratios_valid` is 0.
+    double ratio_xx_zz;
+    /// `sigma_yy / sigma_zz`; NaN when `ratios_valid` is 0.
+    double ratio_yy_zz;
+    /// `sym(sigma)_xz / sigma_zz`; NaN when `ratios_valid` is 0.
+    double ratio_xz_zz;
+    /// 1 if the three ratios are finite (sigma_zz != 0).
+    uint32_t ratios_valid;
+    /// Inertial number `I = gamma_dot d sqrt(rho_s / p)` (eq. 1); NaN when not valid.
+    double inertial_number;
+    /// 1 if `inertial_number` is defined.
+    uint32_t inertial_number_valid;
+    /// Nominal shear rate `|v_top,x - v_bottom,x| / gap`, 1/s.
+    double shear_rate;
+    /// Normal stress on the top wall (force of the particles / wall area), Pa.
+    double wall_sigma_top;
+    /// Normal stress on the bottom wall, Pa.
+    double wall_sigma_bottom;
+    /// Shear stress on the top wall, Pa, with the sign of sigma_xz.
+    double wall_tau_top;
+    /// Shear stress on the bottom wall, Pa, with the sign of sigma_xz.
+    double wall_tau_bottom;
+    /// Particle-particle contacts per particle (each contact counted on both).
+    double contacts_per_particle;
+    /// Mean overlap of particle-particle contacts over the pair's mean diameter.
+    double mean_overlap_ratio;
+    /// Largest such overlap ratio.
+    double max_overlap_ratio;
+    /// Translational plus rotational kinetic energy, J.
+    double kinetic_energy;
+    /// Gap between the bottom and top walls, m.
+    double gap;
+} ShearcellMeasurement;
+
+/// Everything that defines a continuum run (Table 2 of the paper), SI units.
+typedef struct ShearcellContinuumParams {
+    /// Columns, periodic in x (>= 1; the state is uniform along x).
+    size_t columns;
+    /// Rows, bottom to top (>= 2 * boundary_rows + 1; 11 in the paper).
+    size_t rows;
+    /// Side of the square sub-cells, m (> 0; 0.1).
+    double cell_size;
+    /// Driven rows at the bottom and at the top (>= 1); the sample is every other row.
+    size_t boundary_rows;
+    /// External normal load on the top face, Pa (>= 0; 5 kPa).
+    double external_load;
+    /// Nominal shear rate of the sample rows, 1/s (any sign; 0.1).
+    double shear_rate;
+    /// Time at which the boundary rows start to move, s (>= 0; 3.0).
+    double shear_start;
+    /// 1: mass flows through the open top face to hold the load (the paper); 0: closed.
+    uint32_t mass_flux;
+    /// Young's modulus E of eq. 7, Pa (> 0; 50 kPa).
+    double youngs_modulus;
+    /// Poisson's ratio, in (-1, 0.5) (0.3).
+    double poisson_ratio;
+    /// Cohesion c of eq. 9, Pa (>= 0).
+    double cohesion;
+    /// Particle solid density, kg/m^3 (> 0; 2600).
+    double solid_density;
+    /// Internal friction coefficient mu0 = tan(phi) (>= 0; 0.4).
+    double friction;
+    /// Slope mu1 of the solid-fraction dependent friction (0: constant).
+    double friction_slope;
+    /// Lower clamp of mu(eta) (>= 0).
+    double friction_min;
+    /// Upper clamp of mu(eta) (>= friction_min).
+    double friction_max;
+    /// Damping proportional factor alpha (>= 0; 0.1).
+    double damping_factor;
+    /// Time scale of the damping viscosity, s (> 0; 1).
+    double damping_time;
+    /// Exponent n_str of eq. 7 (1.5).
+    double n_str;
+    /// Strain-rate factor chi_x of eq. 6 (0).
+    double chi_x;
+    /// Strain-rate factor chi_z of eq. 6 (9).
+    double chi_z;
+    /// Initial solid volume fraction, in (0, 1).
+    double eta0;
+    /// Critical solid volume fraction, in (0, 1).
+    double eta_c;
+    /// Initial stress ratio K0 = sigma_xx / sigma_zz (> 0).
+    double k0;
+    /// Initial vertical stress, Pa (>= 0).
+    double initial_sigma_zz;
+    /// Time weighting of the implicit step, in [0.5, 1] (0.5: the paper's mid-step scheme).
+    double theta;
+    /// Convergence tolerance of the implicit iteration (> 0; 1e-10).
+    double tolerance;
+    /// Iterations allowed per step (>= 1; 200).
+    uint32_t max_iterations;
+} ShearcellContinuumParams;
+
+/// Sample-region averages of a continuum cell, SI units, compression positive.
+typedef struct ShearcellContinuumMeasurement {
+    /// Time, s.
+    double time;
+    /// Nominal shear strain `shear_rate * (t - shear_start)` once shear has started, else 0.
+    double nominal_shear_strain;
+    /// Bulk sigma_xx, Pa.
+    double sigma_xx;
+    /// Bulk sigma_zz, Pa.
+    double sigma_zz;
+    /// Bulk sigma_xz, Pa.
+    double sigma_xz;
+    /// Static (elastic-plastic) sigma_xx, Pa.
+    double static_sigma_xx;
+    /// Static sigma_zz, Pa.
+    double static_sigma_zz;
+    /// Static sigma_xz, Pa.
+    double static_sigma_xz;
+    /// Strain rate xx, 1/s.
+    double strain_rate_xx;
+    /// Strain rate zz, 1/s.
+    double strain_rate_zz;
+    /// Strain rate xz (tensor component), 1/s.
+    double strain_rate_xz;
+    /// sigma_xz / sigma_zz (NaN if sigma_zz = 0).
+    double stress_ratio;
+    /// 1 if `stress_ratio` is defined.
+    uint32_t stress_ratio_valid;
+    /// sigma_xx / sigma_zz (NaN if sigma_zz = 0).
+    double lateral_ratio;
+    /// 1 if `lateral_ratio` is defined.
+    uint32_t lateral_ratio_valid;
+    /// Major principal stress direction, degrees (NaN if isotropic).
+    double principal_stress_angle_deg;
+    /// 1 if `principal_stress_angle_deg` is defined.
+    uint32_t principal_stress_angle_valid;
+    /// Major principal strain-rate direction, degrees (NaN if isotropic, e.g. at rest).
+    double principal_strain_rate_angle_deg;
+    /// 1 if `principal_strain_rate_angle_deg` is defined.
+    uint32_t principal_strain_rate_angle_valid;
+    /// Mean solid volume fraction eta of the sample.
+    double eta;
+    /// Mass of the whole grid per metre of depth, kg/m.
+    double mass;
+    /// Mass of the sample region per metre of depth, kg/m.
+    double sample_mass;
+} ShearcellContinuumMeasurement;
+
+/// A summary of a continuum cell.
+typedef struct ShearcellContinuumInfo {
+    /// Simulated time, s.
+    double time;
+    /// Steps taken.
+    uint64_t steps;
+    /// Speed of the driven bottom rows now (top rows: the opposite), m/s.
+    double driven_speed;
+    /// The explicit (wave-speed) stability limit, s; for reference only (the step is implicit).
+    double explicit_time_step_limit;
+    /// Velocity corrections the last step needed (0 before the first step).
+    uint32_t last_iterations;
+    /// Final scaled momentum residual of the last step (0 before the first step).
+    double last_residual;
+    /// Time weighting the last step used (0 before the first step).
+    double last_theta;
+    /// The parameters (the external load as last set).
+    struct ShearcellContinuumParams params;
+} ShearcellContinuumInfo;
+
+/// One row of a column profile (`shearcell_continuum_profile`); static stresses.
+typedef struct ShearcellContinuumRow {
+    /// Height of the row centre above the bottom of the grid, m.
+    double z;
+    /// Solid volume fraction.
+    double eta;
+    /// u_x at the row centre (mean of its faces), m/s.
+    double u_x;
+    /// u_z at the row centre, m/s.
+    double u_z;
+    /// sigma_xx, Pa.
+    double sigma_xx;
+    /// sigma_zz, Pa.
+    double sigma_zz;
+    /// sigma_xz, Pa.
+    double sigma_xz;
+    /// Accumulated strain xx.
+    double strain_xx;
+    /// Accumulated strain zz.
+    double strain_zz;
+    /// Accumulated tensor shear strain xz.
+    double strain_xz;
+} ShearcellContinuumRow;
 
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
 
-/*
- Create an empty cell.
+/// The static name and description of a status (never NULL; the caller must not free it).
+SHEARCELL_API const char *shearcell_status_string(int32_t status);
 
- `def` is checked field by field (the first bad one is named in the message); `capacity`
- fixes how many particles, neighbour pairs, wall contacts and bins the cell can ever hold
- (every count within its `SHEARCELL_MAX_*` limit, `particles` >= 1, `bins` >= 3). Memory
- is allocated here, once: stepping never allocates. On success `*out_cell` receives the
- new handle, which the caller owns and must pass to `shearcell_cell_destroy`.
+/// The library version and the snapshot format versions.
+SHEARCELL_API ShearcellStatus shearcell_version(struct ShearcellVersion *out);
 
- On failure `*out_cell` is left unchanged and, when `message` is not NULL, it receives the
- reason (it is cleared on success).
+/// The contact law of the paper's Table 1: k_n = 4e4 N/m, restitution 0.5, friction 0.6 / 0.9.
+SHEARCELL_API ShearcellStatus shearcell_contact_law_paper(struct ShearcellContactLaw *out);
 
- # Safety
- `def` and `capacity` are NULL (refused) or point to readable structs; `out_cell` is NULL
- (refused) or points to a writable `ShearcellCell *`; `message` is NULL or points to a
- writable `ShearcellMessage`.
- */
+/// The contact law of the shear5000 peer benchmark (LAMMPS gran/hooke/history, k_n = 2000 N/m).
+SHEARCELL_API ShearcellStatus shearcell_contact_law_peer_scene(struct ShearcellContactLaw *out);
+
+/// The default cell: the paper's spheres cell, 0.08 m x 0.08 m, walls at z = 0 and 0.08 m.
+SHEARCELL_API ShearcellStatus shearcell_cell_def_default(struct ShearcellCellDef *out);
+
+/// The default sphere: at the origin, radius 2.415 mm, density 2600 kg/m^3, at rest.
+SHEARCELL_API ShearcellStatus shearcell_sphere_def_default(struct ShearcellSphereDef *out);
+
+/// A capacity for `particles` spheres (8 pairs and 2 wall contacts per particle, at least 64).
+SHEARCELL_API
+ShearcellStatus shearcell_capacity_spheres(size_t particles,
+                                           struct ShearcellCapacity *out);
+
+/// A capacity for `particles` of any shape (8 sphere and 16 polyhedron pairs each, 16 shapes).
+SHEARCELL_API
+ShearcellStatus shearcell_capacity_mixed(size_t particles,
+                                         struct ShearcellCapacity *out);
+
+/// The default polyhedron: shape id 1, at the origin, orientation {0, 0, 0, 1}, 2600 kg/m^3.
+SHEARCELL_API ShearcellStatus shearcell_polyhedron_def_default(struct ShearcellPolyhedronDef *out);
+
+/// The paper's sample of `scenario_id` (a ShearcellScenario): 5000 particles, side 0.08/0.085 m.
+SHEARCELL_API
+ShearcellStatus shearcell_sample_def_default(uint32_t scenario_id,
+                                             struct ShearcellSampleDef *out);
+
+/// The paper's sample of `scenario_id` with `particles` particles, side scaled by (n / 5000)^(1/3).
+SHEARCELL_API
+ShearcellStatus shearcell_sample_scaled(uint32_t scenario_id,
+                                        size_t particles,
+                                        struct ShearcellSampleDef *out);
+
+/// The protocol of a sample's scenario: dense or loose preparation, then shear from 3 s at 0.1 1/s.
+SHEARCELL_API
+ShearcellStatus shearcell_protocol_default(const struct ShearcellSampleDef *sample,
+                                           struct ShearcellProtocol *out);
+
+/// Create an empty cell of fixed capacity into `*out_cell` (free it: shearcell_cell_destroy).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_create(const struct ShearcellCellDef *def,
                                       const struct ShearcellCapacity *capacity,
                                       struct ShearcellCell **out_cell,
                                       struct ShearcellMessage *message);
 
-/*
- Create one of the paper's samples with its protocol, ready for
- `shearcell_cell_protocol_step`: a cell of side `sample->cell_length` whose top wall is at
- the height of the creation column, filled with `sample->particles` non-contacting
- particles at seeded random positions, every particle and the bottom wall given the
- approach velocity, and the preparation law set.
-
- `protocol` may be NULL for the scenario's protocol (`shearcell_protocol_default`); tests
- and examples pass a shortened one. The mixture scenarios fail with
- `SHEARCELL_STATUS_INVALID_STATE` until the kernel has polyhedra.
-
- On success `*out_cell` receives the new handle (owned by the caller); on failure it is
- unchanged and `message` (if not NULL) receives the reason.
-
- # Safety
- `sample` is NULL (refused) or points to a readable `ShearcellSampleDef`; `protocol` is
- NULL or points to a readable `ShearcellProtocol`; `out_cell` and `message` as for
- `shearcell_cell_create`.
- */
+/// Create one of the paper's samples with its protocol started (`protocol` optional: default).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_create_scenario(const struct ShearcellSampleDef *sample,
                                                const struct ShearcellProtocol *protocol,
                                                struct ShearcellCell **out_cell,
                                                struct ShearcellMessage *message);
 
-/*
- Destroy a cell and free everything it owns. NULL is refused with
- `SHEARCELL_STATUS_NULL_POINTER` (harmlessly); a handle in use by another thread is
- refused with `SHEARCELL_STATUS_BUSY` and not destroyed. After `SHEARCELL_STATUS_OK` the
- handle is invalid.
+/// Destroy a cell and free everything it owns (a busy handle is refused with BUSY).
+SHEARCELL_API ShearcellStatus shearcell_cell_destroy(struct ShearcellCell *cell);
 
- # Safety
- `cell` is NULL or a live handle from `shearcell_cell_create*` that no other call will use
- afterwards.
- */
-ShearcellStatus shearcell_cell_destroy(struct ShearcellCell *cell);
-
-/*
- The message of the most recent failed call on this handle (e.g.
- `"shearcell_cell_set_time_step: time step 1e0 s exceeds the stable limit 3.2e-4 s"`), or
- the empty string if no call has failed. Reading it does not change it, and it stays
- readable on a poisoned handle.
-
- `buffer` receives the message NUL-terminated; `*written` receives the bytes of the whole
- message including its NUL. When `length` is smaller than that, the message is truncated
- to fit (NUL-terminated, if `length` > 0) and `SHEARCELL_STATUS_BUFFER_TOO_SMALL` is
- returned with `*written` the size needed.
-
- # Safety
- `cell` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
- writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
- */
+/// Copy the message of this handle's last failed call into `buffer` (`*written`: size with NUL).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_last_error(const struct ShearcellCell *cell,
                                           char *buffer,
                                           size_t length,
                                           size_t *written);
 
-/*
- Add a sphere. On success `*index` receives its particle index (0-based, in order of
- addition). Fails, with the cell unchanged, when the cell is full
- (`SHEARCELL_STATUS_CAPACITY_EXCEEDED`), a value is not finite or out of range (radius and
- density > 0, centre inside the walls).
-
- # Safety
- `cell` is NULL or a live handle; `def` is NULL (refused) or points to a readable
- `ShearcellSphereDef`; `index` is NULL (refused) or points to a writable `size_t`.
- */
+/// Add a sphere; `*index` receives its particle index (0-based, in order of addition).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_add_sphere(struct ShearcellCell *cell,
                                           const struct ShearcellSphereDef *def,
                                           size_t *index);
 
-/*
- Set the velocity (m/s) and angular velocity (rad/s, world frame) of particle `index`.
- `SHEARCELL_STATUS_NO_SUCH_OBJECT` when `index` >= the particle count.
-
- # Safety
- `cell` is NULL or a live handle; `velocity` and `angular_velocity` are NULL (refused) or
- point to 3 readable doubles each.
- */
+/// Set the velocity (m/s) and angular velocity (rad/s, world frame) of particle `index`.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_particle_velocity(struct ShearcellCell *cell,
                                                      size_t index,
-                                                     const double *velocity,
-                                                     const double *angular_velocity);
+                                                     struct ShearcellVec3 velocity,
+                                                     struct ShearcellVec3 angular_velocity);
 
-/*
- Start the paper's protocol on a cell that holds a sample at rest: every particle and the
- bottom wall get the approach velocity and the preparation law is set. Replaces a protocol
- already running. Fails (cell unchanged) on an invalid protocol or an empty cell.
+/// Register a built-in rounded shape (`kind`; core size and rounding, m); `*shape_id` gets its id.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_add_regular_shape(struct ShearcellCell *cell,
+                                                 uint32_t kind,
+                                                 double core_size,
+                                                 double rounding,
+                                                 uint32_t *shape_id);
 
- # Safety
- `cell` is NULL or a live handle; `protocol` is NULL (refused) or points to a readable
- `ShearcellProtocol`.
- */
+/// Register the hull of `count` points (m) rounded by `rounding` (m); `*shape_id` gets its id.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_add_convex_shape(struct ShearcellCell *cell,
+                                                const double *vertices,
+                                                size_t count,
+                                                double rounding,
+                                                uint32_t *shape_id,
+                                                struct ShearcellBodyFrame *frame);
+
+/// Add a rounded polyhedron of a registered shape; `*index` receives its particle index.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_add_polyhedron(struct ShearcellCell *cell,
+                                              const struct ShearcellPolyhedronDef *def,
+                                              size_t *index);
+
+/// Volumes (m^3), area (m^2), radii (m), unit inertia (m^5) and counts of shape `shape_id`.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_shape_info(const struct ShearcellCell *cell,
+                                          uint32_t shape_id,
+                                          struct ShearcellShapeInfo *out);
+
+/// The core vertices of shape `shape_id` in its body frame, m: 3 doubles each (`*count` in/out).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_shape_vertices(const struct ShearcellCell *cell,
+                                              uint32_t shape_id,
+                                              double *out,
+                                              size_t *count);
+
+/// Start the paper's protocol on a cell holding a sample at rest (replaces a running one).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_protocol_start(struct ShearcellCell *cell,
                                               const struct ShearcellProtocol *protocol);
 
-/*
- Advance `count` steps under the protocol (1 ..= SHEARCELL_MAX_STEPS_PER_CALL): before
- each step the protocol sets the wall load, friction and shear velocities for the current
- time. `*steps_done` (if not NULL) receives the steps completed, also on failure.
-
- Refused before anything changes when no protocol drives the cell
- (`SHEARCELL_STATUS_INVALID_STATE`), a velocity gradient is imposed (release it first), the
- count is out of range or the time step is unstable. A failure detected during a step
- (`SHEARCELL_STATUS_NUMERICAL_INSTABILITY`, `SHEARCELL_STATUS_CAPACITY_EXCEEDED` for a
- full neighbour list) leaves the cell in the state reached at detection: take a snapshot
- first if you need to roll back.
-
- # Safety
- `cell` is NULL or a live handle; `steps_done` is NULL or points to a writable `size_t`.
- */
+/// Advance `count` steps under the protocol; `*steps_done` (optional) receives the steps taken.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_protocol_step(struct ShearcellCell *cell,
                                              size_t count,
                                              size_t *steps_done);
 
-/*
- The protocol's state: stage, K0, wall mass, applied stress and the protocol itself.
- `out->active` is 0 (and the rest zero/NaN) when no protocol drives the cell; this is not
- an error.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellProtocolState`.
- */
+/// The protocol's stage, K0, wall mass (kg) and applied stress (Pa); `active` 0 without a protocol.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_protocol_state(const struct ShearcellCell *cell,
                                               struct ShearcellProtocolState *out);
 
-/*
- Record K0 = sigma_xx / sigma_zz (dimensionless) at shear start; the first recorded value
- is kept, later calls succeed without changing it. `k0` must be finite.
+/// Record K0 = sigma_xx / sigma_zz at shear start (the first value recorded is kept).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_protocol_record_k0(struct ShearcellCell *cell,
+                                                  double k0);
 
- # Safety
- `cell` is NULL or a live handle.
- */
-ShearcellStatus shearcell_cell_protocol_record_k0(struct ShearcellCell *cell, double k0);
+/// Advance `count` time steps by hand; `*steps_done` (optional) receives the steps taken.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_step(struct ShearcellCell *cell,
+                                    size_t count,
+                                    size_t *steps_done);
 
-/*
- Advance `count` time steps (1 ..= SHEARCELL_MAX_STEPS_PER_CALL) with the current walls,
- law and time step. `*steps_done` (if not NULL) receives the steps completed, also on
- failure.
-
- Refused before anything changes when the count is out of range, the time step is unset
- or above the stable limit (`SHEARCELL_STATUS_UNSTABLE_TIME_STEP`, e.g. after adding a
- lighter particle). A failure detected during a step (non-finite state, a full neighbour
- list) leaves the state reached at detection.
-
- # Safety
- `cell` is NULL or a live handle; `steps_done` is NULL or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_step(struct ShearcellCell *cell, size_t count, size_t *steps_done);
-
-/*
- `shearcell_cell_step` on the host's threads: `pool->run` is called several times per
- step to run the step's work items (see `ShearcellParallelFor` for the contract). The
- result is bit-identical to `shearcell_cell_step` whatever the threads and the order the
- host runs the items in. `*steps_done` as for `shearcell_cell_step`.
-
- Refused before anything changes: a NULL `pool` or `pool->run` (`NULL_POINTER`),
- `pool->threads` 0 or above SHEARCELL_MAX_THREADS (`OUT_OF_RANGE`), and everything
- `shearcell_cell_step` refuses. A host that breaks the contract (an item not run, run
- twice or an index >= count) leaves a step half done: the call returns
- `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
-
- # Safety
- `cell` is NULL or a live handle; `pool` is NULL (refused) or points to a readable
- `ShearcellParallelFor` whose `run` keeps the contract; `steps_done` is NULL or points to
- a writable `size_t`.
- */
+/// `shearcell_cell_step` on the host's threads (`pool`): bit-identical to the serial step.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_step_parallel(struct ShearcellCell *cell,
                                              size_t count,
                                              const struct ShearcellParallelFor *pool,
                                              size_t *steps_done);
 
-/*
- `shearcell_cell_protocol_step` on the host's threads (as `shearcell_cell_step_parallel`).
-
- # Safety
- As for `shearcell_cell_step_parallel`.
- */
+/// `shearcell_cell_protocol_step` on the host's threads (`pool`): bit-identical to the serial step.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_protocol_step_parallel(struct ShearcellCell *cell,
                                                       size_t count,
                                                       const struct ShearcellParallelFor *pool,
                                                       size_t *steps_done);
 
-/*
- Give the handle a pool of `threads` threads in all (the calling thread and
- `threads - 1` std threads it owns), used from now on by `shearcell_cell_step`,
- `shearcell_cell_protocol_step` and `shearcell_cell_apply_strain_increment`. 0 picks the
- available parallelism of the machine; 1 removes the pool (serial stepping). Results are
- bit-identical to serial stepping whatever the count. Between the phases of a step the
- threads spin (yielding their core after 20 µs); after 200 µs without work they sleep, so
- they sleep between calls. They are stopped by the next `shearcell_cell_set_threads` or
- `shearcell_cell_destroy`.
+/// Give the handle a pool of `threads` threads in all (0: the machine's cores; 1: serial).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_threads(struct ShearcellCell *cell,
+                                           size_t threads);
 
- `threads` above SHEARCELL_MAX_THREADS is `OUT_OF_RANGE`; a thread that cannot be started
- is `OUT_OF_MEMORY`. On failure the previous pool stays.
+/// The number of threads the handle steps with (1 without a pool).
+SHEARCELL_API ShearcellStatus shearcell_cell_threads(const struct ShearcellCell *cell, size_t *out);
 
- # Safety
- `cell` is NULL or a live handle.
- */
-ShearcellStatus shearcell_cell_set_threads(struct ShearcellCell *cell, size_t threads);
-
-/*
- The number of threads the handle steps with (1 without a pool).
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_threads(const struct ShearcellCell *cell, size_t *out);
-
-/*
- Set a wall's velocity (3 doubles, m/s). For a load-controlled wall only the tangential
- part is used (its normal velocity is integrated). `wall` is a `ShearcellWall` value.
-
- # Safety
- `cell` is NULL or a live handle; `velocity` is NULL (refused) or points to 3 readable
- doubles.
- */
+/// Set a wall's velocity, m/s (a load-controlled wall uses only the tangential part).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_wall_velocity(struct ShearcellCell *cell,
                                                  uint32_t wall,
-                                                 const double *velocity);
+                                                 struct ShearcellVec3 velocity);
 
-/*
- Make a wall load-controlled: free along its normal with mass `mass` (kg, > 0) under the
- external force `load` (N, finite; positive pushes the wall into the particles). Its
- tangential velocity stays prescribed.
-
- # Safety
- `cell` is NULL or a live handle.
- */
+/// Make a wall load-controlled: mass `mass` (kg, > 0), force `load` (N, into the particles).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_wall_load(struct ShearcellCell *cell,
                                              uint32_t wall,
                                              double mass,
                                              double load);
 
-/*
- Make a wall kinematic: it moves with its prescribed velocity.
+/// Make a wall kinematic: it moves with its prescribed velocity.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_wall_kinematic(struct ShearcellCell *cell,
+                                                  uint32_t wall);
 
- # Safety
- `cell` is NULL or a live handle.
- */
-ShearcellStatus shearcell_cell_set_wall_kinematic(struct ShearcellCell *cell, uint32_t wall);
-
-/*
- Enable (1) or disable (0) a wall. Only the front and back walls may be disabled.
-
- # Safety
- `cell` is NULL or a live handle.
- */
+/// Enable (1) or disable (0) a wall; only the front and back walls may be disabled.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_wall_enabled(struct ShearcellCell *cell,
                                                 uint32_t wall,
                                                 uint32_t enabled);
 
-/*
- State of a wall: normal, position, velocity, force of the particles during the last step
- (N), tangential displacement, control.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellWallState`.
- */
+/// A wall's position (m), velocity (m/s), force of the last step (N), displacement (m) and control.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_wall_state(const struct ShearcellCell *cell,
                                           uint32_t wall,
                                           struct ShearcellWallState *out);
 
-/*
- The current contact law.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellContactLaw`.
- */
+/// The current contact law.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_law(const struct ShearcellCell *cell,
                                    struct ShearcellContactLaw *out);
 
-/*
- Replace the contact law (checked field by field). The history of a mechanism switched on
- or off (friction, wall friction, rolling resistance) is erased, so it starts from rest.
- With an automatic time step (0 in the definition) the step is re-derived.
-
- # Safety
- `cell` is NULL or a live handle; `law` is NULL (refused) or points to a readable
- `ShearcellContactLaw`.
- */
+/// Replace the contact law (checked; a mechanism switched on or off starts from rest).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_law(struct ShearcellCell *cell,
                                        const struct ShearcellContactLaw *law);
 
-/*
- Set the Coulomb friction coefficients (dimensionless, >= 0) between particles, with the
- top and bottom walls, and with the front and back walls; the rest of the law is kept.
- 0 switches a kind of friction off (its history is erased).
-
- # Safety
- `cell` is NULL or a live handle.
- */
+/// Set the friction coefficients (>= 0): between particles, with top/bottom and with side walls.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_set_friction(struct ShearcellCell *cell,
                                             double particle,
                                             double wall,
                                             double side_wall);
 
-/*
- The current time step, s (0 while unset).
+/// The current time step, s (0 while unset).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_time_step(const struct ShearcellCell *cell,
+                                         double *out);
 
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable double.
- */
-ShearcellStatus shearcell_cell_time_step(const struct ShearcellCell *cell, double *out);
+/// The largest accepted time step, s: 0.2 of the shortest contact duration (+Inf when empty).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_stable_time_step(const struct ShearcellCell *cell,
+                                                double *out);
 
-/*
- The largest accepted time step, s: 0.2 of the shortest undamped contact duration
- `pi sqrt(m_min / (2 k_n))`; +Inf for an empty cell.
+/// Set the time step, s (finite, > 0, at most the stable limit); turns the automatic step off.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_time_step(struct ShearcellCell *cell,
+                                             double time_step);
 
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable double.
- */
-ShearcellStatus shearcell_cell_stable_time_step(const struct ShearcellCell *cell, double *out);
+/// Set the body force per unit mass, m/s^2.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_gravity(struct ShearcellCell *cell,
+                                           struct ShearcellVec3 gravity);
 
-/*
- Set the time step, s (finite, > 0, at most the stable limit: else
- `SHEARCELL_STATUS_UNSTABLE_TIME_STEP` with the limit in the message). Turns off the
- automatic time step.
-
- # Safety
- `cell` is NULL or a live handle.
- */
-ShearcellStatus shearcell_cell_set_time_step(struct ShearcellCell *cell, double time_step);
-
-/*
- Set the body force per unit mass (3 doubles, m/s^2).
-
- # Safety
- `cell` is NULL or a live handle; `gravity` is NULL (refused) or points to 3 readable
- doubles.
- */
-ShearcellStatus shearcell_cell_set_gravity(struct ShearcellCell *cell, const double *gravity);
-
-/*
- A summary of the cell: counts, capacity, time, time steps, geometry, last-step
- diagnostics, kinetic energy.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellCellInfo`.
- */
+/// A summary: counts, capacity, time (s), time steps (s), geometry (m), last step, energy (J).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_info(const struct ShearcellCell *cell,
                                     struct ShearcellCellInfo *out);
 
-/*
- The paper's measurement region: a sphere at the centre of the cell whose diameter is
- `fraction` (0.8 in the paper; finite, > 0) of the smallest cell dimension.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellRegion`.
- */
+/// The paper's region: a sphere at the cell centre of diameter `fraction` x the smallest side.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_central_region(const struct ShearcellCell *cell,
                                               double fraction,
                                               struct ShearcellRegion *out);
 
-/*
- Measure over `region` (stress of eq. 2 over the region's volume, strain rate of eq. 3,
- solid fractions, principal directions, inertial number, wall stresses, contacts,
- overlaps, kinetic energy). The state is not changed.
-
- # Safety
- `cell` is NULL or a live handle; `region` is NULL (refused) or points to a readable
- `ShearcellRegion`; `out` is NULL (refused) or points to a writable `ShearcellMeasurement`.
- */
+/// Measure over `region`: stress (Pa), strain rate (1/s), fractions, angles (deg), wall stresses.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_measure(const struct ShearcellCell *cell,
                                        const struct ShearcellRegion *region,
                                        struct ShearcellMeasurement *out);
 
-/*
- Measure over the central region of diameter `fraction` x the smallest cell dimension
- (`shearcell_cell_central_region` then `shearcell_cell_measure`).
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellMeasurement`.
- */
+/// Measure over the central region of diameter `fraction` x the smallest cell dimension.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_measure_central(const struct ShearcellCell *cell,
                                                double fraction,
                                                struct ShearcellMeasurement *out);
 
-/*
- Measure the whole sample: every particle, over the cell volume `L_x L_y gap`. This is the
- stress a representative volume returns to a continuum host.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellMeasurement`.
- */
+/// Measure the whole sample over the cell volume L_x L_y gap: the stress an RVE returns (Pa).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_measure_cell(const struct ShearcellCell *cell,
                                             struct ShearcellMeasurement *out);
 
-/*
- Strain rate of `region` from displacements over an interval (1/s, compression positive,
- row-major into `out`, 9 doubles): the least-squares fit of eq. 3 to the mean velocities
- `(x_now - x_before) / interval` (minimum image in x). `before` holds `count` x 3 doubles,
- every particle's position `interval` seconds (finite, > 0) earlier, e.g. from
- `shearcell_cell_positions`; `count` must equal the particle count
- (`SHEARCELL_STATUS_WRONG_BUFFER_SIZE` otherwise). `*valid` receives 1, or 0 with `out`
- set to NaN when the fit is ill-conditioned.
-
- # Safety
- `cell` is NULL or a live handle; `region` is NULL (refused) or readable; `before` is NULL
- (refused) or points to `3 * count` readable doubles; `out` is NULL (refused) or points to
- 9 writable doubles; `valid` is NULL (refused) or points to a writable `uint32_t`.
- */
+/// The strain rate of `region` (1/s, row-major) fitted to displacements over `interval` s.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_strain_rate_from_displacements(const struct ShearcellCell *cell,
                                                               const struct ShearcellRegion *region,
                                                               const double *before,
@@ -1900,570 +1127,167 @@ ShearcellStatus shearcell_cell_strain_rate_from_displacements(const struct Shear
                                                               double *out,
                                                               uint32_t *valid);
 
-/*
- The number of particles in the cell.
+/// The number of particles in the cell.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_particle_count(const struct ShearcellCell *cell,
+                                              size_t *out);
 
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_particle_count(const struct ShearcellCell *cell, size_t *out);
-
-/*
- Particle centres (m), x wrapped into [0, L_x): 3 doubles per particle `{x, y, z}`.
-
- `*count` is, on entry, the number of particles `out` has room for (`3 * *count`
- doubles) and, on return, the number of particles in the cell. When the buffer is too
- small nothing is written to it, `*count` receives the particle count and the status is
- `SHEARCELL_STATUS_BUFFER_TOO_SMALL`.
-
- # Safety
- `cell` is NULL or a live handle; `count` is NULL (refused) or points to a readable and
- writable `size_t`; `out` is NULL (refused) or points to `3 * *count` writable doubles.
- */
+/// Particle centres, m, x wrapped into [0, L_x): 3 doubles `{x, y, z}` per particle.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_positions(const struct ShearcellCell *cell,
                                          double *out,
                                          size_t *count);
 
-/*
- Particle velocities (m/s): 3 doubles per particle. `count` as for
- `shearcell_cell_positions`.
-
- # Safety
- As for `shearcell_cell_positions`.
- */
+/// Particle velocities, m/s: 3 doubles per particle.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_velocities(const struct ShearcellCell *cell,
                                           double *out,
                                           size_t *count);
 
-/*
- Particle angular velocities in the world frame (rad/s): 3 doubles per particle. `count`
- as for `shearcell_cell_positions`.
-
- # Safety
- As for `shearcell_cell_positions`.
- */
+/// Particle angular velocities in the world frame, rad/s: 3 doubles per particle.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_angular_velocities(const struct ShearcellCell *cell,
                                                   double *out,
                                                   size_t *count);
 
-/*
- Particle orientations, body to world, as unit quaternions: 4 doubles per particle in the
- order `{x, y, z, w}` (w is the scalar part). `count` as for `shearcell_cell_positions`
- (`out` holds `4 * *count` doubles).
-
- # Safety
- As for `shearcell_cell_positions`, with `4 * *count` doubles.
- */
+/// Particle orientations, body to world, as unit quaternions `{x, y, z, w}`: 4 doubles each.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_orientations(const struct ShearcellCell *cell,
                                             double *out,
                                             size_t *count);
 
-/*
- Particle radii (m; for a polyhedron its bounding radius about the centre of mass): one
- double per particle. `count` as for `shearcell_cell_positions`.
+/// Particle radii, m (a polyhedron's bounding radius about its centre of mass): 1 double each.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_radii(const struct ShearcellCell *cell,
+                                     double *out,
+                                     size_t *count);
 
- # Safety
- As for `shearcell_cell_positions`, with `*count` doubles.
- */
-ShearcellStatus shearcell_cell_radii(const struct ShearcellCell *cell, double *out, size_t *count);
+/// Particle masses, kg: 1 double per particle.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_masses(const struct ShearcellCell *cell,
+                                      double *out,
+                                      size_t *count);
 
-/*
- Particle masses (kg): one double per particle. `count` as for
- `shearcell_cell_positions`.
-
- # Safety
- As for `shearcell_cell_positions`, with `*count` doubles.
- */
-ShearcellStatus shearcell_cell_masses(const struct ShearcellCell *cell, double *out, size_t *count);
-
-/*
- Principal moments of inertia about each particle's body axes (kg m^2): 3 doubles per
- particle (equal for a sphere). `count` as for `shearcell_cell_positions`.
-
- # Safety
- As for `shearcell_cell_positions`.
- */
+/// Principal moments of inertia about each particle's body axes, kg m^2: 3 doubles each.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_principal_inertias(const struct ShearcellCell *cell,
                                                   double *out,
                                                   size_t *count);
 
-/*
- Particle shape ids: one `uint32_t` per particle, `SHEARCELL_SHAPE_SPHERE` (0) for a
- sphere, `1 + shape-table index` for a polyhedron. `count` as for
- `shearcell_cell_positions`.
-
- # Safety
- As for `shearcell_cell_positions`, with `*count` writable `uint32_t`.
- */
+/// Particle shape ids (0 a sphere, 1 + table index a polyhedron): 1 uint32_t each.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_shape_ids(const struct ShearcellCell *cell,
                                          uint32_t *out,
                                          size_t *count);
 
-/*
- Impose a macroscopic velocity gradient on the cell's boundaries, as a representative
- volume under a continuum host's deformation. `l` is 9 doubles, row-major,
- `l[3*i + j] = dv_i/dx_j` in 1/s, **tension positive** (plain kinematics; measured
- stresses and strain rates are compression positive). Every wall becomes kinematic with
- the velocity `L (x - x_c)` of its centre relative to the cell centre, updated every step
- as the cell deforms, and the periodic length changes at the rate `L_xx`, until
- `shearcell_cell_release_velocity_gradient`. Walls normal to y and z cannot impose
- `dv_y/dx` or `dv_z/dx`: `l[3]` and `l[6]` must be 0 (`SHEARCELL_STATUS_OUT_OF_RANGE`).
- With `affine` = 1 the particle velocities are also set to the affine field (a start
- without a velocity shock); 0 leaves them.
-
- # Safety
- `cell` is NULL or a live handle; `l` is NULL (refused) or points to 9 readable doubles.
- */
+/// Impose the velocity gradient `l` (9 doubles row-major, dv_i/dx_j, 1/s, tension positive).
+SHEARCELL_API
 ShearcellStatus shearcell_cell_impose_velocity_gradient(struct ShearcellCell *cell,
                                                         const double *l,
                                                         uint32_t affine);
 
-/*
- Stop imposing a velocity gradient: the walls keep their current velocities and control.
- Succeeds (doing nothing) when none is imposed.
+/// Stop imposing a velocity gradient: the walls keep their velocities (none imposed: no-op).
+SHEARCELL_API ShearcellStatus shearcell_cell_release_velocity_gradient(struct ShearcellCell *cell);
 
- # Safety
- `cell` is NULL or a live handle.
- */
-ShearcellStatus shearcell_cell_release_velocity_gradient(struct ShearcellCell *cell);
-
-/*
- The imposed velocity gradient (9 doubles, row-major, 1/s): `*active` receives 1 and `out`
- the gradient, or 0 and zeros when none is imposed.
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to 9 writable doubles;
- `active` is NULL (refused) or points to a writable `uint32_t`.
- */
+/// The imposed velocity gradient, 1/s, row-major (`*active` 1), or zeros with `*active` 0.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_velocity_gradient(const struct ShearcellCell *cell,
                                                  double *out,
                                                  uint32_t *active);
 
-/*
- One increment of a continuum host: impose the velocity gradient
- `L = dh / (steps * time_step)` (each entry divided by the product) for `steps` steps
- (1 ..= SHEARCELL_MAX_STEPS_PER_CALL), then measure the whole sample
- (`shearcell_cell_measure_cell`) into `out`.
-
- `dh` is the increment of the displacement gradient over the increment, 9 doubles,
- row-major, `dh[3*i + j] = d(du_i)/dx_j`, dimensionless, **tension positive** (for a
- symmetric small-strain increment this is the strain increment); `dh[3]` and `dh[6]` must
- be 0 (see `shearcell_cell_impose_velocity_gradient`). `affine` as there. The gradient
- stays imposed afterwards (the next increment replaces it).
-
- Transactional: on any failure, including one detected part-way through the steps, the
- cell is restored to its state before the call.
-
- # Safety
- `cell` is NULL or a live handle; `dh` is NULL (refused) or points to 9 readable doubles;
- `out` is NULL (refused) or points to a writable `ShearcellMeasurement`.
- */
+/// Impose L = dh / (steps dt) for `steps` steps, then measure the whole cell (Pa); all or nothing.
+SHEARCELL_API
 ShearcellStatus shearcell_cell_apply_strain_increment(struct ShearcellCell *cell,
                                                       const double *dh,
                                                       size_t steps,
                                                       uint32_t affine,
                                                       struct ShearcellMeasurement *out);
 
-/*
- The parameters of one of the paper's continuum fits (`paper_case` a
- `ShearcellContinuumCase`):
- Table 2 with a 4 x 11 grid of 0.1 m cells, 5 kPa load, shear from 3 s at 0.1 1/s.
- `OUT_OF_RANGE` for an unknown case.
+/// Bytes a snapshot of this cell takes now (it grows with particles and contacts).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_snapshot_size(const struct ShearcellCell *cell,
+                                             size_t *out);
 
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellContinuumParams`.
- */
+/// Write a snapshot of the whole state into `buffer` (`length` bytes; `*written`: bytes written).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_write_snapshot(const struct ShearcellCell *cell,
+                                              uint8_t *buffer,
+                                              size_t length,
+                                              size_t *written);
+
+/// Restore a snapshot of exactly `length` bytes: afterwards the cell steps as the original did.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_restore_snapshot(struct ShearcellCell *cell,
+                                                const uint8_t *buffer,
+                                                size_t length);
+
+/// A 64-bit hash of the kernel state: equal states give equal hashes.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_state_hash(const struct ShearcellCell *cell,
+                                          uint64_t *out);
+
+/// The parameters of one of the paper's continuum fits (`paper_case` a ShearcellContinuumCase).
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_params_default(uint32_t paper_case,
                                                    struct ShearcellContinuumParams *out);
 
-/*
- Create a continuum cell in the paper's initial state (at rest, sigma_zz =
- initial_sigma_zz, sigma_xx = K0 sigma_zz, eta = eta0, t = 0). The grid (`columns` x
- `rows`) is fixed here: its buffer is allocated once and stepping never allocates.
- `params` is checked field by field (the first bad one named); the grid may have at most
- SHEARCELL_MAX_CONTINUUM_CELLS cells. On success `*out` receives the handle (owned by the
- caller, freed by `shearcell_continuum_destroy`); on failure it is unchanged and
- `message` (if not NULL) receives the reason.
-
- # Safety
- `params` is NULL (refused) or readable; `out` is NULL (refused) or points to a writable
- `ShearcellContinuum *`; `message` is NULL or points to a writable `ShearcellMessage`.
- */
+/// Create a continuum cell in the paper's initial state into `*out` (the grid is fixed here).
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_create(const struct ShearcellContinuumParams *params,
                                            struct ShearcellContinuum **out,
                                            struct ShearcellMessage *message);
 
-/*
- Destroy a continuum handle (NULL is refused harmlessly; a busy handle is refused with
- `SHEARCELL_STATUS_BUSY` and not destroyed).
+/// Destroy a continuum handle (a busy handle is refused with BUSY; NULL harmlessly).
+SHEARCELL_API ShearcellStatus shearcell_continuum_destroy(struct ShearcellContinuum *continuum);
 
- # Safety
- `continuum` is NULL or a live handle that no other call will use afterwards.
- */
-ShearcellStatus shearcell_continuum_destroy(struct ShearcellContinuum *continuum);
-
-/*
- The message of the most recent failed call on this handle, as
- `shearcell_cell_last_error`.
-
- # Safety
- `continuum` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
- writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
- */
+/// Copy the message of this handle's last failed call into `buffer` (as shearcell_cell_last_error).
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_last_error(const struct ShearcellContinuum *continuum,
                                                char *buffer,
                                                size_t length,
                                                size_t *written);
 
-/*
- Advance `count` steps (1 ..= SHEARCELL_MAX_STEPS_PER_CALL) of `dt` seconds each (> 0,
- finite; the step is implicit, any size is accepted). `*steps_done` (if not NULL)
- receives the steps completed, also on failure. Each step is all or nothing: a step that
- does not converge (`SHEARCELL_STATUS_NUMERICAL_INSTABILITY`) leaves the state of the
- step before it.
-
- # Safety
- `continuum` is NULL or a live handle; `steps_done` is NULL or points to a writable
- `size_t`.
- */
+/// Advance `count` implicit steps of `dt` s; `*steps_done` (optional) receives the steps taken.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_step(struct ShearcellContinuum *continuum,
                                          double dt,
                                          size_t count,
                                          size_t *steps_done);
 
-/*
- Change the external load on the top face, Pa (finite, >= 0), from the next step.
-
- # Safety
- `continuum` is NULL or a live handle.
- */
+/// Change the external load on the top face, Pa (finite, >= 0), from the next step.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_set_external_load(struct ShearcellContinuum *continuum,
                                                       double load);
 
-/*
- Sample-region averages now (never changes the state).
-
- # Safety
- `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellContinuumMeasurement`.
- */
+/// Sample-region averages: stresses (Pa), strain rates (1/s), ratios, angles (deg), eta, masses.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_measure(const struct ShearcellContinuum *continuum,
                                             struct ShearcellContinuumMeasurement *out);
 
-/*
- Time, steps, driven speed, the last step's report and the parameters.
-
- # Safety
- `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellContinuumInfo`.
- */
+/// Time (s), steps, driven speed (m/s), the last step's report and the parameters.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_info(const struct ShearcellContinuum *continuum,
                                          struct ShearcellContinuumInfo *out);
 
-/*
- The rows of column `column` (0-based, < columns), bottom first, into `out`. `*count` is,
- on entry, the rows `out` has room for and, on return, the grid's row count; when the
- buffer is too small nothing is written to it and the status is
- `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. `NO_SUCH_OBJECT` for a column out of range.
-
- # Safety
- `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
- and writable `size_t`; `out` is NULL (refused) or points to `*count` writable
- `ShearcellContinuumRow`.
- */
+/// The rows of column `column`, bottom first: z (m), eta, velocities (m/s), stresses (Pa), strains.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_profile(const struct ShearcellContinuum *continuum,
                                             size_t column,
                                             struct ShearcellContinuumRow *out,
                                             size_t *count);
 
-/*
- Face velocities of column `column`: `u_x` and `u_z` (m/s) on the `rows + 1` horizontal
- faces, bottom face first. `*count` as for `shearcell_continuum_profile`, in faces (both
- buffers hold `*count` doubles).
-
- # Safety
- `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
- and writable `size_t`; `u_x` and `u_z` are NULL (refused) or point to `*count` writable
- doubles each.
- */
+/// u_x and u_z (m/s) on the rows + 1 faces of column `column`, bottom first (`*count` in/out).
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_face_velocities(const struct ShearcellContinuum *continuum,
                                                     size_t column,
                                                     double *u_x,
                                                     double *u_z,
                                                     size_t *count);
 
-/*
- A 64-bit hash of the continuum state (the stored fields: solid fraction, stresses,
- strains and face velocities; time, steps, driven speed and load): equal states give
- equal hashes, so runs can be compared bit for bit.
-
- # Safety
- `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `uint64_t`.
- */
+/// A 64-bit hash of the continuum state: equal states give equal hashes.
+SHEARCELL_API
 ShearcellStatus shearcell_continuum_state_hash(const struct ShearcellContinuum *continuum,
                                                uint64_t *out);
-
-/*
- The library version and the snapshot format versions.
-
- # Safety
- `out` is NULL (refused with `SHEARCELL_STATUS_NULL_POINTER`) or points to a writable
- `ShearcellVersion`.
- */
-ShearcellStatus shearcell_version(struct ShearcellVersion *out);
-
-/*
- The contact law of the paper's Table 1 with the project's choices for what it leaves
- open: k_n = 4e4 N/m, k_t = 2/7 k_n, restitution 0.5 for pairs and walls, friction 0.6
- (particles) and 0.9 (walls), rolling friction 0.005 with damping ratio 0.3, normal force
- floored at zero.
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellContactLaw`.
- */
-ShearcellStatus shearcell_contact_law_paper(struct ShearcellContactLaw *out);
-
-/*
- The contact law of the `shear5000` peer benchmark (LAMMPS `gran/hooke/history`:
- k_n = 2000 N/m, dashpot rates 1032.2695 1/s (pairs) and 729.9248 1/s (walls), friction
- 0.6 / 0.9, no rolling resistance, normal force not floored).
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellContactLaw`.
- */
-ShearcellStatus shearcell_contact_law_peer_scene(struct ShearcellContactLaw *out);
-
-/*
- The default cell: the paper's spheres cell, 8 cm x 8 cm, walls at z = 0 and z = 0.08 m,
- the paper's law, skin 0.6 mm, time step chosen automatically (0), no gravity, side walls.
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellCellDef`.
- */
-ShearcellStatus shearcell_cell_def_default(struct ShearcellCellDef *out);
-
-/*
- The default sphere: at the origin, radius 2.415 mm, density 2600 kg/m^3, at rest.
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellSphereDef`.
- */
-ShearcellStatus shearcell_sphere_def_default(struct ShearcellSphereDef *out);
-
-/*
- A capacity sized for `particles` spheres in a dense packing with the default skin
- (8 neighbour pairs and 2 wall candidates per particle, at least 64 of each).
-
- `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
- `SHEARCELL_STATUS_OUT_OF_RANGE`).
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
- */
-ShearcellStatus shearcell_capacity_spheres(size_t particles, struct ShearcellCapacity *out);
-
-/*
- A capacity sized for `particles` of any shape (spheres and rounded polyhedra whose
- bounding sphere is up to about twice the volume-equivalent sphere): 8 sphere pairs, 16
- polyhedron pairs and 3 wall candidates per particle (at least 64 of each), 16 shapes.
-
- `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
- `SHEARCELL_STATUS_OUT_OF_RANGE`).
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
- */
-ShearcellStatus shearcell_capacity_mixed(size_t particles, struct ShearcellCapacity *out);
-
-/*
- The default polyhedron: shape id 1 (the first registered shape), at the origin, identity
- orientation `{0, 0, 0, 1}`, density 2600 kg/m^3, at rest.
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellPolyhedronDef`.
- */
-ShearcellStatus shearcell_polyhedron_def_default(struct ShearcellPolyhedronDef *out);
-
-/*
- The paper's sample for `scenario` (a `ShearcellScenario` value): 5000 particles, cell
- side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial solid
- fraction 0.3, density 2600 kg/m^3, skin 0.125 diameters, time step 1/25 of the contact
- duration, the paper's law.
-
- # Safety
- `out` is NULL (refused) or points to a writable `ShearcellSampleDef`.
- */
-ShearcellStatus shearcell_sample_def_default(uint32_t scenario_id, struct ShearcellSampleDef *out);
-
-/*
- The protocol of a sample's scenario with the sample's law: dense (15 kPa without friction
- until 2.5 s, then 5 kPa with friction) or loose (5 kPa with friction throughout); shear
- from 3.0 s at 0.1 1/s; approach velocity 0.1 m/s; wall mass 0.2 x the particle mass.
-
- # Safety
- `sample` is NULL (refused) or points to a readable `ShearcellSampleDef`; `out` is NULL
- (refused) or points to a writable `ShearcellProtocol`.
- */
-ShearcellStatus shearcell_protocol_default(const struct ShearcellSampleDef *sample,
-                                           struct ShearcellProtocol *out);
-
-/*
- Register a built-in rounded regular shape in the cell's shape table and return its id in
- `*shape_id` (>= 1; `SHEARCELL_SHAPE_SPHERE` = 0 is the sphere).
-
- `kind` is a `ShearcellShapeKind`; `core_size` (m, > 0) is the core circumradius of a
- tetrahedron or octahedron and the core half edge of a cube; `rounding` (m, >= 0) is the
- radius of the sphere swept over the core. The body frame is the kernel's: centroid at the
- origin, axes as documented for `ShearcellShapeKind`.
-
- Fails, with the cell unchanged, on a NaN/Inf size or rounding (`NOT_FINITE`), an unknown
- kind or a non-positive size or negative rounding (`OUT_OF_RANGE`), or a full shape table
- (`CAPACITY_EXCEEDED`: see `ShearcellCapacity.shapes`).
-
- # Safety
- `cell` is NULL or a live handle; `shape_id` is NULL (refused) or points to a writable
- `uint32_t`.
- */
-ShearcellStatus shearcell_cell_add_regular_shape(struct ShearcellCell *cell,
-                                                 uint32_t kind,
-                                                 double core_size,
-                                                 double rounding,
-                                                 uint32_t *shape_id);
-
-/*
- Register a rounded convex polyhedron whose core is the convex hull of `count` caller
- points (`vertices`: `3 * count` doubles, `{x, y, z}` per point, m; interior, duplicate
- and coplanar points are allowed and dropped) swept by a sphere of radius `rounding`
- (m, at least 0). `*shape_id` receives its id. The shape is stored in its body frame (origin at the
- centroid of the rounded body, axes along its principal axes of inertia); `*frame`, when
- `frame` is not NULL, receives how the caller's coordinates map to it.
-
- `count` must be in 1 ..= SHEARCELL_MAX_SHAPE_POINTS (`OUT_OF_RANGE`). Fewer than 4
- distinct points, collinear or coplanar points, or an ill-conditioned hull are
- `SHEARCELL_STATUS_DEGENERATE_SHAPE` with the kernel's reason in the message; a hull with
- more than SHEARCELL_MAX_SHAPE_VERTICES vertices or a full shape table is
- `CAPACITY_EXCEEDED`. The cell is unchanged on failure.
-
- # Safety
- `cell` is NULL or a live handle; `vertices` is NULL (refused) or points to `3 * count`
- readable doubles; `shape_id` is NULL (refused) or points to a writable `uint32_t`;
- `frame` is NULL or points to a writable `ShearcellBodyFrame`.
- */
-ShearcellStatus shearcell_cell_add_convex_shape(struct ShearcellCell *cell,
-                                                const double *vertices,
-                                                size_t count,
-                                                double rounding,
-                                                uint32_t *shape_id,
-                                                struct ShearcellBodyFrame *frame);
-
-/*
- Add a rounded polyhedron of a registered shape. On success `*index` receives its particle
- index. Fails, with the cell unchanged: NaN/Inf in any field (`NOT_FINITE`), a zero
- orientation quaternion, non-positive density or a centre outside the walls
- (`OUT_OF_RANGE`), a shape id that is not registered (`NO_SUCH_OBJECT`), a full cell or a
- cell created without polyhedron pairs (`CAPACITY_EXCEEDED`).
-
- # Safety
- `cell` is NULL or a live handle; `def` is NULL (refused) or points to a readable
- `ShearcellPolyhedronDef`; `index` is NULL (refused) or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_add_polyhedron(struct ShearcellCell *cell,
-                                              const struct ShearcellPolyhedronDef *def,
-                                              size_t *index);
-
-/*
- Geometry and mass properties of registered shape `shape_id` (volume, core measures,
- rounding, bounding radius, principal inertia per unit density, vertex/face/edge counts).
- `NO_SUCH_OBJECT` for an id that is not a registered polyhedron (0, the sphere, included).
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `ShearcellShapeInfo`.
- */
-ShearcellStatus shearcell_cell_shape_info(const struct ShearcellCell *cell,
-                                          uint32_t shape_id,
-                                          struct ShearcellShapeInfo *out);
-
-/*
- Core vertices of registered shape `shape_id` in its body frame, 3 doubles `{x, y, z}` per
- vertex (m). `*count` is, on entry, the number of vertices `out` has room for and, on
- return, the shape's vertex count; when the buffer is too small nothing is written to it
- and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. A particle of this shape at
- position `p` with orientation `q` has its vertices at `p + rotate(q, v)`.
-
- # Safety
- `cell` is NULL or a live handle; `count` is NULL (refused) or points to a readable and
- writable `size_t`; `out` is NULL (refused) or points to `3 * *count` writable doubles.
- */
-ShearcellStatus shearcell_cell_shape_vertices(const struct ShearcellCell *cell,
-                                              uint32_t shape_id,
-                                              double *out,
-                                              size_t *count);
-
-/*
- Bytes a snapshot of this cell takes now (it grows with particles and contacts).
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_snapshot_size(const struct ShearcellCell *cell, size_t *out);
-
-/*
- Write a snapshot of the whole state into `buffer` (`length` bytes): particles, contacts
- with their histories, walls, law, time step, counters, and the protocol-run state.
- `*written` receives the bytes written; when `length` is too small nothing is written to
- `buffer`, `*written` receives the size needed and the status is
- `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. The snapshot is plain bytes: copy it, store it, hand
- it to `shearcell_cell_restore_snapshot`.
-
- # Safety
- `cell` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
- writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
- */
-ShearcellStatus shearcell_cell_write_snapshot(const struct ShearcellCell *cell,
-                                              uint8_t *buffer,
-                                              size_t length,
-                                              size_t *written);
-
-/*
- Restore a snapshot written by `shearcell_cell_write_snapshot`: afterwards the cell is in
- exactly the state it was in when the snapshot was taken, and stepping it gives the same
- bits as the original run did. `length` must be the snapshot's exact size. Everything is
- checked before anything changes: on failure (`SHEARCELL_STATUS_BAD_SNAPSHOT` for a
- corrupted, truncated or foreign buffer, `SHEARCELL_STATUS_CAPACITY_EXCEEDED` when this
- cell is too small, `SHEARCELL_STATUS_INVALID_STATE` for a protocol-run state this handle
- has never been in) the cell is unchanged.
-
- # Safety
- `cell` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
- readable bytes.
- */
-ShearcellStatus shearcell_cell_restore_snapshot(struct ShearcellCell *cell,
-                                                const uint8_t *buffer,
-                                                size_t length);
-
-/*
- A 64-bit hash of the kernel state (positions, velocities, orientations, forces, contact
- histories, walls, law, time): equal states give equal hashes, so two runs (or a run and
- its replay after a rollback) can be compared bit for bit without copying the state. The
- protocol-run state is not part of it (see `shearcell_cell_protocol_state`).
-
- # Safety
- `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
- `uint64_t`.
- */
-ShearcellStatus shearcell_cell_state_hash(const struct ShearcellCell *cell, uint64_t *out);
-
-/*
- Static description of a status value.
-
- Returns a pointer to a static, NUL-terminated ASCII string that starts with the
- status's name (e.g. `"SHEARCELL_STATUS_NULL_POINTER: ..."`), or `"unknown shearcell
- status"` for a value that is not a status. Never NULL; the caller must not free it. This
- is the only function that returns something other than a status.
- */
-const char *shearcell_status_string(int32_t status);
 
 #ifdef __cplusplus
 }  // extern "C"

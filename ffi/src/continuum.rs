@@ -2,16 +2,18 @@
 //! opaque handle, `ShearcellContinuum`, on the same guard as the cell handle. The kernel's
 //! `ContinuumCell` owns a heap buffer allocated once at creation (the grid size is fixed
 //! then); this file checks, converts and forwards.
+//!
+//! Rules of the family: those of the cell handles (one thread at a time, the last error,
+//! poisoning, an optional `ShearcellMessage` at creation, `*count` in/out for the column
+//! buffers); a column index outside the grid is `NO_SUCH_OBJECT`.
 
 use crate::guard::{
-    Guarded, HandleState, check_ptr, destroy, finite, read, slice_mut, step_count,
-    with_cell_unpoisoned, with_handle, with_message, write, write_last_error,
+    Guarded, Handle, check_optional, check_ptr, destroy, fill, finite, last_error, put, read,
+    room_for, slice_mut, step_count, with_handle, with_message, write,
 };
 use crate::status::{Failure, FfiResult, ShearcellStatus};
-use crate::types::{ShearcellMessage, flag};
-use core::cell::UnsafeCell;
+use crate::types::{ShearcellMessage, flag, opt};
 use core::ffi::c_char;
-use core::sync::atomic::AtomicBool;
 use shearcell_kernel::continuum::{
     ContinuumCell, ContinuumMeasurement, ContinuumParams, PaperCase, RowProfile, buffer_len,
 };
@@ -29,8 +31,9 @@ pub enum ShearcellContinuumCase {
 /// Largest `columns * rows` a continuum grid may have (2^24 cells).
 pub const SHEARCELL_MAX_CONTINUUM_CELLS: usize = 16777216;
 
-/// Everything that defines a continuum run (Table 2 of the paper). SI units, stresses
-/// compression positive. Start from `shearcell_continuum_params_default`.
+/// Everything that defines a continuum run (Table 2 of the paper), SI units.
+///
+/// Stresses compression positive. Start from `shearcell_continuum_params_default`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShearcellContinuumParams {
@@ -177,8 +180,9 @@ impl ShearcellContinuumParams {
     }
 }
 
-/// Sample-region averages of a continuum cell (rows that are not boundary rows, all
-/// columns). Stresses (bulk: static + viscous) and strain rates compression positive;
+/// Sample-region averages of a continuum cell, SI units, compression positive.
+///
+/// The rows that are not boundary rows, all columns. Stresses are bulk (static + viscous);
 /// angles in degrees from x towards z, in [0, 180). An undefined value is NaN with its
 /// `*_valid` flag 0.
 #[repr(C)]
@@ -228,10 +232,6 @@ pub struct ShearcellContinuumMeasurement {
     pub mass: f64,
     /// Mass of the sample region per metre of depth, kg/m.
     pub sample_mass: f64,
-}
-
-fn opt(v: Option<f64>) -> (f64, u32) {
-    v.map_or((f64::NAN, 0), |x| (x, 1))
 }
 
 impl ShearcellContinuumMeasurement {
@@ -322,8 +322,7 @@ pub struct ShearcellContinuumInfo {
     pub steps: u64,
     /// Speed of the driven bottom rows now (top rows: the opposite), m/s.
     pub driven_speed: f64,
-    /// The explicit (wave-speed) stability limit, s; for reference only (the step is
-    /// implicit).
+    /// The explicit (wave-speed) stability limit, s; for reference only (the step is implicit).
     pub explicit_time_step_limit: f64,
     /// Velocity corrections the last step needed (0 before the first step).
     pub last_iterations: u32,
@@ -335,38 +334,24 @@ pub struct ShearcellContinuumInfo {
     pub params: ShearcellContinuumParams,
 }
 
-/// An opaque continuum-model handle. Create it with `shearcell_continuum_create`, destroy it
-/// with `shearcell_continuum_destroy`. Same threading rules as `ShearcellCell`: one thread
-/// at a time (`SHEARCELL_STATUS_BUSY` otherwise), handles independent.
-pub struct ShearcellContinuum {
-    in_use: AtomicBool,
-    inner: UnsafeCell<ContinuumInner>,
+/// An opaque continuum-model handle, used by one thread at a time (as `ShearcellCell`).
+///
+/// Create it with `shearcell_continuum_create`, destroy it with
+/// `shearcell_continuum_destroy`.
+pub struct ShearcellContinuum(Guarded<ContinuumInner>);
+
+impl Handle for ShearcellContinuum {
+    type State = ContinuumInner;
+    fn guarded(&self) -> &Guarded<ContinuumInner> {
+        &self.0
+    }
 }
 
-// SAFETY: as for `ShearcellCell`: `inner` is only touched by the thread holding `in_use`.
-unsafe impl Sync for ShearcellContinuum {}
-
+/// Everything a continuum handle owns.
 pub(crate) struct ContinuumInner {
     cell: ContinuumCell<Vec<f64>>,
+    /// The last step's report (`None` before the first step).
     last: Option<shearcell_kernel::continuum::StepReport>,
-    last_error: String,
-    poisoned: bool,
-}
-
-impl HandleState for ContinuumInner {
-    fn last_error(&mut self) -> &mut String {
-        &mut self.last_error
-    }
-    fn poisoned(&mut self) -> &mut bool {
-        &mut self.poisoned
-    }
-}
-
-impl Guarded for ShearcellContinuum {
-    type State = ContinuumInner;
-    fn parts(&self) -> (&AtomicBool, &UnsafeCell<ContinuumInner>) {
-        (&self.in_use, &self.inner)
-    }
 }
 
 fn with<F>(c: *const ShearcellContinuum, func: &'static str, f: F) -> ShearcellStatus
@@ -376,24 +361,29 @@ where
     with_handle(c, func, f)
 }
 
-/// The parameters of one of the paper's continuum fits (`paper_case` a
-/// `ShearcellContinuumCase`):
+/// `NO_SUCH_OBJECT` unless `column` is a column of the grid.
+fn column_exists(c: &ContinuumInner, column: usize) -> FfiResult {
+    let columns = c.cell.params().columns;
+    if column >= columns {
+        return Err(Failure::new(
+            ShearcellStatus::NoSuchObject,
+            format!("column {column} does not exist (the grid has {columns})"),
+        ));
+    }
+    Ok(())
+}
+
+/// The parameters of one of the paper's continuum fits (`paper_case` a ShearcellContinuumCase).
+///
 /// Table 2 with a 4 x 11 grid of 0.1 m cells, 5 kPa load, shear from 3 s at 0.1 1/s.
 /// `OUT_OF_RANGE` for an unknown case.
-///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellContinuumParams`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_params_default(
     paper_case: u32,
     out: *mut ShearcellContinuumParams,
 ) -> ShearcellStatus {
-    with_message(
-        "shearcell_continuum_params_default",
-        core::ptr::null_mut(),
-        || {
-            check_ptr(out, "out")?;
-            let case = PaperCase::from_index(paper_case).map_err(|_| {
+    fill("shearcell_continuum_params_default", out, || {
+        let case = PaperCase::from_index(paper_case).map_err(|_| {
             Failure::new(
                 ShearcellStatus::OutOfRange,
                 format!(
@@ -401,24 +391,17 @@ pub unsafe extern "C" fn shearcell_continuum_params_default(
                 ),
             )
         })?;
-            // SAFETY: checked.
-            unsafe { write(out, ShearcellContinuumParams::from_kernel(&case.params())) };
-            Ok(())
-        },
-    )
+        Ok(ShearcellContinuumParams::from_kernel(&case.params()))
+    })
 }
 
-/// Create a continuum cell in the paper's initial state (at rest, sigma_zz =
-/// initial_sigma_zz, sigma_xx = K0 sigma_zz, eta = eta0, t = 0). The grid (`columns` x
-/// `rows`) is fixed here: its buffer is allocated once and stepping never allocates.
-/// `params` is checked field by field (the first bad one named); the grid may have at most
-/// SHEARCELL_MAX_CONTINUUM_CELLS cells. On success `*out` receives the handle (owned by the
-/// caller, freed by `shearcell_continuum_destroy`); on failure it is unchanged and
-/// `message` (if not NULL) receives the reason.
+/// Create a continuum cell in the paper's initial state into `*out` (the grid is fixed here).
 ///
-/// # Safety
-/// `params` is NULL (refused) or readable; `out` is NULL (refused) or points to a writable
-/// `ShearcellContinuum *`; `message` is NULL or points to a writable `ShearcellMessage`.
+/// At rest, sigma_zz = initial_sigma_zz, sigma_xx = K0 sigma_zz, eta = eta0, t = 0. The
+/// grid's buffer (`columns` x `rows`, at most SHEARCELL_MAX_CONTINUUM_CELLS cells) is
+/// allocated once: stepping never allocates. `params` is checked field by field (the first
+/// bad one named). The caller owns the handle (`shearcell_continuum_destroy`); `message` is
+/// optional.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_create(
     params: *const ShearcellContinuumParams,
@@ -439,39 +422,26 @@ pub unsafe extern "C" fn shearcell_continuum_create(
         })?;
         storage.resize(n, 0.0);
         let cell = ContinuumCell::new(p, storage)?;
-        let handle = Box::new(ShearcellContinuum {
-            in_use: AtomicBool::new(false),
-            inner: UnsafeCell::new(ContinuumInner {
-                cell,
-                last: None,
-                last_error: String::new(),
-                poisoned: false,
-            }),
-        });
+        let handle = Box::new(ShearcellContinuum(Guarded::new(ContinuumInner {
+            cell,
+            last: None,
+        })));
         // SAFETY: checked.
         unsafe { write(out, Box::into_raw(handle)) };
         Ok(())
     })
 }
 
-/// Destroy a continuum handle (NULL is refused harmlessly; a busy handle is refused with
-/// `SHEARCELL_STATUS_BUSY` and not destroyed).
-///
-/// # Safety
-/// `continuum` is NULL or a live handle that no other call will use afterwards.
+/// Destroy a continuum handle (a busy handle is refused with BUSY; NULL harmlessly).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_destroy(
     continuum: *mut ShearcellContinuum,
 ) -> ShearcellStatus {
-    destroy(continuum)
+    // SAFETY: the caller's contract.
+    unsafe { destroy(continuum) }
 }
 
-/// The message of the most recent failed call on this handle, as
-/// `shearcell_cell_last_error`.
-///
-/// # Safety
-/// `continuum` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
-/// writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
+/// Copy the message of this handle's last failed call into `buffer` (as shearcell_cell_last_error).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_last_error(
     continuum: *const ShearcellContinuum,
@@ -479,21 +449,15 @@ pub unsafe extern "C" fn shearcell_continuum_last_error(
     length: usize,
     written: *mut usize,
 ) -> ShearcellStatus {
-    with_cell_unpoisoned(continuum, |c| {
-        // SAFETY: the caller's contract.
-        unsafe { write_last_error(&c.last_error, buffer, length, written) }
-    })
+    // SAFETY: the caller's contract.
+    unsafe { last_error(continuum, buffer, length, written) }
 }
 
-/// Advance `count` steps (1 ..= SHEARCELL_MAX_STEPS_PER_CALL) of `dt` seconds each (> 0,
-/// finite; the step is implicit, any size is accepted). `*steps_done` (if not NULL)
-/// receives the steps completed, also on failure. Each step is all or nothing: a step that
-/// does not converge (`SHEARCELL_STATUS_NUMERICAL_INSTABILITY`) leaves the state of the
-/// step before it.
+/// Advance `count` implicit steps of `dt` s; `*steps_done` (optional) receives the steps taken.
 ///
-/// # Safety
-/// `continuum` is NULL or a live handle; `steps_done` is NULL or points to a writable
-/// `size_t`.
+/// `count` in 1 ..= SHEARCELL_MAX_STEPS_PER_CALL; `dt` > 0, any size (the step is
+/// implicit). Each step is all or nothing: a step that does not converge
+/// (`NUMERICAL_INSTABILITY`) leaves the state of the step before it.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_step(
     continuum: *mut ShearcellContinuum,
@@ -502,9 +466,7 @@ pub unsafe extern "C" fn shearcell_continuum_step(
     steps_done: *mut usize,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_step", |c| {
-        if !steps_done.is_null() {
-            check_ptr(steps_done, "steps_done")?;
-        }
+        check_optional(steps_done, "steps_done")?;
         finite(dt, "dt")?;
         if dt <= 0.0 {
             return Err(Failure::new(
@@ -543,9 +505,6 @@ pub unsafe extern "C" fn shearcell_continuum_step(
 }
 
 /// Change the external load on the top face, Pa (finite, >= 0), from the next step.
-///
-/// # Safety
-/// `continuum` is NULL or a live handle.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_set_external_load(
     continuum: *mut ShearcellContinuum,
@@ -558,37 +517,26 @@ pub unsafe extern "C" fn shearcell_continuum_set_external_load(
     })
 }
 
-/// Sample-region averages now (never changes the state).
-///
-/// # Safety
-/// `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
-/// `ShearcellContinuumMeasurement`.
+/// Sample-region averages: stresses (Pa), strain rates (1/s), ratios, angles (deg), eta, masses.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_measure(
     continuum: *const ShearcellContinuum,
     out: *mut ShearcellContinuumMeasurement,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_measure", |c| {
-        check_ptr(out, "out")?;
         let m = ShearcellContinuumMeasurement::from_kernel(&c.cell.measure());
-        // SAFETY: checked.
-        unsafe { write(out, m) };
-        Ok(())
+        // SAFETY: the caller's contract.
+        unsafe { put(out, m) }
     })
 }
 
-/// Time, steps, driven speed, the last step's report and the parameters.
-///
-/// # Safety
-/// `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
-/// `ShearcellContinuumInfo`.
+/// Time (s), steps, driven speed (m/s), the last step's report and the parameters.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_info(
     continuum: *const ShearcellContinuum,
     out: *mut ShearcellContinuumInfo,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_info", |c| {
-        check_ptr(out, "out")?;
         let (last_iterations, last_residual, last_theta) = c
             .last
             .map_or((0, 0.0, 0.0), |r| (r.iterations, r.residual, r.theta));
@@ -602,21 +550,15 @@ pub unsafe extern "C" fn shearcell_continuum_info(
             last_theta,
             params: ShearcellContinuumParams::from_kernel(c.cell.params()),
         };
-        // SAFETY: checked.
-        unsafe { write(out, info) };
-        Ok(())
+        // SAFETY: the caller's contract.
+        unsafe { put(out, info) }
     })
 }
 
-/// The rows of column `column` (0-based, < columns), bottom first, into `out`. `*count` is,
-/// on entry, the rows `out` has room for and, on return, the grid's row count; when the
-/// buffer is too small nothing is written to it and the status is
-/// `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. `NO_SUCH_OBJECT` for a column out of range.
+/// The rows of column `column`, bottom first: z (m), eta, velocities (m/s), stresses (Pa), strains.
 ///
-/// # Safety
-/// `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
-/// and writable `size_t`; `out` is NULL (refused) or points to `*count` writable
-/// `ShearcellContinuumRow`.
+/// `column` is 0-based (< columns; else `NO_SUCH_OBJECT`). `*count` in/out as for the
+/// particle buffers, in rows.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_profile(
     continuum: *const ShearcellContinuum,
@@ -627,27 +569,10 @@ pub unsafe extern "C" fn shearcell_continuum_profile(
     with(continuum, "shearcell_continuum_profile", |c| {
         check_ptr(count, "count")?;
         check_ptr(out, "out")?;
-        let p = c.cell.params();
-        if column >= p.columns {
-            return Err(Failure::new(
-                ShearcellStatus::NoSuchObject,
-                format!(
-                    "column {column} does not exist (the grid has {})",
-                    p.columns
-                ),
-            ));
-        }
-        let rows = p.rows;
-        // SAFETY: checked.
-        let given = unsafe { count.read() };
-        if given < rows {
-            // SAFETY: checked.
-            unsafe { write(count, rows) };
-            return Err(Failure::new(
-                ShearcellStatus::BufferTooSmall,
-                format!("the buffer holds {given} rows, the grid has {rows} (now in *count)"),
-            ));
-        }
+        column_exists(c, column)?;
+        let rows = c.cell.params().rows;
+        // SAFETY: the caller's contract.
+        unsafe { room_for(count, rows, "the buffer holds", "rows", "the grid") }?;
         let mut profile = vec![RowProfile::default(); rows];
         c.cell.profile(column, &mut profile)?;
         // SAFETY: the caller's contract: room for `given >= rows` rows.
@@ -661,14 +586,10 @@ pub unsafe extern "C" fn shearcell_continuum_profile(
     })
 }
 
-/// Face velocities of column `column`: `u_x` and `u_z` (m/s) on the `rows + 1` horizontal
-/// faces, bottom face first. `*count` as for `shearcell_continuum_profile`, in faces (both
-/// buffers hold `*count` doubles).
+/// u_x and u_z (m/s) on the rows + 1 faces of column `column`, bottom first (`*count` in/out).
 ///
-/// # Safety
-/// `continuum` is NULL or a live handle; `count` is NULL (refused) or points to a readable
-/// and writable `size_t`; `u_x` and `u_z` are NULL (refused) or point to `*count` writable
-/// doubles each.
+/// `*count` as for `shearcell_continuum_profile`, in faces (both buffers hold `*count`
+/// doubles).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_face_velocities(
     continuum: *const ShearcellContinuum,
@@ -681,27 +602,10 @@ pub unsafe extern "C" fn shearcell_continuum_face_velocities(
         check_ptr(count, "count")?;
         check_ptr(u_x, "u_x")?;
         check_ptr(u_z, "u_z")?;
-        let p = c.cell.params();
-        if column >= p.columns {
-            return Err(Failure::new(
-                ShearcellStatus::NoSuchObject,
-                format!(
-                    "column {column} does not exist (the grid has {})",
-                    p.columns
-                ),
-            ));
-        }
-        let faces = p.rows + 1;
-        // SAFETY: checked.
-        let given = unsafe { count.read() };
-        if given < faces {
-            // SAFETY: checked.
-            unsafe { write(count, faces) };
-            return Err(Failure::new(
-                ShearcellStatus::BufferTooSmall,
-                format!("the buffers hold {given} faces, the grid has {faces} (now in *count)"),
-            ));
-        }
+        column_exists(c, column)?;
+        let faces = c.cell.params().rows + 1;
+        // SAFETY: the caller's contract.
+        unsafe { room_for(count, faces, "the buffers hold", "faces", "the grid") }?;
         // SAFETY: the caller's contract: `given >= faces` doubles each, not aliased.
         let (ux, uz) = unsafe { (slice_mut(u_x, faces, "u_x")?, slice_mut(u_z, faces, "u_z")?) };
         c.cell.face_velocities(column, ux, uz)?;
@@ -711,36 +615,17 @@ pub unsafe extern "C" fn shearcell_continuum_face_velocities(
     })
 }
 
-/// A 64-bit hash of the continuum state (the stored fields: solid fraction, stresses,
-/// strains and face velocities; time, steps, driven speed and load): equal states give
-/// equal hashes, so runs can be compared bit for bit.
+/// A 64-bit hash of the continuum state: equal states give equal hashes.
 ///
-/// # Safety
-/// `continuum` is NULL or a live handle; `out` is NULL (refused) or points to a writable
-/// `uint64_t`.
+/// The kernel's `ContinuumCell::state_hash`: the stored fields (solid fraction, stresses,
+/// strains and face velocities), time, steps, driven speed and load.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_continuum_state_hash(
     continuum: *const ShearcellContinuum,
     out: *mut u64,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_state_hash", |c| {
-        check_ptr(out, "out")?;
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        let mut eat = |x: u64| {
-            for b in x.to_le_bytes() {
-                h ^= b as u64;
-                h = h.wrapping_mul(0x0000_0100_0000_01b3);
-            }
-        };
-        for v in c.cell.state() {
-            eat(v.to_bits());
-        }
-        eat(c.cell.time().to_bits());
-        eat(c.cell.steps());
-        eat(c.cell.driven_speed().to_bits());
-        eat(c.cell.params().external_load.to_bits());
-        // SAFETY: checked.
-        unsafe { write(out, h) };
-        Ok(())
+        // SAFETY: the caller's contract.
+        unsafe { put(out, c.cell.state_hash()) }
     })
 }

@@ -1,12 +1,13 @@
 //! Version and the `*_default` functions that fill definition structs (Box2D style: start
 //! from the default, change what you need, pass it to a create call).
 
-use crate::guard::{check_ptr, read, with_message, write};
-use crate::status::{FfiResult, ShearcellStatus};
-use crate::types::{
+use crate::defs::{
     ShearcellCapacity, ShearcellCellDef, ShearcellContactLaw, ShearcellPolyhedronDef,
-    ShearcellProtocol, ShearcellSampleDef, ShearcellSphereDef, ShearcellVersion, scenario,
+    ShearcellProtocol, ShearcellSampleDef, ShearcellSphereDef,
 };
+use crate::guard::{fill, read};
+use crate::status::{Failure, ShearcellStatus};
+use crate::types::{SHEARCELL_MAX_PARTICLES, ShearcellVersion, scenario};
 use shearcell_kernel::particle::PolyhedronDef;
 use shearcell_kernel::{Capacity, CellDef, ContactLaw, SampleDef, SphereDef};
 
@@ -17,27 +18,7 @@ fn number(s: &str) -> u32 {
     s.parse().unwrap_or(0)
 }
 
-/// A body with an output pointer and no handle: the failure has nowhere to go but the
-/// status (these fail only on a bad pointer or argument).
-fn fill<T>(
-    func: &'static str,
-    out: *mut T,
-    value: impl FnOnce() -> FfiResult<T>,
-) -> ShearcellStatus {
-    with_message(func, core::ptr::null_mut(), || {
-        check_ptr(out, "out")?;
-        let v = value()?;
-        // SAFETY: checked; writable by the caller's contract.
-        unsafe { write(out, v) };
-        Ok(())
-    })
-}
-
 /// The library version and the snapshot format versions.
-///
-/// # Safety
-/// `out` is NULL (refused with `SHEARCELL_STATUS_NULL_POINTER`) or points to a writable
-/// `ShearcellVersion`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_version(out: *mut ShearcellVersion) -> ShearcellStatus {
     fill("shearcell_version", out, || {
@@ -51,13 +32,11 @@ pub unsafe extern "C" fn shearcell_version(out: *mut ShearcellVersion) -> Shearc
     })
 }
 
-/// The contact law of the paper's Table 1 with the project's choices for what it leaves
-/// open: k_n = 4e4 N/m, k_t = 2/7 k_n, restitution 0.5 for pairs and walls, friction 0.6
-/// (particles) and 0.9 (walls), rolling friction 0.005 with damping ratio 0.3, normal force
-/// floored at zero.
+/// The contact law of the paper's Table 1: k_n = 4e4 N/m, restitution 0.5, friction 0.6 / 0.9.
 ///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellContactLaw`.
+/// With the project's choices for what the paper leaves open: k_t = 2/7 k_n, restitution
+/// 0.5 for pairs and walls, friction 0.6 (particles) and 0.9 (walls), rolling friction
+/// 0.005 with damping ratio 0.3, normal force floored at zero.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_contact_law_paper(
     out: *mut ShearcellContactLaw,
@@ -67,12 +46,10 @@ pub unsafe extern "C" fn shearcell_contact_law_paper(
     })
 }
 
-/// The contact law of the `shear5000` peer benchmark (LAMMPS `gran/hooke/history`:
-/// k_n = 2000 N/m, dashpot rates 1032.2695 1/s (pairs) and 729.9248 1/s (walls), friction
-/// 0.6 / 0.9, no rolling resistance, normal force not floored).
+/// The contact law of the shear5000 peer benchmark (LAMMPS gran/hooke/history, k_n = 2000 N/m).
 ///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellContactLaw`.
+/// Dashpot rates 1032.2695 1/s (pairs) and 729.9248 1/s (walls), friction 0.6 / 0.9, no
+/// rolling resistance, normal force not floored.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_contact_law_peer_scene(
     out: *mut ShearcellContactLaw,
@@ -82,11 +59,9 @@ pub unsafe extern "C" fn shearcell_contact_law_peer_scene(
     })
 }
 
-/// The default cell: the paper's spheres cell, 8 cm x 8 cm, walls at z = 0 and z = 0.08 m,
-/// the paper's law, skin 0.6 mm, time step chosen automatically (0), no gravity, side walls.
+/// The default cell: the paper's spheres cell, 0.08 m x 0.08 m, walls at z = 0 and 0.08 m.
 ///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellCellDef`.
+/// The paper's law, skin 0.6 mm, time step chosen automatically (0), no gravity, side walls.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_def_default(out: *mut ShearcellCellDef) -> ShearcellStatus {
     fill("shearcell_cell_def_default", out, || {
@@ -95,9 +70,6 @@ pub unsafe extern "C" fn shearcell_cell_def_default(out: *mut ShearcellCellDef) 
 }
 
 /// The default sphere: at the origin, radius 2.415 mm, density 2600 kg/m^3, at rest.
-///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellSphereDef`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_sphere_def_default(
     out: *mut ShearcellSphereDef,
@@ -107,14 +79,10 @@ pub unsafe extern "C" fn shearcell_sphere_def_default(
     })
 }
 
-/// A capacity sized for `particles` spheres in a dense packing with the default skin
-/// (8 neighbour pairs and 2 wall candidates per particle, at least 64 of each).
+/// A capacity for `particles` spheres (8 pairs and 2 wall contacts per particle, at least 64).
 ///
-/// `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
-/// `SHEARCELL_STATUS_OUT_OF_RANGE`).
-///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
+/// Sized for a dense packing with the default skin. `particles` must be in
+/// 1 ..= SHEARCELL_MAX_PARTICLES (else `OUT_OF_RANGE`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_capacity_spheres(
     particles: usize,
@@ -127,15 +95,11 @@ pub unsafe extern "C" fn shearcell_capacity_spheres(
     })
 }
 
-/// A capacity sized for `particles` of any shape (spheres and rounded polyhedra whose
-/// bounding sphere is up to about twice the volume-equivalent sphere): 8 sphere pairs, 16
-/// polyhedron pairs and 3 wall candidates per particle (at least 64 of each), 16 shapes.
+/// A capacity for `particles` of any shape (8 sphere and 16 polyhedron pairs each, 16 shapes).
 ///
-/// `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else
-/// `SHEARCELL_STATUS_OUT_OF_RANGE`).
-///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellCapacity`.
+/// Spheres and rounded polyhedra whose bounding sphere is up to about twice the
+/// volume-equivalent sphere: 3 wall candidates per particle, at least 64 of each store.
+/// `particles` must be in 1 ..= SHEARCELL_MAX_PARTICLES (else `OUT_OF_RANGE`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_capacity_mixed(
     particles: usize,
@@ -148,11 +112,9 @@ pub unsafe extern "C" fn shearcell_capacity_mixed(
     })
 }
 
-/// The default polyhedron: shape id 1 (the first registered shape), at the origin, identity
-/// orientation `{0, 0, 0, 1}`, density 2600 kg/m^3, at rest.
+/// The default polyhedron: shape id 1, at the origin, orientation {0, 0, 0, 1}, 2600 kg/m^3.
 ///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellPolyhedronDef`.
+/// Shape 1 is the first registered shape; the particle is at rest.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_polyhedron_def_default(
     out: *mut ShearcellPolyhedronDef,
@@ -164,13 +126,11 @@ pub unsafe extern "C" fn shearcell_polyhedron_def_default(
     })
 }
 
-/// The paper's sample for `scenario` (a `ShearcellScenario` value): 5000 particles, cell
-/// side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial solid
-/// fraction 0.3, density 2600 kg/m^3, skin 0.125 diameters, time step 1/25 of the contact
-/// duration, the paper's law.
+/// The paper's sample of `scenario_id` (a ShearcellScenario): 5000 particles, side 0.08/0.085 m.
 ///
-/// # Safety
-/// `out` is NULL (refused) or points to a writable `ShearcellSampleDef`.
+/// Cell side 0.08 m (spheres) or 0.085 m (mixture), seed 1, diameter spread +-5 %, initial
+/// solid fraction 0.3 (spheres) or 0.25 (mixture), density 2600 kg/m^3, skin 0.125
+/// diameters, the paper's law. Other particle counts: `shearcell_sample_scaled`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_sample_def_default(
     scenario_id: u32,
@@ -183,13 +143,37 @@ pub unsafe extern "C" fn shearcell_sample_def_default(
     })
 }
 
-/// The protocol of a sample's scenario with the sample's law: dense (15 kPa without friction
-/// until 2.5 s, then 5 kPa with friction) or loose (5 kPa with friction throughout); shear
-/// from 3.0 s at 0.1 1/s; approach velocity 0.1 m/s; wall mass 0.2 x the particle mass.
+/// The paper's sample of `scenario_id` with `particles` particles, side scaled by (n / 5000)^(1/3).
 ///
-/// # Safety
-/// `sample` is NULL (refused) or points to a readable `ShearcellSampleDef`; `out` is NULL
-/// (refused) or points to a writable `ShearcellProtocol`.
+/// The kernel's `SampleDef::scaled`: `cell_length = L_paper (particles / 5000)^(1/3)`, m,
+/// so that the creation column and the compressed sample keep the paper's proportions; the
+/// rest as `shearcell_sample_def_default`. An unknown scenario (not a `ShearcellScenario`)
+/// or `particles` outside 1 ..= SHEARCELL_MAX_PARTICLES is refused with `OUT_OF_RANGE`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_sample_scaled(
+    scenario_id: u32,
+    particles: usize,
+    out: *mut ShearcellSampleDef,
+) -> ShearcellStatus {
+    fill("shearcell_sample_scaled", out, || {
+        let scenario = scenario(scenario_id)?;
+        if particles == 0 || particles > SHEARCELL_MAX_PARTICLES {
+            return Err(Failure::new(
+                ShearcellStatus::OutOfRange,
+                format!("particles = {particles} is outside 1 ..= {SHEARCELL_MAX_PARTICLES}"),
+            ));
+        }
+        Ok(ShearcellSampleDef::from_kernel(&SampleDef::scaled(
+            scenario, particles,
+        )))
+    })
+}
+
+/// The protocol of a sample's scenario: dense or loose preparation, then shear from 3 s at 0.1 1/s.
+///
+/// With the sample's law: dense (15 kPa without friction until 2.5 s, then 5 kPa with
+/// friction) or loose (5 kPa with friction throughout); approach velocity 0.1 m/s; wall
+/// mass 0.2 x the particle mass.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_protocol_default(
     sample: *const ShearcellSampleDef,

@@ -1,275 +1,210 @@
-//! The boundary discipline: the opaque handle, the guard that every exported body runs in
-//! (NULL and alignment checks, one thread at a time per handle, `catch_unwind`, last-error
-//! text), and checked access to caller memory.
+//! The boundary discipline: the inside of every opaque handle, the guard that every
+//! exported body runs in (NULL and alignment checks, one thread at a time per handle,
+//! `catch_unwind`, last-error text, poisoning), and checked access to caller memory.
+//!
+//! The rules every call relies on (`docs/c-api.md`, "Rules for every call"): a handle
+//! argument is NULL or a live handle of its type; every other pointer is NULL (refused with
+//! `SHEARCELL_STATUS_NULL_POINTER`, unless the call documents it as optional) or points to
+//! memory of the documented size, readable for `const` arguments and writable for outputs,
+//! not aliased by another argument for the duration of the call. The library keeps no
+//! pointer after a call returns.
 
 use crate::status::{Failure, FfiResult, ShearcellStatus};
-use crate::types::{SHEARCELL_MESSAGE_CAPACITY, ShearcellMessage};
+use crate::types::{SHEARCELL_MAX_STEPS_PER_CALL, SHEARCELL_MESSAGE_CAPACITY, ShearcellMessage};
 use core::cell::UnsafeCell;
 use core::ffi::c_char;
 use core::sync::atomic::{AtomicBool, Ordering};
-use shearcell_kernel::{Heap, ProtocolRun, ShearCell};
-use std::any::Any;
+use shearcell_pool::panic_text;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-/// Protocol-run states remembered per handle for snapshot restore (see `snapshot.rs`).
-pub(crate) const REMEMBERED_RUNS: usize = 64;
+// ----- handles -----------------------------------------------------------------------------
 
-/// An opaque shear-cell handle. Create it with `shearcell_cell_create` or
-/// `shearcell_cell_create_scenario`, destroy it with `shearcell_cell_destroy`. A handle may
-/// be used from any thread, by one thread at a time: a call that overlaps another call on
-/// the same handle returns `SHEARCELL_STATUS_BUSY` and does nothing. Different handles are
-/// independent and may be used concurrently.
-pub struct ShearcellCell {
+/// The inside of every opaque handle: an in-use flag and the state it guards.
+pub(crate) struct Guarded<S> {
     /// Set while a call runs on this handle.
     in_use: AtomicBool,
     /// Only touched by the thread that set `in_use`.
-    inner: UnsafeCell<Inner>,
+    slot: UnsafeCell<Slot<S>>,
 }
 
-// SAFETY: `inner` is only accessed by the thread that won the `in_use` flag (acquire on
-// entry, release on exit), so the handle may be shared between threads; `Inner` is `Send`.
-unsafe impl Sync for ShearcellCell {}
-
-/// Everything a handle owns.
-pub(crate) struct Inner {
-    /// The kernel cell.
-    pub cell: ShearCell<Heap>,
-    /// The paper's protocol, when one drives this cell.
-    pub protocol: Option<ProtocolRun>,
-    /// Distinct protocol-run states this handle has been in, most recent last (at most
-    /// [`REMEMBERED_RUNS`]): a snapshot records which one it was taken in.
-    pub seen_runs: Vec<ProtocolRun>,
+/// A handle's state and what the guard keeps beside it.
+struct Slot<S> {
+    state: S,
     /// Message of the most recent failed call ("" if none).
-    pub last_error: String,
-    /// Set when a call panicked: the state may be inconsistent.
-    pub poisoned: bool,
-    /// Reused buffer for the rollback snapshot of `shearcell_cell_apply_strain_increment`.
-    pub scratch: Vec<u8>,
-    /// The handle's thread pool (`shearcell_cell_set_threads`), used by every stepping call
-    /// that is not given a host callback; `None`: serial.
-    pub pool: Option<crate::pool::SpinPool>,
-    /// Per-item flags of a host callback's phase (`shearcell_cell_step_parallel`).
-    pub task_flags: std::sync::Mutex<Vec<core::sync::atomic::AtomicBool>>,
+    last_error: String,
+    /// Set when a call panicked or returned `PANIC`: the state may be inconsistent.
+    poisoned: bool,
 }
 
-impl Inner {
-    /// Remember the current protocol-run state if it is new.
-    pub fn remember_run(&mut self) {
-        if let Some(run) = self.protocol {
-            remember(&mut self.seen_runs, run);
+// SAFETY: `slot` is only accessed by the thread that won the `in_use` flag (acquire on
+// entry, release on exit), so a handle may be shared between threads when its state may be
+// sent between them.
+unsafe impl<S: Send> Sync for Guarded<S> {}
+
+impl<S> Guarded<S> {
+    /// A free handle owning `state`.
+    pub(crate) fn new(state: S) -> Self {
+        Guarded {
+            in_use: AtomicBool::new(false),
+            slot: UnsafeCell::new(Slot {
+                state,
+                last_error: String::new(),
+                poisoned: false,
+            }),
         }
     }
 }
 
-/// Add `run` to the remembered protocol-run states if it is new (at most
-/// [`REMEMBERED_RUNS`], oldest dropped first).
-pub(crate) fn remember(seen: &mut Vec<ProtocolRun>, run: ProtocolRun) {
-    if seen.last() == Some(&run) || seen.contains(&run) {
-        return;
-    }
-    if seen.len() == REMEMBERED_RUNS {
-        seen.remove(0);
-    }
-    seen.push(run);
+/// An opaque handle type of the C ABI (`ShearcellCell`, `ShearcellContinuum`).
+pub(crate) trait Handle {
+    /// What the handle owns.
+    type State;
+    /// The flag and the state.
+    fn guarded(&self) -> &Guarded<Self::State>;
 }
 
-fn _assert_send() {
-    fn send<T: Send>() {}
-    send::<Inner>();
-}
+/// Holds a handle's in-use flag; clears it when dropped.
+struct Claim<'a>(&'a AtomicBool);
 
-impl ShearcellCell {
-    /// A new handle owning `cell`.
-    pub(crate) fn boxed(cell: ShearCell<Heap>, protocol: Option<ProtocolRun>) -> *mut Self {
-        let mut inner = Inner {
-            cell,
-            protocol,
-            seen_runs: Vec::new(),
-            last_error: String::new(),
-            poisoned: false,
-            scratch: Vec::new(),
-            pool: None,
-            task_flags: std::sync::Mutex::new(Vec::new()),
-        };
-        inner.remember_run();
-        Box::into_raw(Box::new(ShearcellCell {
-            in_use: AtomicBool::new(false),
-            inner: UnsafeCell::new(inner),
-        }))
-    }
-}
-
-/// Clears the in-use flag when dropped.
-struct Release<'a>(&'a AtomicBool);
-impl Drop for Release<'_> {
+impl Drop for Claim<'_> {
     fn drop(&mut self) {
         self.0.store(false, Ordering::Release);
     }
 }
 
-/// Text of a panic payload.
-pub(crate) fn panic_text(payload: &(dyn Any + Send)) -> String {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        (*s).to_string()
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.clone()
-    } else {
-        "(non-string panic payload)".to_string()
+/// Claim `handle` for this thread: its slot, exclusively, while the claim lives. A NULL or
+/// misaligned handle, or one another thread is inside, gives the status.
+fn claim<'a, H: Handle + 'a>(
+    handle: *const H,
+) -> Result<(Claim<'a>, &'a mut Slot<H::State>), ShearcellStatus> {
+    if handle.is_null() {
+        return Err(ShearcellStatus::NullPointer);
     }
-}
-
-/// What the guard needs of a handle's state.
-pub(crate) trait HandleState {
-    /// Message of the most recent failed call.
-    fn last_error(&mut self) -> &mut String;
-    /// Set when a call panicked.
-    fn poisoned(&mut self) -> &mut bool;
-}
-
-impl HandleState for Inner {
-    fn last_error(&mut self) -> &mut String {
-        &mut self.last_error
+    if !handle.is_aligned() {
+        return Err(ShearcellStatus::Misaligned);
     }
-    fn poisoned(&mut self) -> &mut bool {
-        &mut self.poisoned
+    // SAFETY: the rules of every handle call: a non-NULL handle is live.
+    let guarded = unsafe { &*handle }.guarded();
+    guarded
+        .in_use
+        .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
+        .map_err(|_| ShearcellStatus::Busy)?;
+    let claimed = Claim(&guarded.in_use);
+    // SAFETY: this thread holds the in-use flag, so it has exclusive access until `claimed`
+    // is dropped.
+    Ok((claimed, unsafe { &mut *guarded.slot.get() }))
+}
+
+/// The status and the message (`"{func}: ..."`, empty on success) of a body's outcome.
+fn outcome(
+    func: &str,
+    result: std::thread::Result<FfiResult>,
+    panic_note: &str,
+) -> (ShearcellStatus, String) {
+    match result {
+        Ok(Ok(())) => (ShearcellStatus::Ok, String::new()),
+        Ok(Err(failure)) => (failure.status, format!("{func}: {}", failure.message)),
+        Err(payload) => (
+            ShearcellStatus::Panic,
+            format!(
+                "{func}: panic{panic_note}: {}",
+                panic_text(payload.as_ref())
+            ),
+        ),
     }
-}
-
-/// An opaque handle: an in-use flag and the state it guards.
-pub(crate) trait Guarded {
-    /// The state.
-    type State: HandleState;
-    /// The in-use flag and the state.
-    fn parts(&self) -> (&AtomicBool, &UnsafeCell<Self::State>);
-}
-
-impl Guarded for ShearcellCell {
-    type State = Inner;
-    fn parts(&self) -> (&AtomicBool, &UnsafeCell<Inner>) {
-        (&self.in_use, &self.inner)
-    }
-}
-
-/// Run `f` on the handle's state: the guard of every call on a cell handle.
-pub(crate) fn with_cell<F>(cell: *const ShearcellCell, func: &'static str, f: F) -> ShearcellStatus
-where
-    F: FnOnce(&mut Inner) -> FfiResult,
-{
-    with_handle(cell, func, f)
 }
 
 /// Run `f` on a handle's state: the guard of every call on a handle.
 ///
 /// NULL or misaligned handle: the status and nothing else. Handle busy: `BUSY`. Poisoned:
-/// `POISONED`. A failure stores `"{func}: {message}"` as the last error; a panic is caught,
-/// poisons the handle and is reported as `PANIC`.
+/// `POISONED`. A failure stores `"{func}: {message}"` as the last error (success leaves it);
+/// a panic is caught and reported as `PANIC`; a `PANIC` (caught or returned) poisons the
+/// handle.
 pub(crate) fn with_handle<H, F>(handle: *const H, func: &'static str, f: F) -> ShearcellStatus
 where
-    H: Guarded,
+    H: Handle,
     F: FnOnce(&mut H::State) -> FfiResult,
 {
-    let outer = catch_unwind(AssertUnwindSafe(|| {
-        if handle.is_null() {
-            return ShearcellStatus::NullPointer;
-        }
-        if !handle.is_aligned() {
-            return ShearcellStatus::Misaligned;
-        }
-        // SAFETY: the caller passes a live handle (documented on every function).
-        let (in_use, state) = unsafe { &*handle }.parts();
-        if in_use
-            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
-            .is_err()
-        {
-            return ShearcellStatus::Busy;
-        }
-        let _release = Release(in_use);
-        // SAFETY: this thread holds the in-use flag, so it has exclusive access.
-        let inner = unsafe { &mut *state.get() };
-        if *inner.poisoned() {
+    catch_unwind(AssertUnwindSafe(|| {
+        let (_claimed, slot) = match claim(handle) {
+            Ok(claimed) => claimed,
+            Err(status) => return status,
+        };
+        if slot.poisoned {
             return ShearcellStatus::Poisoned;
         }
-        match catch_unwind(AssertUnwindSafe(|| f(&mut *inner))) {
-            Ok(Ok(())) => ShearcellStatus::Ok,
-            Ok(Err(failure)) => {
-                *inner.last_error() = format!("{func}: {}", failure.message);
-                failure.status
-            }
-            Err(payload) => {
-                *inner.poisoned() = true;
-                *inner.last_error() = format!(
-                    "{func}: panic (the handle is now poisoned): {}",
-                    panic_text(payload.as_ref())
-                );
-                ShearcellStatus::Panic
-            }
+        let result = catch_unwind(AssertUnwindSafe(|| f(&mut slot.state)));
+        let (status, text) = outcome(func, result, " (the handle is now poisoned)");
+        if status != ShearcellStatus::Ok {
+            slot.poisoned |= status == ShearcellStatus::Panic;
+            slot.last_error = text;
         }
-    }));
-    outer.unwrap_or(ShearcellStatus::Panic)
+        status
+    }))
+    .unwrap_or(ShearcellStatus::Panic)
 }
 
-/// Read the state of a handle without the poison check (its last error stays readable
-/// after a panic) and without changing it.
-pub(crate) fn with_cell_unpoisoned<H, F>(cell: *const H, f: F) -> ShearcellStatus
-where
-    H: Guarded,
-    F: FnOnce(&H::State) -> FfiResult,
-{
-    let outer = catch_unwind(AssertUnwindSafe(|| {
-        if cell.is_null() {
-            return ShearcellStatus::NullPointer;
-        }
-        if !cell.is_aligned() {
-            return ShearcellStatus::Misaligned;
-        }
-        // SAFETY: as in `with_handle`.
-        let (in_use, state) = unsafe { &*cell }.parts();
-        if in_use
-            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
-            .is_err()
-        {
-            return ShearcellStatus::Busy;
-        }
-        let _release = Release(in_use);
-        // SAFETY: exclusive access as above; only read.
-        let inner = unsafe { &*state.get() };
-        match catch_unwind(AssertUnwindSafe(|| f(inner))) {
-            Ok(Ok(())) => ShearcellStatus::Ok,
-            Ok(Err(failure)) => failure.status,
-            Err(_) => ShearcellStatus::Panic,
-        }
-    }));
-    outer.unwrap_or(ShearcellStatus::Panic)
-}
-
-/// Destroy a handle made by `Box::into_raw`: the body of the `*_destroy` functions.
-pub(crate) fn destroy<H: Guarded>(cell: *mut H) -> ShearcellStatus {
+/// The `*_last_error` calls: copy the handle's last message (NUL-terminated, truncated to
+/// fit) into `buffer` and its full size including the NUL into `*written`;
+/// `BUFFER_TOO_SMALL` when it did not fit. Readable on a poisoned handle; records nothing.
+///
+/// # Safety
+/// The rules of every handle call; `buffer` points to `length` writable bytes.
+pub(crate) unsafe fn last_error<H: Handle>(
+    handle: *const H,
+    buffer: *mut c_char,
+    length: usize,
+    written: *mut usize,
+) -> ShearcellStatus {
     catch_unwind(AssertUnwindSafe(|| {
-        if cell.is_null() {
-            return ShearcellStatus::NullPointer;
-        }
-        if !cell.is_aligned() {
-            return ShearcellStatus::Misaligned;
-        }
-        // SAFETY: the caller passes a live handle it owns.
-        let (in_use, _) = unsafe { &*cell }.parts();
-        if in_use
-            .compare_exchange(false, true, Ordering::Acquire, Ordering::Relaxed)
-            .is_err()
-        {
-            return ShearcellStatus::Busy;
-        }
-        // SAFETY: created by `Box::into_raw` (`ShearcellCell::boxed`,
-        // `shearcell_continuum_create`); no other call is running on it (we hold the flag) and
-        // the caller gives up the handle.
-        drop(unsafe { Box::from_raw(cell) });
+        let (_claimed, slot) = match claim(handle) {
+            Ok(claimed) => claimed,
+            Err(status) => return status,
+        };
+        check_ptr(written, "written")
+            // SAFETY: the caller's contract.
+            .and_then(|()| unsafe { slice_mut(buffer, length, "buffer") })
+            .and_then(|out| {
+                let needed = slot.last_error.len() + 1;
+                if !out.is_empty() {
+                    copy_c_string(&slot.last_error, out);
+                }
+                // SAFETY: checked.
+                unsafe { written.write(needed) };
+                if length < needed {
+                    Err(Failure::new(ShearcellStatus::BufferTooSmall, ""))
+                } else {
+                    Ok(())
+                }
+            })
+            .map_or_else(|f| f.status, |()| ShearcellStatus::Ok)
+    }))
+    .unwrap_or(ShearcellStatus::Panic)
+}
+
+/// The `*_destroy` calls: free a handle made by `Box::into_raw`. A handle in use by another
+/// thread is refused with `BUSY` and stays alive.
+///
+/// # Safety
+/// The rules of every handle call; the caller gives the handle up on `SHEARCELL_STATUS_OK`.
+pub(crate) unsafe fn destroy<H: Handle>(handle: *mut H) -> ShearcellStatus {
+    catch_unwind(AssertUnwindSafe(|| {
+        let claimed = match claim(handle) {
+            Ok((claimed, _)) => claimed,
+            Err(status) => return status,
+        };
+        // The flag stays set: nothing may enter the handle while it is freed.
+        core::mem::forget(claimed);
+        // SAFETY: handles are made by `Box::into_raw`; no other call is inside it (this
+        // thread holds the flag) and the caller gives it up.
+        drop(unsafe { Box::from_raw(handle) });
         ShearcellStatus::Ok
     }))
     .unwrap_or(ShearcellStatus::Panic)
 }
 
-/// Run a body that has no handle (defaults, creation). Its failure message goes to
-/// `message` when that is not NULL (the message is cleared on success).
+/// Run a body that has no handle (creation). Its failure message goes to `message` when that
+/// is not NULL (the message is cleared on success).
 pub(crate) fn with_message<F>(
     func: &'static str,
     message: *mut ShearcellMessage,
@@ -279,14 +214,7 @@ where
     F: FnOnce() -> FfiResult,
 {
     catch_unwind(AssertUnwindSafe(|| {
-        let (status, text) = match catch_unwind(AssertUnwindSafe(f)) {
-            Ok(Ok(())) => (ShearcellStatus::Ok, String::new()),
-            Ok(Err(failure)) => (failure.status, format!("{func}: {}", failure.message)),
-            Err(payload) => (
-                ShearcellStatus::Panic,
-                format!("{func}: panic: {}", panic_text(payload.as_ref())),
-            ),
-        };
+        let (status, text) = outcome(func, catch_unwind(AssertUnwindSafe(f)), "");
         if !message.is_null() && message.is_aligned() {
             let mut m = ShearcellMessage {
                 text: [0; SHEARCELL_MESSAGE_CAPACITY],
@@ -300,32 +228,20 @@ where
     .unwrap_or(ShearcellStatus::Panic)
 }
 
-/// The `*_last_error` contract shared by every handle type: copy `text` (NUL-terminated,
-/// truncated to fit) into `buffer` and its full size including the NUL into `*written`;
-/// `BufferTooSmall` when it did not fit.
-///
-/// # Safety
-/// `buffer` is NULL (refused unless `length` is 0) or points to `length` writable bytes;
-/// `written` is NULL (refused) or points to a writable `size_t`.
-pub(crate) unsafe fn write_last_error(
-    text: &str,
-    buffer: *mut c_char,
-    length: usize,
-    written: *mut usize,
-) -> FfiResult {
-    check_ptr(written, "written")?;
-    // SAFETY: the caller's contract.
-    let out = unsafe { slice_mut(buffer, length, "buffer") }?;
-    let needed = text.len() + 1;
-    if !out.is_empty() {
-        copy_c_string(text, out);
-    }
-    // SAFETY: checked.
-    unsafe { write(written, needed) };
-    if length < needed {
-        return Err(Failure::new(ShearcellStatus::BufferTooSmall, ""));
-    }
-    Ok(())
+/// A body with an output and no handle (the `*_default` calls): they fail only on a bad
+/// pointer or argument, and report through the status alone.
+pub(crate) fn fill<T>(
+    func: &'static str,
+    out: *mut T,
+    value: impl FnOnce() -> FfiResult<T>,
+) -> ShearcellStatus {
+    with_message(func, core::ptr::null_mut(), || {
+        check_ptr(out, "out")?;
+        let v = value()?;
+        // SAFETY: checked; writable by the caller's contract.
+        unsafe { out.write(v) };
+        Ok(())
+    })
 }
 
 /// Copy `text` into `out` NUL-terminated, truncated at a character boundary to fit; returns
@@ -347,25 +263,29 @@ pub(crate) fn copy_c_string(text: &str, out: &mut [c_char]) -> usize {
 
 // ----- caller memory ----------------------------------------------------------------------
 
-fn null(what: &str) -> Failure {
-    Failure::new(ShearcellStatus::NullPointer, format!("{what} is NULL"))
-}
-
-fn misaligned(what: &str) -> Failure {
-    Failure::new(
-        ShearcellStatus::Misaligned,
-        format!("{what} is not aligned for its type"),
-    )
-}
-
-/// Check a pointer the call will write through.
+/// Check a pointer the call will read or write through.
 pub(crate) fn check_ptr<T>(p: *const T, what: &str) -> FfiResult {
     if p.is_null() {
-        Err(null(what))
+        Err(Failure::new(
+            ShearcellStatus::NullPointer,
+            format!("{what} is NULL"),
+        ))
     } else if !p.is_aligned() {
-        Err(misaligned(what))
+        Err(Failure::new(
+            ShearcellStatus::Misaligned,
+            format!("{what} is not aligned for its type"),
+        ))
     } else {
         Ok(())
+    }
+}
+
+/// Check a pointer the caller may leave NULL ("not wanted").
+pub(crate) fn check_optional<T>(p: *const T, what: &str) -> FfiResult {
+    if p.is_null() {
+        Ok(())
+    } else {
+        check_ptr(p, what)
     }
 }
 
@@ -380,22 +300,7 @@ pub(crate) unsafe fn read<T: Copy>(p: *const T, what: &str) -> FfiResult<T> {
     Ok(unsafe { p.read() })
 }
 
-/// Read `N` doubles.
-///
-/// # Safety
-/// `p` is NULL or points to `N` readable doubles.
-pub(crate) unsafe fn read_doubles<const N: usize>(
-    p: *const f64,
-    what: &str,
-) -> FfiResult<[f64; N]> {
-    check_ptr(p, what)?;
-    let mut out = [0.0; N];
-    // SAFETY: as documented.
-    unsafe { core::ptr::copy_nonoverlapping(p, out.as_mut_ptr(), N) };
-    Ok(out)
-}
-
-/// Write a value through a checked pointer.
+/// Write a value through a pointer that passed [`check_ptr`].
 ///
 /// # Safety
 /// `p` passed [`check_ptr`] and points to writable memory for a `T`.
@@ -404,12 +309,19 @@ pub(crate) unsafe fn write<T>(p: *mut T, value: T) {
     unsafe { p.write(value) }
 }
 
-/// A caller slice of `len` elements.
+/// Check the output `out` (named "out") and write `value` to it: the body of the getters.
 ///
 /// # Safety
-/// `p` is NULL or points to `len` readable `T`.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, len: usize, what: &str) -> FfiResult<&'a [T]> {
-    check_ptr(p, what)?;
+/// `out` is NULL or points to writable memory for a `T`.
+pub(crate) unsafe fn put<T>(out: *mut T, value: T) -> FfiResult {
+    check_ptr(out, "out")?;
+    // SAFETY: checked; writable by the caller's contract.
+    unsafe { out.write(value) };
+    Ok(())
+}
+
+/// `OUT_OF_RANGE` unless `len` elements of `T` fit in `isize::MAX` bytes.
+fn fits<T>(len: usize, what: &str) -> FfiResult {
     if len
         .checked_mul(size_of::<T>())
         .is_none_or(|b| b > isize::MAX as usize)
@@ -419,6 +331,16 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, len: usize, what: &str) -> FfiRes
             format!("{what}: length {len} is too large"),
         ));
     }
+    Ok(())
+}
+
+/// A caller slice of `len` elements.
+///
+/// # Safety
+/// `p` is NULL or points to `len` readable `T`.
+pub(crate) unsafe fn slice<'a, T>(p: *const T, len: usize, what: &str) -> FfiResult<&'a [T]> {
+    check_ptr(p, what)?;
+    fits::<T>(len, what)?;
     // SAFETY: as documented; the byte length fits in isize.
     Ok(unsafe { core::slice::from_raw_parts(p, len) })
 }
@@ -429,17 +351,36 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, len: usize, what: &str) -> FfiRes
 /// `p` is NULL or points to `len` writable `T`, not aliased for the duration of the call.
 pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize, what: &str) -> FfiResult<&'a mut [T]> {
     check_ptr(p, what)?;
-    if len
-        .checked_mul(size_of::<T>())
-        .is_none_or(|b| b > isize::MAX as usize)
-    {
+    fits::<T>(len, what)?;
+    // SAFETY: as documented; the byte length fits in isize.
+    Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
+}
+
+/// The `count` in/out argument of the buffer calls: checks it and reads the caller's room.
+/// When `needed` items do not fit, `*count` receives `needed` and the call fails with
+/// `BUFFER_TOO_SMALL` (`"{buffer} {room} {items}, {owner} has {needed} (now in *count)"`).
+///
+/// # Safety
+/// `count` is NULL or points to a readable and writable `size_t`.
+pub(crate) unsafe fn room_for(
+    count: *mut usize,
+    needed: usize,
+    buffer: &str,
+    items: &str,
+    owner: &str,
+) -> FfiResult {
+    check_ptr(count, "count")?;
+    // SAFETY: checked.
+    let room = unsafe { count.read() };
+    if room < needed {
+        // SAFETY: checked.
+        unsafe { count.write(needed) };
         return Err(Failure::new(
-            ShearcellStatus::OutOfRange,
-            format!("{what}: length {len} is too large"),
+            ShearcellStatus::BufferTooSmall,
+            format!("{buffer} {room} {items}, {owner} has {needed} (now in *count)"),
         ));
     }
-    // SAFETY: as documented.
-    Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
+    Ok(())
 }
 
 /// A finite double, or `NOT_FINITE` naming it.
@@ -465,9 +406,20 @@ pub(crate) fn finite_all(xs: &[f64], what: &str) -> FfiResult {
     }
 }
 
+/// Read `N` finite doubles (a matrix or quaternion argument).
+///
+/// # Safety
+/// `p` is NULL or points to `N` readable doubles.
+pub(crate) unsafe fn read_finite<const N: usize>(p: *const f64, what: &str) -> FfiResult<[f64; N]> {
+    // SAFETY: the caller's contract.
+    let values = unsafe { read(p.cast::<[f64; N]>(), what) }?;
+    finite_all(&values, what)?;
+    Ok(values)
+}
+
 /// A step count in `1 ..= SHEARCELL_MAX_STEPS_PER_CALL`.
 pub(crate) fn step_count(count: usize, what: &str) -> FfiResult<usize> {
-    let max = crate::types::SHEARCELL_MAX_STEPS_PER_CALL;
+    let max = SHEARCELL_MAX_STEPS_PER_CALL;
     if count == 0 || count > max {
         Err(Failure::new(
             ShearcellStatus::OutOfRange,
@@ -481,32 +433,67 @@ pub(crate) fn step_count(count: usize, what: &str) -> FfiResult<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use shearcell_kernel::{Buffers, Capacity, CellDef};
 
-    fn handle() -> *mut ShearcellCell {
-        let cell = ShearCell::new(
-            &CellDef::default(),
-            Buffers::allocate(&Capacity::spheres(4)),
-        )
-        .unwrap();
-        ShearcellCell::boxed(cell, None)
+    /// A handle of a plain number.
+    struct Probe(Guarded<u32>);
+    impl Handle for Probe {
+        type State = u32;
+        fn guarded(&self) -> &Guarded<u32> {
+            &self.0
+        }
+    }
+
+    fn handle() -> *mut Probe {
+        Box::into_raw(Box::new(Probe(Guarded::new(7))))
+    }
+
+    fn message(h: *const Probe) -> String {
+        let mut buf = [0 as c_char; 256];
+        let mut written = 0;
+        let s = unsafe { last_error(h, buf.as_mut_ptr(), buf.len(), &mut written) };
+        assert_eq!(s, ShearcellStatus::Ok);
+        let bytes: Vec<u8> = buf[..written - 1].iter().map(|c| *c as u8).collect();
+        String::from_utf8(bytes).unwrap()
     }
 
     #[test]
     fn a_panic_becomes_a_status_and_poisons_the_handle() {
         let h = handle();
-        let status = with_cell(h, "test_panic", |_| panic!("provoked"));
+        let status = with_handle(h, "test_panic", |_| panic!("provoked"));
         assert_eq!(status, ShearcellStatus::Panic);
-        let mut text = String::new();
-        with_cell_unpoisoned(h, |inner| {
-            text = inner.last_error.clone();
-            Ok(())
-        });
+        let text = message(h);
         assert!(text.contains("test_panic: panic"), "{text}");
         assert!(text.contains("provoked"), "{text}");
         // Every later call is refused; destroy still works.
-        assert_eq!(with_cell(h, "after", |_| Ok(())), ShearcellStatus::Poisoned);
-        assert_eq!(destroy(h), ShearcellStatus::Ok);
+        assert_eq!(
+            with_handle(h, "after", |_| Ok(())),
+            ShearcellStatus::Poisoned
+        );
+        assert_eq!(unsafe { destroy(h) }, ShearcellStatus::Ok);
+    }
+
+    #[test]
+    fn a_returned_panic_status_poisons_too_and_failures_keep_their_message() {
+        let h = handle();
+        let fail = |s: ShearcellStatus| {
+            with_handle(h, "test_fail", move |x| {
+                *x += 1;
+                Err(Failure::new(s, "it went wrong"))
+            })
+        };
+        assert_eq!(
+            fail(ShearcellStatus::OutOfRange),
+            ShearcellStatus::OutOfRange
+        );
+        assert_eq!(message(h), "test_fail: it went wrong");
+        assert_eq!(with_handle(h, "ok", |_| Ok(())), ShearcellStatus::Ok);
+        assert_eq!(message(h), "test_fail: it went wrong", "success keeps it");
+        assert_eq!(fail(ShearcellStatus::Panic), ShearcellStatus::Panic);
+        assert_eq!(
+            with_handle(h, "after", |_| Ok(())),
+            ShearcellStatus::Poisoned
+        );
+        assert_eq!(unsafe { destroy(h) }, ShearcellStatus::Ok);
     }
 
     #[test]
@@ -530,16 +517,20 @@ mod tests {
     fn a_call_during_another_call_on_the_same_handle_is_busy() {
         let h = handle();
         let mut inner_status = ShearcellStatus::Ok;
-        let outer = with_cell(h, "outer", |_| {
-            inner_status = with_cell(h, "inner", |_| Ok(()));
-            // Destroying a busy handle is refused too.
-            assert_eq!(destroy(h), ShearcellStatus::Busy);
+        let outer = with_handle(h, "outer", |_| {
+            inner_status = with_handle(h, "inner", |_| Ok(()));
+            // Destroying a busy handle is refused too, and so is reading its message.
+            assert_eq!(unsafe { destroy(h) }, ShearcellStatus::Busy);
+            let mut written = 0;
+            let mut buf = [0 as c_char; 4];
+            let s = unsafe { last_error(h, buf.as_mut_ptr(), 4, &mut written) };
+            assert_eq!(s, ShearcellStatus::Busy);
             Ok(())
         });
         assert_eq!(outer, ShearcellStatus::Ok);
         assert_eq!(inner_status, ShearcellStatus::Busy);
-        assert_eq!(with_cell(h, "after", |_| Ok(())), ShearcellStatus::Ok);
-        assert_eq!(destroy(h), ShearcellStatus::Ok);
+        assert_eq!(with_handle(h, "after", |_| Ok(())), ShearcellStatus::Ok);
+        assert_eq!(unsafe { destroy(h) }, ShearcellStatus::Ok);
     }
 
     #[test]

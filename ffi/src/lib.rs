@@ -1,8 +1,8 @@
 //! # shearcell (C ABI)
 //!
 //! The C ABI of the shearcell kernel, in the style of Box2D v3's C API (definition structs
-//! filled by `*_default` functions, opaque handles, one step call) with rustls-ffi's
-//! boundary discipline:
+//! filled by `*_default` functions, opaque handles, one step call, small vectors by value)
+//! with rustls-ffi's boundary discipline:
 //!
 //! - every function returns a [`ShearcellStatus`] (except `shearcell_status_string`, which
 //!   returns static text); outputs go through pointer arguments;
@@ -23,29 +23,65 @@
 //! are plain kinematics (tension positive). Matrices are 9 doubles, row-major.
 //!
 //! The header `include/shearcell.h` is generated from this crate by cbindgen
-//! (`ffi/cbindgen.toml`); `include/shearcell.f90` is the Fortran module; `docs/c-api.md`
-//! is the guide. This layer has no physics: it checks, converts and forwards.
+//! (`ffi/cbindgen.toml`): one doc line per call, the first line of its doc comment here; the
+//! rules of the calls stand once, in the header's preamble (`cbindgen.toml`), in the module
+//! docs of each family and in `docs/c-api.md`. `include/shearcell.f90` is the Fortran
+//! module. This layer has no physics: it checks, converts and forwards.
 
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
+// The exported functions are `unsafe extern "C"` because they trust caller pointers; their
+// safety rules are not repeated on each: they stand once per family, in the module docs
+// (`guard.rs` for the rules of every call), the header's preamble and `docs/c-api.md`.
+#![allow(clippy::missing_safety_doc)]
 
-mod cell;
-mod continuum;
-mod defaults;
-mod guard;
-mod parallel;
-pub mod pool;
-mod shape;
-mod snapshot;
+// The order of the modules is the order of the items in the header: one module per group,
+// so that rustfmt keeps them in this order.
+// Statuses and their text.
 mod status;
+// Constants, enums, small value types.
 mod types;
+// Definition structs.
+mod defs;
+// Result structs.
+mod results;
+// The handles' guard and checked caller memory.
+mod guard;
+// Version and defaults.
+mod defaults;
+// Cell handles: lifecycle and spheres.
+mod cell;
+// Shapes and polyhedra.
+mod shape;
+// Stepping, the protocol, threads.
+mod stepping;
+// Host threads.
+mod parallel;
+// Walls, law, time step, gravity, summary.
+mod controls;
+// Measurements.
+mod measure;
+// Particle data.
+mod particles;
+// The representative volume.
+mod rve;
+// Snapshots.
+mod snapshot;
+// The continuum model.
+mod continuum;
 
 pub use cell::*;
 pub use continuum::*;
+pub use controls::*;
 pub use defaults::*;
-pub use guard::ShearcellCell;
+pub use defs::*;
+pub use measure::*;
 pub use parallel::{SHEARCELL_MAX_THREADS, ShearcellParallelFor, ShearcellRunFn, ShearcellTaskFn};
+pub use particles::*;
+pub use results::*;
+pub use rve::*;
 pub use shape::*;
 pub use snapshot::*;
 pub use status::{ShearcellStatus, shearcell_status_string};
+pub use stepping::*;
 pub use types::*;

@@ -1,12 +1,12 @@
-//! Parallel stepping through the C ABI: an adapter that runs the kernel's work items on a
-//! host's threads through a C callback ([`ShearcellParallelFor`]), and the built-in pool
-//! ([`crate::pool::SpinPool`], owned by a handle through `shearcell_cell_set_threads`). Neither changes the result:
-//! the kernel's chunks depend only on the sizes of its lists and every sum is taken in a
-//! fixed order, so serial, pooled and host-threaded steps give the same bits.
+//! A host's threads as the kernel's `ParallelFor`: the C callback struct
+//! ([`ShearcellParallelFor`]) and the adapter that checks the host keeps its contract. (The
+//! handle's own pool, `shearcell_cell_set_threads`, is `shearcell_pool::SpinPool`.) Neither
+//! changes the result: the kernel's work items depend only on the state and every sum is
+//! taken in a fixed order, so serial, pooled and host-threaded steps give the same bits.
 
-use crate::guard::panic_text;
 use core::ffi::c_void;
 use shearcell_kernel::ParallelFor;
+use shearcell_pool::panic_text;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -14,13 +14,16 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// Most threads a pool or a host callback may declare.
 pub const SHEARCELL_MAX_THREADS: usize = 1024;
 
-/// One work item of a parallel phase: the host calls it as `task(task_ctx, k)`. It never
-/// unwinds and may be called from any thread.
+/// One work item of a parallel phase, called by the host as `task(task_ctx, k)` on any thread.
+///
+/// It never unwinds and may be called concurrently.
 pub type ShearcellTaskFn = unsafe extern "C" fn(task_ctx: *mut c_void, k: usize);
 
-/// The host's "parallel for": it must call `task(task_ctx, k)` exactly once for every `k` in
-/// `0 .. count`, in any order, on any of its threads (the calling thread included), and
-/// return only after every call has returned. `user` is `ShearcellParallelFor.user`.
+/// The host's parallel for: call `task(task_ctx, k)` once for each k in 0 .. count, then return.
+///
+/// In any order, on any of its threads (the calling thread included); return only after
+/// every call has returned. `user` is `ShearcellParallelFor.user`. The library calls it from
+/// the thread that made the stepping call, never concurrently, and `count` is never 0.
 pub type ShearcellRunFn = Option<
     unsafe extern "C" fn(
         user: *mut c_void,
@@ -30,16 +33,16 @@ pub type ShearcellRunFn = Option<
     ),
 >;
 
-/// A host's threads, for `shearcell_cell_step_parallel` (in the manner of Box2D v3's task
-/// callbacks). The library calls `run` several times per step, from the thread that made
-/// the stepping call, never concurrently, and keeps no pointer after the call returns.
+/// A host's threads for `shearcell_cell_step_parallel` (Box2D v3-style task callbacks).
+///
+/// The library calls `run` several times per step, from the thread that made the stepping
+/// call, never concurrently, and keeps no pointer after the call returns.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct ShearcellParallelFor {
-    /// The parallel for (required; see `ShearcellRunFn` for the contract).
+    /// The parallel for (required; see `ShearcellRunFn` for its contract).
     pub run: ShearcellRunFn,
-    /// Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS: a hint for the kernel (1 steps
-    /// serially without calling `run`).
+    /// Threads the host offers, 1 ..= SHEARCELL_MAX_THREADS (a hint; 1 steps serially).
     pub threads: usize,
     /// Passed back to `run` unchanged (the library never dereferences it).
     pub user: *mut c_void,

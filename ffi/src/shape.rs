@@ -3,12 +3,14 @@
 //! shapes back. Every geometric computation is the kernel's
 //! (`shearcell_kernel::shape::polyhedron::ConvexPolyhedron`); this file checks and forwards.
 
-use crate::guard::{ShearcellCell, check_ptr, finite, finite_all, read, slice, with_cell, write};
-use crate::status::{Failure, FfiResult, ShearcellStatus};
-use crate::types::{
-    SHEARCELL_MAX_SHAPE_POINTS, ShearcellBodyFrame, ShearcellPolyhedronDef, ShearcellShapeInfo,
-    ShearcellShapeKind,
+use crate::cell::{ShearcellCell, with_cell};
+use crate::defs::{ShearcellBodyFrame, ShearcellPolyhedronDef};
+use crate::guard::{
+    check_optional, check_ptr, finite, finite_all, put, read, room_for, slice, slice_mut, write,
 };
+use crate::results::ShearcellShapeInfo;
+use crate::status::{Failure, FfiResult, ShearcellStatus};
+use crate::types::{SHEARCELL_MAX_SHAPE_POINTS, ShearcellShapeKind};
 use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::{DQuat, DVec3, Error, Heap, ShearCell};
 
@@ -41,21 +43,17 @@ fn registered(cell: &ShearCell<Heap>, id: u32) -> FfiResult<&ConvexPolyhedron> {
     })
 }
 
-/// Register a built-in rounded regular shape in the cell's shape table and return its id in
-/// `*shape_id` (>= 1; `SHEARCELL_SHAPE_SPHERE` = 0 is the sphere).
+/// Register a built-in rounded shape (`kind`; core size and rounding, m); `*shape_id` gets its id.
 ///
-/// `kind` is a `ShearcellShapeKind`; `core_size` (m, > 0) is the core circumradius of a
-/// tetrahedron or octahedron and the core half edge of a cube; `rounding` (m, >= 0) is the
-/// radius of the sphere swept over the core. The body frame is the kernel's: centroid at the
+/// The id is >= 1 (`SHEARCELL_SHAPE_SPHERE` = 0 is the sphere). `kind` is a
+/// `ShearcellShapeKind`; `core_size` (m, > 0) is the core circumradius of a tetrahedron or
+/// octahedron and the core half edge of a cube; `rounding` (m, >= 0) is the radius of the
+/// sphere swept over the core. The body frame is the kernel's: centroid at the
 /// origin, axes as documented for `ShearcellShapeKind`.
 ///
 /// Fails, with the cell unchanged, on a NaN/Inf size or rounding (`NOT_FINITE`), an unknown
 /// kind or a non-positive size or negative rounding (`OUT_OF_RANGE`), or a full shape table
 /// (`CAPACITY_EXCEEDED`: see `ShearcellCapacity.shapes`).
-///
-/// # Safety
-/// `cell` is NULL or a live handle; `shape_id` is NULL (refused) or points to a writable
-/// `uint32_t`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_add_regular_shape(
     cell: *mut ShearcellCell,
@@ -81,23 +79,18 @@ pub unsafe extern "C" fn shearcell_cell_add_regular_shape(
     })
 }
 
-/// Register a rounded convex polyhedron whose core is the convex hull of `count` caller
-/// points (`vertices`: `3 * count` doubles, `{x, y, z}` per point, m; interior, duplicate
-/// and coplanar points are allowed and dropped) swept by a sphere of radius `rounding`
-/// (m, at least 0). `*shape_id` receives its id. The shape is stored in its body frame (origin at the
-/// centroid of the rounded body, axes along its principal axes of inertia); `*frame`, when
-/// `frame` is not NULL, receives how the caller's coordinates map to it.
+/// Register the hull of `count` points (m) rounded by `rounding` (m); `*shape_id` gets its id.
+///
+/// `vertices` holds `3 * count` doubles, `{x, y, z}` per point (interior, duplicate and
+/// coplanar points are allowed and dropped); `rounding` >= 0. The shape is stored in its
+/// body frame (origin at the centroid of the rounded body, axes along its principal axes of
+/// inertia); `*frame` (optional) receives how the caller's coordinates map to it.
 ///
 /// `count` must be in 1 ..= SHEARCELL_MAX_SHAPE_POINTS (`OUT_OF_RANGE`). Fewer than 4
 /// distinct points, collinear or coplanar points, or an ill-conditioned hull are
 /// `SHEARCELL_STATUS_DEGENERATE_SHAPE` with the kernel's reason in the message; a hull with
 /// more than SHEARCELL_MAX_SHAPE_VERTICES vertices or a full shape table is
 /// `CAPACITY_EXCEEDED`. The cell is unchanged on failure.
-///
-/// # Safety
-/// `cell` is NULL or a live handle; `vertices` is NULL (refused) or points to `3 * count`
-/// readable doubles; `shape_id` is NULL (refused) or points to a writable `uint32_t`;
-/// `frame` is NULL or points to a writable `ShearcellBodyFrame`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_add_convex_shape(
     cell: *mut ShearcellCell,
@@ -119,9 +112,7 @@ pub unsafe extern "C" fn shearcell_cell_add_convex_shape(
         finite_all(xs, "vertices")?;
         finite(rounding, "rounding")?;
         check_ptr(shape_id, "shape_id")?;
-        if !frame.is_null() {
-            check_ptr(frame, "frame")?;
-        }
+        check_optional(frame, "frame")?;
         let mut points = [DVec3::ZERO; SHEARCELL_MAX_SHAPE_POINTS];
         for (p, x) in points.iter_mut().zip(xs.chunks_exact(3)) {
             *p = DVec3::new(x[0], x[1], x[2]);
@@ -142,15 +133,12 @@ pub unsafe extern "C" fn shearcell_cell_add_convex_shape(
     })
 }
 
-/// Add a rounded polyhedron of a registered shape. On success `*index` receives its particle
-/// index. Fails, with the cell unchanged: NaN/Inf in any field (`NOT_FINITE`), a zero
+/// Add a rounded polyhedron of a registered shape; `*index` receives its particle index.
+///
+/// Fails, with the cell unchanged: NaN/Inf in any field (`NOT_FINITE`), a zero
 /// orientation quaternion, non-positive density or a centre outside the walls
 /// (`OUT_OF_RANGE`), a shape id that is not registered (`NO_SUCH_OBJECT`), a full cell or a
 /// cell created without polyhedron pairs (`CAPACITY_EXCEEDED`).
-///
-/// # Safety
-/// `cell` is NULL or a live handle; `def` is NULL (refused) or points to a readable
-/// `ShearcellPolyhedronDef`; `index` is NULL (refused) or points to a writable `size_t`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_add_polyhedron(
     cell: *mut ShearcellCell,
@@ -190,13 +178,9 @@ pub unsafe extern "C" fn shearcell_cell_add_polyhedron(
     })
 }
 
-/// Geometry and mass properties of registered shape `shape_id` (volume, core measures,
-/// rounding, bounding radius, principal inertia per unit density, vertex/face/edge counts).
-/// `NO_SUCH_OBJECT` for an id that is not a registered polyhedron (0, the sphere, included).
+/// Volumes (m^3), area (m^2), radii (m), unit inertia (m^5) and counts of shape `shape_id`.
 ///
-/// # Safety
-/// `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
-/// `ShearcellShapeInfo`.
+/// `NO_SUCH_OBJECT` for an id that is not a registered polyhedron (0, the sphere, included).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_shape_info(
     cell: *const ShearcellCell,
@@ -206,21 +190,15 @@ pub unsafe extern "C" fn shearcell_cell_shape_info(
     with_cell(cell, "shearcell_cell_shape_info", |c| {
         check_ptr(out, "out")?;
         let info = ShearcellShapeInfo::from_kernel(registered(&c.cell, shape_id)?);
-        // SAFETY: checked.
-        unsafe { write(out, info) };
-        Ok(())
+        // SAFETY: the caller's contract.
+        unsafe { put(out, info) }
     })
 }
 
-/// Core vertices of registered shape `shape_id` in its body frame, 3 doubles `{x, y, z}` per
-/// vertex (m). `*count` is, on entry, the number of vertices `out` has room for and, on
-/// return, the shape's vertex count; when the buffer is too small nothing is written to it
-/// and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. A particle of this shape at
-/// position `p` with orientation `q` has its vertices at `p + rotate(q, v)`.
+/// The core vertices of shape `shape_id` in its body frame, m: 3 doubles each (`*count` in/out).
 ///
-/// # Safety
-/// `cell` is NULL or a live handle; `count` is NULL (refused) or points to a readable and
-/// writable `size_t`; `out` is NULL (refused) or points to `3 * *count` writable doubles.
+/// `*count` as for the particle buffers, in vertices. A particle of this shape at position
+/// `p` with orientation `q` has its vertices at `p + rotate(q, v)`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_shape_vertices(
     cell: *const ShearcellCell,
@@ -233,21 +211,10 @@ pub unsafe extern "C" fn shearcell_cell_shape_vertices(
         check_ptr(out, "out")?;
         let shape = registered(&c.cell, shape_id)?;
         let v = shape.vertices();
-        // SAFETY: checked.
-        let given = unsafe { count.read() };
-        if given < v.len() {
-            // SAFETY: checked.
-            unsafe { write(count, v.len()) };
-            return Err(Failure::new(
-                ShearcellStatus::BufferTooSmall,
-                format!(
-                    "the buffer holds {given} vertices, the shape has {} (now in *count)",
-                    v.len()
-                ),
-            ));
-        }
-        // SAFETY: the caller's contract: room for `given >= v.len()` vertices.
-        let buf = unsafe { crate::guard::slice_mut(out, 3 * v.len(), "out") }?;
+        // SAFETY: the caller's contract.
+        unsafe { room_for(count, v.len(), "the buffer holds", "vertices", "the shape") }?;
+        // SAFETY: the caller's contract: room for at least `v.len()` vertices.
+        let buf = unsafe { slice_mut(out, 3 * v.len(), "out") }?;
         for (chunk, p) in buf.chunks_exact_mut(3).zip(v) {
             chunk.copy_from_slice(&p.to_array());
         }

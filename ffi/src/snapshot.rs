@@ -21,8 +21,9 @@
 //! `SHEARCELL_STATUS_INVALID_STATE`. A snapshot taken without a protocol restores anywhere the
 //! capacity allows and leaves the handle without a protocol.
 
+use crate::cell::{Inner, ShearcellCell, with_cell};
 use crate::defaults::FFI_SNAPSHOT_FORMAT;
-use crate::guard::{Inner, ShearcellCell, check_ptr, slice, slice_mut, with_cell, write};
+use crate::guard::{check_ptr, slice, slice_mut, write};
 use crate::status::{Failure, ShearcellStatus};
 use shearcell_kernel::ProtocolRun;
 
@@ -64,9 +65,6 @@ fn word(data: &[u8], at: usize) -> u64 {
 }
 
 /// Bytes a snapshot of this cell takes now (it grows with particles and contacts).
-///
-/// # Safety
-/// `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable `size_t`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_snapshot_size(
     cell: *const ShearcellCell,
@@ -80,16 +78,13 @@ pub unsafe extern "C" fn shearcell_cell_snapshot_size(
     })
 }
 
-/// Write a snapshot of the whole state into `buffer` (`length` bytes): particles, contacts
-/// with their histories, walls, law, time step, counters, and the protocol-run state.
-/// `*written` receives the bytes written; when `length` is too small nothing is written to
-/// `buffer`, `*written` receives the size needed and the status is
-/// `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. The snapshot is plain bytes: copy it, store it, hand
-/// it to `shearcell_cell_restore_snapshot`.
+/// Write a snapshot of the whole state into `buffer` (`length` bytes; `*written`: bytes written).
 ///
-/// # Safety
-/// `cell` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
-/// writable bytes; `written` is NULL (refused) or points to a writable `size_t`.
+/// Particles, contacts with their histories, walls, law, time step, counters, and the
+/// protocol-run state. When `length` is too small nothing is written to `buffer`,
+/// `*written` receives the size needed and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`.
+/// The snapshot is plain bytes: copy it, store it, hand it to
+/// `shearcell_cell_restore_snapshot`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_write_snapshot(
     cell: *const ShearcellCell,
@@ -131,17 +126,14 @@ pub unsafe extern "C" fn shearcell_cell_write_snapshot(
     })
 }
 
-/// Restore a snapshot written by `shearcell_cell_write_snapshot`: afterwards the cell is in
-/// exactly the state it was in when the snapshot was taken, and stepping it gives the same
-/// bits as the original run did. `length` must be the snapshot's exact size. Everything is
-/// checked before anything changes: on failure (`SHEARCELL_STATUS_BAD_SNAPSHOT` for a
+/// Restore a snapshot of exactly `length` bytes: afterwards the cell steps as the original did.
+///
+/// The cell is then in exactly the state it was in when `shearcell_cell_write_snapshot`
+/// took the snapshot, and stepping it gives the same bits as the original run did.
+/// Everything is checked before anything changes: on failure (`SHEARCELL_STATUS_BAD_SNAPSHOT` for a
 /// corrupted, truncated or foreign buffer, `SHEARCELL_STATUS_CAPACITY_EXCEEDED` when this
 /// cell is too small, `SHEARCELL_STATUS_INVALID_STATE` for a protocol-run state this handle
 /// has never been in) the cell is unchanged.
-///
-/// # Safety
-/// `cell` is NULL or a live handle; `buffer` is NULL (refused) or points to `length`
-/// readable bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_restore_snapshot(
     cell: *mut ShearcellCell,
@@ -202,14 +194,12 @@ pub unsafe extern "C" fn shearcell_cell_restore_snapshot(
     })
 }
 
-/// A 64-bit hash of the kernel state (positions, velocities, orientations, forces, contact
-/// histories, walls, law, time): equal states give equal hashes, so two runs (or a run and
-/// its replay after a rollback) can be compared bit for bit without copying the state. The
-/// protocol-run state is not part of it (see `shearcell_cell_protocol_state`).
+/// A 64-bit hash of the kernel state: equal states give equal hashes.
 ///
-/// # Safety
-/// `cell` is NULL or a live handle; `out` is NULL (refused) or points to a writable
-/// `uint64_t`.
+/// Positions, velocities, orientations, forces, contact histories, walls, law, time: two
+/// runs (or a run and its replay after a rollback) can be compared bit for bit without
+/// copying the state. The protocol-run state is not part of it (see
+/// `shearcell_cell_protocol_state`).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_state_hash(
     cell: *const ShearcellCell,

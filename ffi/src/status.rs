@@ -3,10 +3,11 @@
 use core::ffi::c_char;
 use shearcell_kernel::Error;
 
-/// Result of every call (except `shearcell_status_string`). `SHEARCELL_STATUS_OK` is 0;
-/// every other value names what went wrong. After a failed call the cell is unchanged
-/// (except where a function documents otherwise: a step that fails part-way through a run
-/// of steps), and `shearcell_cell_last_error` gives a readable message.
+/// Result of every call but shearcell_status_string: 0 is success, every other value a failure.
+///
+/// After a failed call the state is unchanged (except where a function documents otherwise:
+/// a step that fails part-way through a run of steps), and `shearcell_cell_last_error`
+/// gives a readable message.
 #[repr(i32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ShearcellStatus {
@@ -18,11 +19,11 @@ pub enum ShearcellStatus {
     Misaligned = 2,
     /// A floating-point argument (or a field of a definition struct) was NaN or infinite.
     NotFinite = 3,
-    /// An argument was out of its admissible range: a negative size, a zero or oversize
-    /// count, an unknown wall/scenario/enum value, a flag other than 0 or 1.
+    /// A value was out of range: a negative size, a bad count, enum value or flag.
+    ///
+    /// A zero or oversize count, an unknown wall/scenario/enum value, a flag other than 0 or 1.
     OutOfRange = 4,
-    /// A fixed-capacity store of the cell is full (particles, neighbour pairs, wall
-    /// contacts, bins).
+    /// A fixed-capacity store of the cell is full (particles, pairs, wall contacts, bins).
     CapacityExceeded = 5,
     /// The requested time step exceeds the stable limit.
     UnstableTimeStep = 6,
@@ -34,15 +35,13 @@ pub enum ShearcellStatus {
     IllConditioned = 9,
     /// A caller buffer is too small; the count/size argument now holds what is needed.
     BufferTooSmall = 10,
-    /// A caller buffer has the wrong size (it must match exactly, e.g. one entry per
-    /// particle).
+    /// A caller buffer has the wrong size (it must match exactly, e.g. one entry per particle).
     WrongBufferSize = 11,
     /// A particle (or other object) index does not exist.
     NoSuchObject = 12,
     /// A snapshot buffer is not a valid snapshot for this cell.
     BadSnapshot = 13,
-    /// The call is not valid in the current state (e.g. a protocol step on a cell that has
-    /// no protocol, or a mixture sample before polyhedra are available).
+    /// The call is not valid in the current state (e.g. a protocol step without a protocol).
     InvalidState = 14,
     /// Memory for the requested capacity could not be allocated.
     OutOfMemory = 15,
@@ -50,8 +49,7 @@ pub enum ShearcellStatus {
     Busy = 16,
     /// An earlier call on this handle panicked; the handle can only be destroyed.
     Poisoned = 17,
-    /// A panic inside the library was caught at the boundary. The handle, if any, is now
-    /// poisoned.
+    /// A panic inside the library was caught at the boundary. The handle, if any, is now poisoned.
     Panic = 18,
 }
 
@@ -201,7 +199,7 @@ impl From<Error> for Failure {
 /// Result of a boundary body.
 pub(crate) type FfiResult<T = ()> = Result<T, Failure>;
 
-/// Static description of a status value.
+/// The static name and description of a status (never NULL; the caller must not free it).
 ///
 /// Returns a pointer to a static, NUL-terminated ASCII string that starts with the
 /// status's name (e.g. `"SHEARCELL_STATUS_NULL_POINTER: ..."`), or `"unknown shearcell

@@ -27,6 +27,15 @@ fn data_rows(out: &str, skip_prefix: usize) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Compile the example `source` of `c_examples/` (C or C++ in the standard `std`) into a
+/// fresh scratch directory; returns the executable.
+fn built_example(source: &str, cpp: bool, std: &str, extra: &[&str]) -> std::path::PathBuf {
+    let name = source.split('.').next().unwrap();
+    let exe = scratch(&format!("example_{name}")).join(name);
+    compile(&[examples_dir().join(source)], &exe, cpp, std, extra);
+    exe
+}
+
 fn heap_cell(def: &CellDef, capacity: Capacity) -> ShearCell<Heap> {
     ShearCell::new(def, Buffers::allocate(&capacity)).expect("valid cell")
 }
@@ -41,17 +50,13 @@ fn spheres_dense_reference(
     seed: u64,
     time_scale: f64,
 ) -> Vec<Vec<f64>> {
-    let mut def = SampleDef::paper(Scenario::SpheresDense);
-    def.particles = particles;
+    let mut def = SampleDef::scaled(Scenario::SpheresDense, particles);
     def.seed = seed;
-    if particles != 5000 {
-        def.cell_length *= (particles as f64 / 5000.0).cbrt();
-    }
     let mut protocol = def.protocol();
     protocol.load_change_time *= time_scale;
     protocol.friction_start_time *= time_scale;
     protocol.shear_start_time *= time_scale;
-    let mut cell = heap_cell(&def.cell_def(), Capacity::spheres(particles));
+    let mut cell = heap_cell(&def.cell_def(), Capacity::for_sample(&def));
     def.populate(&mut cell).unwrap();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     let dt = cell.time_step();
@@ -87,15 +92,7 @@ fn spheres_dense_reference(
 #[test]
 #[cfg_attr(miri, ignore = "spawns a C compiler")]
 fn spheres_dense_c_matches_the_rust_api_bit_for_bit() {
-    let dir = scratch("spheres_dense");
-    let exe = dir.join("spheres_dense");
-    compile(
-        &[examples_dir().join("spheres_dense.c")],
-        &exe,
-        false,
-        "c99",
-        &[],
-    );
+    let exe = built_example("spheres_dense.c", false, "c99", &[]);
     let args = ["200", "0.35", "0.05", "1", "0.1"];
     let (code, out, err) = run(&exe, &args);
     assert_eq!(code, 0, "spheres_dense failed:\n{out}\n{err}");
@@ -180,15 +177,7 @@ fn cpp_example_reference(side: usize, compression: usize, shear: usize) -> [Vec<
 #[test]
 #[cfg_attr(miri, ignore = "spawns a C++ compiler")]
 fn cpp_wrapper_example_matches_the_rust_api_bit_for_bit() {
-    let dir = scratch("example_cpp");
-    let exe = dir.join("example");
-    compile(
-        &[examples_dir().join("example.cpp")],
-        &exe,
-        true,
-        "c++11",
-        &[],
-    );
+    let exe = built_example("example.cpp", true, "c++11", &[]);
     let (code, out, err) = run(&exe, &["4", "3000", "1000"]);
     assert_eq!(code, 0, "example failed:\n{out}\n{err}");
     assert!(
@@ -226,14 +215,10 @@ fn cpp_wrapper_example_matches_the_rust_api_bit_for_bit() {
 
 /// What `drive_cell.f90` computes, through the kernel's Rust API.
 fn fortran_reference(particles: usize, t_end: f64, rows: usize, time_scale: f64) -> Vec<Vec<f64>> {
-    let mut def = SampleDef::paper(Scenario::SpheresLoose);
-    def.particles = particles;
-    if particles != 5000 {
-        def.cell_length *= (particles as f64 / 5000.0).powf(1.0 / 3.0);
-    }
+    let def = SampleDef::scaled(Scenario::SpheresLoose, particles);
     let mut protocol = def.protocol();
     protocol.shear_start_time *= time_scale;
-    let mut cell = heap_cell(&def.cell_def(), Capacity::spheres(particles));
+    let mut cell = heap_cell(&def.cell_def(), Capacity::for_sample(&def));
     def.populate(&mut cell).unwrap();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     let dt = cell.time_step();
@@ -278,6 +263,11 @@ fn fortran_program_matches_the_rust_api_bit_for_bit() {
         out.contains("message: shearcell_cell_set_time_step: "),
         "{out}"
     );
+    // A vector passed by value arrives component by component.
+    assert!(
+        out.contains("message: shearcell_cell_set_gravity: gravity.y is NaN"),
+        "{out}"
+    );
     let got: Vec<Vec<f64>> = out
         .lines()
         .filter(|l| l.trim_start().starts_with(|c: char| c.is_ascii_digit()))
@@ -302,14 +292,12 @@ fn rve_reference(
     steps: usize,
     shear: f64,
 ) -> Vec<Vec<f64>> {
-    let mut def = SampleDef::paper(Scenario::SpheresDense);
-    def.particles = particles;
-    def.cell_length *= (particles as f64 / 5000.0).cbrt();
+    let def = SampleDef::scaled(Scenario::SpheresDense, particles);
     let mut protocol = def.protocol();
     protocol.load_change_time = 0.5 * prep_time;
     protocol.friction_start_time = 0.5 * prep_time;
     protocol.shear_start_time = 1.0e9;
-    let mut cell = heap_cell(&def.cell_def(), Capacity::spheres(particles));
+    let mut cell = heap_cell(&def.cell_def(), Capacity::for_sample(&def));
     def.populate(&mut cell).unwrap();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     let dt = cell.time_step();
@@ -336,9 +324,7 @@ fn rve_reference(
 #[test]
 #[cfg_attr(miri, ignore = "spawns a C compiler")]
 fn rve_rollback_and_replay_are_exact_and_match_the_rust_api() {
-    let dir = scratch("rve");
-    let exe = dir.join("rve");
-    compile(&[examples_dir().join("rve.c")], &exe, false, "c99", &[]);
+    let exe = built_example("rve.c", false, "c99", &[]);
     let (code, out, err) = run(&exe, &["200", "0.2", "3", "100", "1e-4"]);
     assert_eq!(code, 0, "rve failed:\n{out}\n{err}");
     assert!(out.contains("rollback and replay: exact"), "{out}");
@@ -427,17 +413,10 @@ fn the_minimal_example_of_the_guide_compiles_and_runs() {
 
 /// The state hash of `parallel.c`'s run, through the kernel's Rust API (serial).
 fn parallel_reference(particles: usize, steps: usize, scenario: Scenario) -> u64 {
-    let mut def = SampleDef::paper(scenario);
-    def.particles = particles;
-    def.cell_length *= (particles as f64 / 5000.0).cbrt();
+    let def = SampleDef::scaled(scenario, particles);
     let mut protocol = def.protocol();
     protocol.approach_velocity = 0.5;
-    let capacity = if scenario.is_mix() {
-        Capacity::mixed(particles)
-    } else {
-        Capacity::spheres(particles)
-    };
-    let mut cell = heap_cell(&def.cell_def(), capacity);
+    let mut cell = heap_cell(&def.cell_def(), Capacity::for_sample(&def));
     def.populate(&mut cell).unwrap();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     for _ in 0..steps {
@@ -449,15 +428,7 @@ fn parallel_reference(particles: usize, steps: usize, scenario: Scenario) -> u64
 #[test]
 #[cfg_attr(miri, ignore = "spawns a C compiler")]
 fn parallel_c_pthreads_pool_and_serial_agree_with_the_rust_api() {
-    let dir = scratch("parallel");
-    let exe = dir.join("parallel");
-    compile(
-        &[examples_dir().join("parallel.c")],
-        &exe,
-        false,
-        "c99",
-        &["-pthread"],
-    );
+    let exe = built_example("parallel.c", false, "c99", &["-pthread"]);
     for (particles, steps, scenario, id) in [
         (1500, 300, Scenario::SpheresDense, "0"),
         (300, 200, Scenario::MixDense, "2"),

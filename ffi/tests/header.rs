@@ -114,6 +114,46 @@ fn header_exposes_only_ffi_types() {
     }
 }
 
+#[test]
+#[cfg_attr(miri, ignore = "text parsing only: nothing for Miri to check")]
+fn header_reads_one_doc_line_per_call_and_exports_every_function() {
+    let h = header_text();
+    let lines: Vec<&str> = h.lines().collect();
+    let mut problems = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let t = line.trim_start();
+        if t.starts_with("///") && (line.len() > 100 || !t.ends_with('.')) {
+            problems.push(format!(
+                "line {}: a doc line is a whole sentence within 100 columns: {line:?}",
+                i + 1
+            ));
+        }
+        if t.starts_with("SHEARCELL_API") {
+            let doc = (0..i)
+                .rev()
+                .take_while(|&k| lines[k].starts_with("///"))
+                .count();
+            if doc != 1 {
+                problems.push(format!("line {}: {doc} doc lines above {line:?}", i + 1));
+            }
+        }
+        if t.contains("# Safety") {
+            problems.push(format!("line {}: a per-call safety section", i + 1));
+        }
+    }
+    let functions = c_functions(&h);
+    for (name, f) in &functions {
+        if !f.exported {
+            problems.push(format!("{name} lacks SHEARCELL_API"));
+        }
+    }
+    assert!(
+        h.contains("define SHEARCELL_API") && h.contains("Rules for every call"),
+        "the preamble defines the export macro and states the rules"
+    );
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
 // ----- parsing the header ------------------------------------------------------------------
 
 /// Header lines without comments and preprocessor lines.
@@ -142,6 +182,8 @@ struct CParam {
 struct CFunction {
     ret: String,
     params: Vec<CParam>,
+    /// Declared with the export macro `SHEARCELL_API`.
+    exported: bool,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -166,7 +208,11 @@ fn c_functions(h: &str) -> BTreeMap<String, CFunction> {
         if !name.starts_with("shearcell_") {
             continue;
         }
-        let ret = head[..head.len() - name.len()].trim().to_string();
+        let ret = head[..head.len() - name.len()].trim();
+        let (exported, ret) = match ret.strip_prefix("SHEARCELL_API ") {
+            Some(r) => (true, r.trim().to_string()),
+            None => (false, ret.to_string()),
+        };
         let inner = &stmt[open + 1..stmt.rfind(')').unwrap()];
         let params = inner
             .split(',')
@@ -183,7 +229,14 @@ fn c_functions(h: &str) -> BTreeMap<String, CFunction> {
                 }
             })
             .collect();
-        out.insert(name, CFunction { ret, params });
+        out.insert(
+            name,
+            CFunction {
+                ret,
+                params,
+                exported,
+            },
+        );
     }
     out
 }
@@ -475,6 +528,15 @@ fn check_argument(func: &str, p: &CParam, d: &FDecl) -> Result<(), String> {
             _ => Err(format!("{}: handle {ty} as {d:?}", p.name)),
         };
     }
+    if stars == 0 && base.starts_with("Shearcell") {
+        // A small struct by value (ShearcellVec3).
+        let want = format!("type({})", base.to_lowercase());
+        return if d.spec.to_lowercase() == want && has("value") && !has("intent(in)") {
+            Ok(())
+        } else {
+            Err(format!("{}: {ty} by value, Fortran {d:?}", p.name))
+        };
+    }
     if stars == 0 {
         let want = fortran_kind(base).ok_or_else(|| format!("{}: unknown type {ty}", p.name))?;
         return if d.spec == want && has("value") {
@@ -653,6 +715,7 @@ fn rust_size(name: &str) -> usize {
         "ShearcellSphereDef" => size_of::<ShearcellSphereDef>(),
         "ShearcellVersion" => size_of::<ShearcellVersion>(),
         "ShearcellWallState" => size_of::<ShearcellWallState>(),
+        "ShearcellVec3" => size_of::<ShearcellVec3>(),
         "ShearcellPolyhedronDef" => size_of::<ShearcellPolyhedronDef>(),
         "ShearcellBodyFrame" => size_of::<ShearcellBodyFrame>(),
         "ShearcellShapeInfo" => size_of::<ShearcellShapeInfo>(),

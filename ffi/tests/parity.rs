@@ -287,11 +287,9 @@ fn sample_cell() -> Handle {
     let mut h = null_mut();
     unsafe {
         assert_eq!(
-            shearcell_sample_def_default(ShearcellScenario::SpheresDense as u32, &mut s),
+            shearcell_sample_scaled(ShearcellScenario::SpheresDense as u32, SAMPLE, &mut s),
             S::Ok
         );
-        s.particles = SAMPLE;
-        s.cell_length = 0.08 * (SAMPLE as f64 / 5000.0).cbrt();
         assert_eq!(shearcell_protocol_default(&s, &mut p), S::Ok);
         p.approach_velocity = 0.5;
         assert_eq!(
@@ -426,6 +424,9 @@ fn the_continuum_through_the_c_abi_matches_the_rust_api_bit_for_bit() {
             shearcell_continuum_profile(h, 2, rows.as_mut_ptr(), &mut n),
             S::Ok
         );
+        let mut hash = 0;
+        assert_eq!(shearcell_continuum_state_hash(h, &mut hash), S::Ok);
+        assert_eq!(hash, k.state_hash(), "the C ABI's hash is the kernel's");
         assert_eq!(shearcell_continuum_destroy(h), S::Ok);
     }
     let got = [

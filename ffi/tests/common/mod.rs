@@ -187,3 +187,5 @@ pub fn assert_bits_eq(what: &str, got: &[f64], want: &[f64]) {
         );
     }
 }
+
+pub mod boundary;

@@ -1,6 +1,6 @@
-//! The built-in thread pool: a persistent set of std threads that run the kernel's work
-//! items ([`ParallelFor`]). It backs `shearcell_cell_set_threads` in the C ABI and is public
-//! for Rust hosts (the `shearcell` program uses it for `--threads`).
+//! The spinning pool: a persistent set of std threads that run the kernel's work items
+//! ([`ParallelFor`]). It backs `shearcell_cell_set_threads` in the C ABI and the `shearcell`
+//! program's `--pool builtin`.
 //!
 //! A step calls `run` about seven times (one per phase), each for 10–100 µs of work, so what
 //! matters is the cost of starting and ending a phase. Idle workers spin on an epoch counter
@@ -13,7 +13,7 @@
 //! The pool never changes a result: the kernel's work items depend only on the state, and it
 //! sums in a fixed order, so any number of threads gives the serial bits.
 
-use crate::guard::panic_text;
+use crate::panic_text;
 use shearcell_kernel::ParallelFor;
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicPtr, AtomicU64, AtomicUsize, Ordering::SeqCst};
