@@ -152,6 +152,8 @@ fn overlapping_starts_separate_with_bounded_velocities() {
     })
     .unwrap();
     c.set_time_step(0.04 * c.contact_time()).unwrap();
+    // This start goes deep on purpose: no overlap limit.
+    c.set_admissible_overlap(f64::INFINITY).unwrap();
     let m = c.props()[0].mass;
     // The stored elastic energy bounds the speeds: ½ k δ² = ½ m v².
     let v_max = (law.normal_stiffness / m).sqrt() * r * 1.5;
@@ -199,6 +201,8 @@ fn polyhedra_with_intersecting_cores_separate() {
         .unwrap();
     }
     c.set_time_step(0.1 * c.contact_time()).unwrap();
+    // This start goes deep on purpose: no overlap limit.
+    c.set_admissible_overlap(f64::INFINITY).unwrap();
     for _ in 0..5000 {
         c.step().unwrap();
         for b in c.bodies() {
@@ -266,6 +270,8 @@ fn extreme_parameters_run_or_are_refused_clearly() {
             .unwrap();
         }
         c.set_time_step(0.04 * c.contact_time()).unwrap();
+        // These starts go deep on purpose: no overlap limit.
+        c.set_admissible_overlap(f64::INFINITY).unwrap();
         c.step_n(500).unwrap();
         let m = c.measure(&c.central_region(0.8).unwrap()).unwrap();
         assert!(
@@ -289,4 +295,66 @@ fn extreme_parameters_run_or_are_refused_clearly() {
         ..ContactLaw::PAPER
     };
     assert_eq!(bad.validate(), Err(Error::NotFinite("friction")));
+}
+
+/// Overlaps have a limit: a step that could take any overlap past the admissible overlap
+/// (half the smallest radius by default) is refused before anything changes, so the cell
+/// stays in its last good state and steps on once the cause is removed.
+#[test]
+fn a_step_that_could_exceed_the_admissible_overlap_is_refused_in_the_last_good_state() {
+    let r = 2.5e-3;
+    let mut c = closed_box(elastic_law(), 0.04, 20, r, 3);
+    c.step_n(20).unwrap();
+    assert_eq!(c.admissible_overlap(), 0.5 * r);
+    for g in [-1e8, -1e300] {
+        c.set_gravity(DVec3::new(0.0, 0.0, g)).unwrap();
+        let before = c.state_hash();
+        let (t, steps) = (c.time(), c.steps());
+        match c.step() {
+            Err(Error::NumericalInstability(m)) => assert!(m.contains("admissible"), "{m}"),
+            other => panic!("gravity {g}: {other:?}"),
+        }
+        assert_eq!(c.state_hash(), before, "the refused step changed nothing");
+        assert_eq!((c.time(), c.steps()), (t, steps));
+        c.set_gravity(DVec3::ZERO).unwrap();
+    }
+    c.step_n(20).unwrap();
+    // Ordinary gravity is fine, and the limit is a setting in (0, 1].
+    c.set_gravity(DVec3::new(0.0, 0.0, -9.81)).unwrap();
+    c.step_n(200).unwrap();
+    for bad in [0.0, -0.1, f64::NAN] {
+        assert!(matches!(
+            c.set_admissible_overlap(bad),
+            Err(Error::OutOfRange(_))
+        ));
+    }
+    c.set_admissible_overlap(0.2).unwrap();
+    assert!((c.admissible_overlap() - 0.2 * r).abs() < 1e-18);
+}
+
+/// A particle shot at a wall fast enough to pass half its radius in a step is refused before
+/// the step; slower, it bounces.
+#[test]
+fn a_fast_particle_is_refused_before_it_tunnels() {
+    let r = 2.5e-3;
+    let mut c = closed_box(elastic_law(), 0.04, 1, r, 9);
+    let dt = c.time_step();
+    // Half a radius per step: the bound says the overlap could reach the limit.
+    c.set_velocity(0, DVec3::new(0.0, 0.0, -0.6 * r / dt), DVec3::ZERO)
+        .unwrap();
+    let before = c.state_hash();
+    assert!(matches!(c.step(), Err(Error::NumericalInstability(_))));
+    assert_eq!(c.state_hash(), before);
+    // Slower: its wall contact (deepest about 0.23 r) stays within the limit.
+    c.set_velocity(0, DVec3::new(0.0, 0.0, -0.02 * r / dt), DVec3::ZERO)
+        .unwrap();
+    let v0 = 0.02 * r / dt;
+    let mut bounced = false;
+    for _ in 0..3000 {
+        c.step().unwrap();
+        bounced |= c.bodies()[0].velocity.z > 0.0;
+    }
+    assert!(bounced, "it bounced");
+    let v = c.bodies()[0].velocity.length();
+    assert!((v / v0 - 1.0).abs() < 0.01, "elastic: {v} vs {v0}");
 }

@@ -583,7 +583,7 @@ pub(crate) struct ManifoldForce {
     pub torque_a: DVec3,
     /// Torque on B about its centre, N·m.
     pub torque_b: DVec3,
-    /// Largest point overlap, m.
+    /// Overlap of the pair (the sum of its points' shares), m.
     pub max_overlap: f64,
 }
 
@@ -681,7 +681,6 @@ pub(crate) fn manifold_contact<const FRICTION: bool, const ROLLING: bool, const 
         out.force += f;
         out.torque_a += (cp.position - a.center).cross(f);
         out.torque_b -= (cp.position - b.center).cross(f);
-        out.max_overlap = out.max_overlap.max(cp.overlap);
         normal_sum += n * w;
         fn_sum += fn_mag;
     }
@@ -707,6 +706,7 @@ pub(crate) fn manifold_contact<const FRICTION: bool, const ROLLING: bool, const 
         out.torque_a += m;
         out.torque_b -= m;
     }
+    out.max_overlap = total;
     if COMMIT {
         *history = new_history;
         *points = manifold.len() as u32;

@@ -37,7 +37,9 @@ pub(crate) fn kick_drift_spheres(
     max_disp2
 }
 
-/// Second half kick of spheres. Returns `false` if any velocity became non-finite.
+/// Second half kick of spheres. Returns whether every velocity stayed finite, and the
+/// largest distance a sphere's centre will move in the next step if the forces stay as
+/// they are ([`motion_bound`]): the next drift uses `v + a dt/2` with the same `a`.
 #[inline]
 pub(crate) fn kick_spheres(
     bodies: &mut [Body],
@@ -45,17 +47,20 @@ pub(crate) fn kick_spheres(
     wrenches: &[Wrench],
     dt: f64,
     gravity: DVec3,
-) -> bool {
+) -> (bool, f64) {
     let half = 0.5 * dt;
     let mut finite = true;
+    let mut next2 = 0.0f64;
     for ((b, p), w) in bodies.iter_mut().zip(props).zip(wrenches) {
-        b.velocity = b.half_velocity + (w.force * p.inv_mass + gravity) * half;
+        let dv = (w.force * p.inv_mass + gravity) * half;
+        b.velocity = b.half_velocity + dv;
         b.angular_velocity = b.half_angular_velocity + w.torque * (p.inv_inertia.x * half);
         b.half_velocity = b.velocity;
         b.half_angular_velocity = b.angular_velocity;
         finite &= (b.velocity + b.angular_velocity).is_finite();
+        next2 = max_or_nan(next2, (b.velocity + dv).length_squared());
     }
-    finite
+    (finite, libm::sqrt(next2) * dt)
 }
 
 /// Principal-frame inertia helpers for the rotation of a non-spherical body.
@@ -155,8 +160,9 @@ pub(crate) fn kick_drift_mixed(
     max_disp2
 }
 
-/// Second half kick of a scene with polyhedra. Returns `false` if any velocity became
-/// non-finite.
+/// Second half kick of a scene with polyhedra. Returns whether every velocity stayed
+/// finite, and the largest distance a point of a particle will move in the next step if the
+/// forces stay as they are ([`motion_bound`]).
 #[inline]
 pub(crate) fn kick_mixed(
     bodies: &mut [Body],
@@ -165,20 +171,74 @@ pub(crate) fn kick_mixed(
     wrenches: &[Wrench],
     dt: f64,
     gravity: DVec3,
-) -> bool {
+) -> (bool, f64) {
     let half = 0.5 * dt;
     let mut finite = true;
+    let mut next = 0.0f64;
     for (((b, p), q), w) in bodies.iter_mut().zip(props).zip(orientations).zip(wrenches) {
-        b.velocity = b.half_velocity + (w.force * p.inv_mass + gravity) * half;
-        if p.shape == SPHERE {
+        let dv = (w.force * p.inv_mass + gravity) * half;
+        b.velocity = b.half_velocity + dv;
+        let turn = if p.shape == SPHERE {
             b.angular_velocity = b.half_angular_velocity + w.torque * (p.inv_inertia.x * half);
+            0.0
         } else {
             let l = world_momentum(*q, p.inertia, b.half_angular_velocity) + w.torque * half;
             b.angular_velocity = world_angular_velocity(*q, p.inv_inertia, l);
-        }
+            rotation_bound(l + w.torque * half, p, dt)
+        };
         b.half_velocity = b.velocity;
         b.half_angular_velocity = b.angular_velocity;
         finite &= (b.velocity + b.angular_velocity).is_finite() && q.is_finite();
+        next = max_or_nan(next, (b.velocity + dv).length() * dt + turn * b.radius);
     }
-    finite
+    (finite, next)
+}
+
+/// The larger of `a` and `b`, NaN if either is NaN (a NaN bound must refuse the step).
+#[inline]
+fn max_or_nan(a: f64, b: f64) -> f64 {
+    if b > a || b.is_nan() { b } else { a }
+}
+
+/// An upper bound on the angle (rad) a polyhedron turns in a free rotation of `dt` with
+/// world angular momentum `l`: exact for an isotropic body; for the splitting of
+/// [`free_rotation`], the sum of its five sub-rotation angles.
+#[inline]
+fn rotation_bound(l: DVec3, p: &BodyProps, dt: f64) -> f64 {
+    let inv = p.inv_inertia;
+    let scale = if inv.x == inv.y && inv.y == inv.z {
+        inv.x
+    } else {
+        inv.x + inv.y + inv.z
+    };
+    l.length() * scale * dt
+}
+
+/// The largest distance a point of any particle (a sphere's centre, any point of a
+/// polyhedron within its bounding radius) will move in the next step from the current
+/// state, as the second half kick computes it: the translation `|v + a dt/2| dt` plus, for a
+/// polyhedron, its bounding radius times [`rotation_bound`]. A contact's overlap can grow in
+/// one step by at most the motion of its two bodies, so this bounds the next step before it
+/// is taken.
+pub(crate) fn motion_bound(
+    bodies: &[Body],
+    props: &[BodyProps],
+    orientations: &[DQuat],
+    wrenches: &[Wrench],
+    dt: f64,
+    gravity: DVec3,
+) -> f64 {
+    let half = 0.5 * dt;
+    let mut next = 0.0f64;
+    for (((b, p), q), w) in bodies.iter().zip(props).zip(orientations).zip(wrenches) {
+        let dv = (w.force * p.inv_mass + gravity) * half;
+        let turn = if p.shape == SPHERE {
+            0.0
+        } else {
+            let l = world_momentum(*q, p.inertia, b.angular_velocity) + w.torque * half;
+            rotation_bound(l, p, dt) * b.radius
+        };
+        next = max_or_nan(next, (b.velocity + dv).length() * dt + turn);
+    }
+    next
 }

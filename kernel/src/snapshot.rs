@@ -1041,6 +1041,8 @@ impl<S: Storage> ShearCell<S> {
         }
         let run = has_protocol.then(|| ProtocolRun::load(&mut r).expect(valid));
         self.recount_blocks();
+        self.motion_changed();
+        self.contact_scale = self.compute_contact_scale();
         run
     }
 

@@ -112,6 +112,7 @@ impl<S: Storage> ShearCell<S> {
         self.state.imposed_gradient = Some(l);
         self.apply_gradient_to_walls();
         if affine {
+            self.motion_changed();
             let c = self.center();
             let lx = self.state.lx;
             for b in &mut self.buf.bodies[..self.state.n] {
@@ -215,6 +216,7 @@ impl<S: Storage> ShearCell<S> {
         self.state.lists_valid = false;
         if self.state.auto_dt && self.state.n > 0 {
             self.state.dt = DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time();
+            self.motion_changed();
         }
         Ok(())
     }
@@ -254,6 +256,7 @@ impl<S: Storage> ShearCell<S> {
         }
         self.state.dt = dt;
         self.state.auto_dt = false;
+        self.motion_changed();
         Ok(())
     }
 
@@ -333,6 +336,36 @@ impl<S: Storage> ShearCell<S> {
     /// Set the body force per unit mass, m/s².
     pub fn set_gravity(&mut self, g: DVec3) -> Result<()> {
         self.state.gravity = finite_vec(g, "gravity")?;
+        self.motion_changed();
+        Ok(())
+    }
+
+    /// The admissible overlap, m: [`ShearCell::admissible_overlap_fraction`] of the contact
+    /// scale (the smallest sphere radius or polyhedron rounding of the cell; infinite for an
+    /// empty cell). A step that could take any contact's overlap beyond it is refused with
+    /// [`Error::NumericalInstability`] before anything changes: the overlap of a contact grows
+    /// in one step by at most the motion of its two bodies, which the step bounds first
+    /// (translation and, for a polyhedron, rotation times its bounding radius).
+    pub fn admissible_overlap(&self) -> f64 {
+        self.overlap_fraction * self.contact_scale
+    }
+
+    /// The admissible overlap as a fraction of the contact scale (default
+    /// [`super::DEFAULT_ADMISSIBLE_OVERLAP`]).
+    pub fn admissible_overlap_fraction(&self) -> f64 {
+        self.overlap_fraction
+    }
+
+    /// Set the admissible overlap as a fraction of the contact scale: any positive value,
+    /// `f64::INFINITY` to switch the check off (a host that creates deep overlaps on
+    /// purpose). A setting of the cell, like its capacity: snapshots do not carry it.
+    pub fn set_admissible_overlap(&mut self, fraction: f64) -> Result<()> {
+        if !(fraction > 0.0) {
+            return Err(Error::OutOfRange(
+                "admissible overlap fraction (must be positive; infinity switches the check off)",
+            ));
+        }
+        self.overlap_fraction = fraction;
         Ok(())
     }
 }

@@ -38,6 +38,11 @@ pub const STABLE_FRACTION_OF_CONTACT_TIME: f64 = 0.2;
 /// Default time step as a fraction of the smallest contact duration (`t_c / 25`).
 pub const DEFAULT_FRACTION_OF_CONTACT_TIME: f64 = 0.04;
 
+/// Default admissible overlap, as a fraction of the contact scale (the smallest sphere radius
+/// or polyhedron rounding of the cell): a step that could take any overlap beyond it is
+/// refused (see [`ShearCell::set_admissible_overlap`]).
+pub const DEFAULT_ADMISSIBLE_OVERLAP: f64 = 0.5;
+
 /// Definition of a shear cell. Start from [`CellDef::default`] (the paper's spheres cell,
 /// 8 cm, walls at `z = 0` and `z = 8 cm`) and change what you need.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -180,6 +185,21 @@ pub(crate) struct CellState {
 pub struct ShearCell<S: Storage> {
     pub(crate) buf: Buffers<S>,
     pub(crate) state: CellState,
+    /// How far any point of a particle can move in the next step (m), as the last step's
+    /// second half kick found it; `None` after anything that changes the motion (then the
+    /// step computes it first). Not in snapshots: it is derived.
+    pub(crate) next_motion: Option<f64>,
+    /// Steps since the host last changed the motion (creation, a restore, an edit): the
+    /// deepest overlap of a step is the step's own from the second step on.
+    pub(crate) steps_since_change: u32,
+    /// The deepest overlap the last growth check saw (of the step before the last), m.
+    pub(crate) overlap_before: f64,
+    /// The admissible overlap as a fraction of the contact scale (a setting, not in
+    /// snapshots; see [`ShearCell::admissible_overlap`]).
+    pub(crate) overlap_fraction: f64,
+    /// The contact scale: the smallest sphere radius or polyhedron rounding, m (derived, not
+    /// in snapshots).
+    pub(crate) contact_scale: f64,
     /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
     #[cfg_attr(not(feature = "internals"), allow(dead_code))]
     parallel_searches: u64,
@@ -244,6 +264,11 @@ impl<S: Storage> ShearCell<S> {
                 blocks: BlockLayout::SINGLE,
                 imposed_gradient: None,
             },
+            next_motion: None,
+            steps_since_change: 0,
+            overlap_before: 0.0,
+            overlap_fraction: DEFAULT_ADMISSIBLE_OVERLAP,
+            contact_scale: f64::INFINITY,
             parallel_searches: 0,
         })
     }

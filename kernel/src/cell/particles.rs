@@ -49,6 +49,8 @@ impl<S: Storage> ShearCell<S> {
         self.state.n += 1;
         self.state.max_radius = self.state.max_radius.max(def.radius);
         self.state.min_radius = self.state.min_radius.min(def.radius);
+        self.contact_scale = self.contact_scale.min(def.radius);
+        self.motion_changed();
         self.state.min_mass = self.state.min_mass.min(mass);
         self.state.lists_valid = false;
         if self.state.auto_dt {
@@ -116,6 +118,7 @@ impl<S: Storage> ShearCell<S> {
             sift_down(buf, 0, end);
         }
         self.state.lists_valid = false;
+        self.motion_changed();
         self.state.n_sphere_pairs = 0;
         self.state.n_sphere_walls = 0;
         self.state.n_shape_pairs = 0;
@@ -193,6 +196,7 @@ impl<S: Storage> ShearCell<S> {
         let mass = shape.mass(def.density);
         let mut inertia = shape.principal_inertia(def.density);
         let radius = shape.bounding_radius();
+        let rounding = shape.rounding();
         let mean = inertia.element_sum() / 3.0;
         if (inertia - DVec3::splat(mean)).abs().max_element() <= 1e-9 * mean {
             // Regular shapes are isotropic: make it exact so rotation takes the fixed-axis path.
@@ -222,6 +226,8 @@ impl<S: Storage> ShearCell<S> {
         self.state.n_polyhedra += 1;
         self.state.max_radius = self.state.max_radius.max(radius);
         self.state.min_radius = self.state.min_radius.min(radius);
+        self.contact_scale = self.contact_scale.min(rounding);
+        self.motion_changed();
         // Contacts at a vertex act with a lever arm: the lightest "mass" a contact sees is
         // 1 / (1/m + R²/I_min).
         let rotational = 1.0 / (1.0 / mass + radius * radius / inertia.min_element());
@@ -274,6 +280,8 @@ impl<S: Storage> ShearCell<S> {
         self.state.min_radius = f64::INFINITY;
         self.state.min_mass = f64::INFINITY;
         self.state.lists_valid = false;
+        self.contact_scale = f64::INFINITY;
+        self.motion_changed();
     }
 
     fn check_inside(&self, p: DVec3) -> Result<()> {
@@ -352,6 +360,7 @@ impl<S: Storage> ShearCell<S> {
             .get_mut(i)
             .ok_or(Error::NoSuchObject("particle index"))?;
         *b = Body::new(b.position, b.radius, velocity, angular_velocity);
+        self.motion_changed();
         Ok(())
     }
 
@@ -362,6 +371,21 @@ impl<S: Storage> ShearCell<S> {
             b.velocity += dv;
             b.half_velocity = b.velocity;
         }
+        self.motion_changed();
         Ok(())
+    }
+
+    /// The contact scale of the particles: the smallest sphere radius or polyhedron rounding
+    /// (infinite for an empty cell), m.
+    pub(crate) fn compute_contact_scale(&self) -> f64 {
+        let n = self.state.n;
+        self.buf.props[..n]
+            .iter()
+            .zip(&self.buf.bodies[..n])
+            .map(|(p, b)| match self.shape(p.shape) {
+                Some(poly) => poly.rounding(),
+                None => b.radius,
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 }

@@ -90,9 +90,90 @@ impl<S: Storage> ShearCell<S> {
         Ok(())
     }
 
+    /// Refuse a step before anything changes when it could take an overlap beyond
+    /// [`ShearCell::admissible_overlap`]. The most the step can add to any overlap (its
+    /// growth) is twice the largest motion of a particle point, plus the walls' normal motion
+    /// and the change of the periodic length. A step is refused when its growth alone
+    /// exceeds the limit, or when the deepest overlap is deepening (it grew over the last
+    /// step) and the step could take it past the limit. Overlaps the host created, or a
+    /// deepest overlap that is decreasing, may relax from beyond the limit.
+    fn check_overlap_growth(&mut self) -> Result<()> {
+        let n = self.state.n;
+        let st = &self.state;
+        let motion = match self.next_motion {
+            Some(m) => m,
+            None => {
+                let b = &self.buf;
+                integrate::motion_bound(
+                    &b.bodies[..n],
+                    &b.props[..n],
+                    &b.orientations[..n],
+                    &b.wrenches[..n],
+                    st.dt,
+                    st.gravity,
+                )
+            }
+        };
+        self.next_motion = Some(motion);
+        let dt = st.dt;
+        let (walls, stretch) = match st.imposed_gradient {
+            None => {
+                let mut walls = 0.0f64;
+                for w in st.walls.iter().filter(|w| w.enabled) {
+                    let normal = w.plane.normal;
+                    let accel = match w.control {
+                        WallControl::Load { mass, load } => (load + w.force.dot(normal)) / mass,
+                        WallControl::Kinematic => 0.0,
+                    };
+                    let speed = (w.velocity.dot(normal) + 0.5 * accel * dt).abs();
+                    walls = if speed * dt > walls || speed.is_nan() {
+                        speed * dt
+                    } else {
+                        walls
+                    };
+                }
+                (walls, 0.0)
+            }
+            Some(l) => {
+                // Walls at the gradient's velocities about the centre, the periodic length
+                // at its rate: bounded by the gradient's largest entry times the extent.
+                let extent = st.lx.max(self.gap()).max(self.length_y());
+                let rate = l.to_cols_array().iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                (
+                    3.0 * rate * extent * dt,
+                    st.lx * libm::expm1(libm::fabs(l.col(0).x) * dt),
+                )
+            }
+        };
+        // The deepest overlap of the last step, and whether it deepened since the step
+        // before (both known only for overlaps that steps produced: after creation, a
+        // restore or an edit, overlaps given by the host may relax).
+        let current = st.last.max_overlap_ratio * st.min_radius;
+        let deepening = self.steps_since_change >= 2 && current > self.overlap_before;
+        self.overlap_before = current;
+        let limit = self.admissible_overlap();
+        let growth = 2.0 * motion + walls + stretch;
+        let too_far = !(growth <= limit);
+        if (too_far || (deepening && !(current + growth <= limit))) && n > 0 {
+            return Err(Error::NumericalInstability(
+                "the step could take an overlap past the admissible limit (particles or walls \
+                 move too far in one step: lower the time step, or the forces or velocities)",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Forget what the last steps said about motion and overlaps: the host changed the
+    /// state (particles, velocities, gravity, time step, a restore).
+    pub(crate) fn motion_changed(&mut self) {
+        self.next_motion = None;
+        self.steps_since_change = 0;
+    }
+
     /// The step pipeline.
     fn step_scheduled(&mut self, schedule: &mut Schedule<'_>) -> Result<()> {
         self.check_time_step()?;
+        self.check_overlap_growth()?;
         let dt = self.state.dt;
         if let Some(l) = self.state.imposed_gradient {
             self.apply_gradient_to_walls();
@@ -122,8 +203,10 @@ impl<S: Storage> ShearCell<S> {
         for (w, f) in self.state.walls.iter_mut().zip(on_walls) {
             w.force = f;
         }
-        let finite_state = self.kick(schedule);
+        let (finite_state, next_motion) = self.kick(schedule);
+        self.next_motion = Some(next_motion);
         self.walls_half_kick(dt);
+        self.steps_since_change = self.steps_since_change.saturating_add(1);
         self.state.time += dt;
         self.state.steps += 1;
         self.state.last = StepDiagnostics {
@@ -138,6 +221,7 @@ impl<S: Storage> ShearCell<S> {
                 "a particle velocity became non-finite",
             ));
         }
+
         for w in &self.state.walls {
             if !(w.plane.offset.is_finite() && w.velocity.is_finite()) {
                 return Err(Error::NumericalInstability(
@@ -189,8 +273,8 @@ impl<S: Storage> ShearCell<S> {
     }
 
     /// Second half kick of every particle, by particle chunk; whether every velocity stayed
-    /// finite.
-    fn kick(&mut self, schedule: &mut Schedule<'_>) -> bool {
+    /// finite, and how far a particle point can move in the next step.
+    fn kick(&mut self, schedule: &mut Schedule<'_>) -> (bool, f64) {
         let n = self.state.n;
         let (dt, g) = (self.state.dt, self.state.gravity);
         let mixed = self.state.n_polyhedra > 0;
@@ -198,6 +282,7 @@ impl<S: Storage> ShearCell<S> {
         let bodies = SharedSlice::new(&mut b.bodies[..n]);
         let (props, wrenches, q) = (&b.props[..n], &b.wrenches[..n], &b.orientations[..n]);
         let mut finite = true;
+        let mut motion = 0.0f64;
         schedule.run(
             parallel::chunks(n, PARTICLE_CHUNK),
             &|k| {
@@ -205,19 +290,27 @@ impl<S: Storage> ShearCell<S> {
                 // SAFETY: chunk ranges are disjoint.
                 let bodies = unsafe { bodies.range(r.clone()) };
                 let (props, wrenches) = (&props[r.clone()], &wrenches[r.clone()]);
-                let ok = if mixed {
+                let (ok, motion) = if mixed {
                     integrate::kick_mixed(bodies, props, &q[r], wrenches, dt, g)
                 } else {
                     integrate::kick_spheres(bodies, props, wrenches, dt, g)
                 };
                 ChunkStats {
-                    max: if ok { 0.0 } else { 1.0 },
+                    contacts: usize::from(!ok),
+                    max: motion,
                     ..ChunkStats::default()
                 }
             },
-            |s| finite &= s.max == 0.0,
+            |s| {
+                finite &= s.contacts == 0;
+                motion = if s.max > motion || s.max.is_nan() {
+                    s.max
+                } else {
+                    motion
+                };
+            },
         );
-        finite
+        (finite, motion)
     }
 
     /// The force phase: one colour of blocks at a time, the blocks of a colour as concurrent
