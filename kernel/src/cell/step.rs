@@ -135,14 +135,27 @@ impl<S: Storage> ShearCell<S> {
                 (walls, 0.0)
             }
             Some(l) => {
-                // Walls at the gradient's velocities about the centre, the periodic length
-                // at its rate: bounded by the gradient's largest entry times the extent.
-                let extent = st.lx.max(self.gap()).max(self.length_y());
-                let rate = l.to_cols_array().iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                (
-                    3.0 * rate * extent * dt,
-                    st.lx * libm::expm1(libm::fabs(l.col(0).x) * dt),
-                )
+                // The walls move at the gradient's velocity of their centres (as the step
+                // sets them), the periodic length at its rate.
+                let (half_h, half_y) = (0.5 * self.gap(), 0.5 * self.length_y());
+                let centres = [
+                    DVec3::new(0.0, 0.0, -half_h),
+                    DVec3::new(0.0, 0.0, half_h),
+                    DVec3::new(0.0, -half_y, 0.0),
+                    DVec3::new(0.0, half_y, 0.0),
+                ];
+                let mut walls = 0.0f64;
+                for (w, d) in st.walls.iter().zip(centres) {
+                    if w.enabled {
+                        let speed = (l * d).dot(w.plane.normal).abs();
+                        walls = if speed * dt > walls || speed.is_nan() {
+                            speed * dt
+                        } else {
+                            walls
+                        };
+                    }
+                }
+                (walls, st.lx * libm::expm1(libm::fabs(l.col(0).x) * dt))
             }
         };
         // The deepest overlap of the last step, and whether it deepened since the step
