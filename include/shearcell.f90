@@ -645,6 +645,22 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_cell_admissible_overlap(cell, out) &
+        bind(c, name="shearcell_cell_admissible_overlap") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: cell
+      real(c_double), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_set_admissible_overlap(cell, fraction) &
+        bind(c, name="shearcell_cell_set_admissible_overlap") result(status)
+      import :: c_int32_t, c_ptr, c_double
+      type(c_ptr), value :: cell
+      real(c_double), value :: fraction
+      integer(c_int32_t) :: status
+    end function
+
     function shearcell_cell_set_gravity(cell, gravity) bind(c, name="shearcell_cell_set_gravity") result(status)
       import :: c_int32_t, c_ptr, ShearcellVec3
       type(c_ptr), value :: cell

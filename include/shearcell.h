@@ -323,7 +323,7 @@ typedef struct ShearcellVersion {
     uint32_t patch;
     /// Version of the kernel's snapshot format (inside a C-ABI snapshot).
     uint32_t kernel_snapshot_format;
-    /// Version of the C-ABI snapshot framing written by `shearcell_cell_write_snapshot`.
+    /// Version of the snapshots `shearcell_cell_write_snapshot` writes (the kernel's format).
     uint32_t snapshot_format;
 } ShearcellVersion;
 
@@ -1083,6 +1083,16 @@ ShearcellStatus shearcell_cell_stable_time_step(const struct ShearcellCell *cell
 SHEARCELL_API
 ShearcellStatus shearcell_cell_set_time_step(struct ShearcellCell *cell,
                                              double time_step);
+
+/// The admissible overlap, m: its fraction times the smallest sphere radius or rounding.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_admissible_overlap(const struct ShearcellCell *cell,
+                                                  double *out);
+
+/// Set the admissible overlap as a fraction of the contact scale (default 0.5; +Inf: off).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_admissible_overlap(struct ShearcellCell *cell,
+                                                      double fraction);
 
 /// Set the body force per unit mass, m/s^2.
 SHEARCELL_API

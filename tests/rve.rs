@@ -270,17 +270,11 @@ fn counted_runs_match_single_steps_and_say_how_far_they_got() {
     a.run_steps(25, &Reversed).unwrap();
     b.step_n(50).unwrap();
     assert_eq!(a.state_hash(), b.state_hash());
-    // Under the protocol, with the observer seeing the run after every update.
-    let mut seen = 0;
-    ra.run_steps(&mut a, 200, &Serial, |run| {
-        seen += 1;
-        assert!(run.wall_mass() > 0.0);
-    })
-    .unwrap();
+    // Under the protocol.
+    ra.run_steps(&mut a, 200, &Serial).unwrap();
     for _ in 0..200 {
         rb.step(&mut b).unwrap();
     }
-    assert_eq!(seen, 200);
     assert_eq!(a.state_hash(), b.state_hash());
     assert_eq!(ra, rb);
 
@@ -322,7 +316,7 @@ fn a_protocol_run_is_refused_up_front_without_moving_a_wall() {
     // An imposed velocity gradient: the protocol would fight it.
     c.impose_velocity_gradient(DMat3::ZERO, false).unwrap();
     let hash_imposed = c.state_hash();
-    let e = run.run_steps(&mut c, 5, &Serial, |_| {}).unwrap_err();
+    let e = run.run_steps(&mut c, 5, &Serial).unwrap_err();
     assert!(matches!(e.error, Error::InvalidState(_)), "{e}");
     assert_eq!((e.done, run), (0, saved));
     assert_eq!(c.state_hash(), hash_imposed);
@@ -332,12 +326,9 @@ fn a_protocol_run_is_refused_up_front_without_moving_a_wall() {
     stiff.normal_stiffness *= 1000.0;
     c.set_law(stiff).unwrap();
     let hash_stiff = c.state_hash();
-    let mut observed = 0;
-    let e = run
-        .run_steps(&mut c, 5, &Serial, |_| observed += 1)
-        .unwrap_err();
+    let e = run.run_steps(&mut c, 5, &Serial).unwrap_err();
     assert!(matches!(e.error, Error::UnstableTimeStep { .. }), "{e}");
-    assert_eq!((e.done, observed, run), (0, 0, saved));
+    assert_eq!((e.done, run), (0, saved));
     assert_eq!(c.state_hash(), hash_stiff);
     assert_eq!(c.wall(WallId::Bottom).control, bottom.control);
     assert_ne!(hash, hash_stiff, "the law is part of the state");

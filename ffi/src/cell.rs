@@ -17,9 +17,6 @@ use core::ffi::c_char;
 use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ProtocolRun, ShearCell};
 use shearcell_pool::SpinPool;
 
-/// Protocol-run states remembered per handle for snapshot restore (see `snapshot.rs`).
-pub(crate) const REMEMBERED_RUNS: usize = 64;
-
 /// An opaque shear-cell handle, used by one thread at a time (a concurrent call gets BUSY).
 ///
 /// Create it with `shearcell_cell_create` or `shearcell_cell_create_scenario`, destroy it
@@ -40,9 +37,6 @@ pub(crate) struct Inner {
     pub cell: ShearCell<Heap>,
     /// The paper's protocol, when one drives this cell.
     pub protocol: Option<ProtocolRun>,
-    /// Distinct protocol-run states this handle has been in, most recent last (at most
-    /// [`REMEMBERED_RUNS`]): a snapshot records which one it was taken in.
-    pub seen_runs: Vec<ProtocolRun>,
     /// Reused buffer for the rollback snapshot of `shearcell_cell_apply_strain_increment`.
     pub scratch: Vec<u8>,
     /// The handle's thread pool (`shearcell_cell_set_threads`), used by every stepping call
@@ -50,27 +44,6 @@ pub(crate) struct Inner {
     pub pool: Option<SpinPool>,
     /// Per-item flags of a host callback's phase (`shearcell_cell_step_parallel`).
     pub task_flags: std::sync::Mutex<Vec<core::sync::atomic::AtomicBool>>,
-}
-
-impl Inner {
-    /// Remember the current protocol-run state if it is new.
-    pub fn remember_run(&mut self) {
-        if let Some(run) = self.protocol {
-            remember(&mut self.seen_runs, run);
-        }
-    }
-}
-
-/// Add `run` to the remembered protocol-run states if it is new (at most
-/// [`REMEMBERED_RUNS`], oldest dropped first).
-pub(crate) fn remember(seen: &mut Vec<ProtocolRun>, run: ProtocolRun) {
-    if seen.last() == Some(&run) || seen.contains(&run) {
-        return;
-    }
-    if seen.len() == REMEMBERED_RUNS {
-        seen.remove(0);
-    }
-    seen.push(run);
 }
 
 fn _assert_send() {
@@ -81,15 +54,13 @@ fn _assert_send() {
 impl ShearcellCell {
     /// A new handle owning `cell`.
     pub(crate) fn boxed(cell: ShearCell<Heap>, protocol: Option<ProtocolRun>) -> *mut Self {
-        let mut inner = Inner {
+        let inner = Inner {
             cell,
             protocol,
-            seen_runs: Vec::new(),
             scratch: Vec::new(),
             pool: None,
             task_flags: std::sync::Mutex::new(Vec::new()),
         };
-        inner.remember_run();
         Box::into_raw(Box::new(ShearcellCell(Guarded::new(inner))))
     }
 }

@@ -186,6 +186,36 @@ pub unsafe extern "C" fn shearcell_cell_set_time_step(
     })
 }
 
+/// The admissible overlap, m: its fraction times the smallest sphere radius or rounding.
+///
+/// A step that could take any overlap past it returns `NUMERICAL_INSTABILITY` before anything
+/// changes, so the cell stays in its last good state (+Inf when empty or switched off).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_admissible_overlap(
+    cell: *const ShearcellCell,
+    out: *mut f64,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_admissible_overlap", |c| {
+        // SAFETY: the caller's contract.
+        unsafe { put(out, c.cell.admissible_overlap()) }
+    })
+}
+
+/// Set the admissible overlap as a fraction of the contact scale (default 0.5; +Inf: off).
+///
+/// The contact scale is the smallest sphere radius or polyhedron rounding of the cell. The
+/// setting belongs to the handle: snapshots do not carry it.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_admissible_overlap(
+    cell: *mut ShearcellCell,
+    fraction: f64,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_admissible_overlap", |c| {
+        c.cell.set_admissible_overlap(fraction)?;
+        Ok(())
+    })
+}
+
 /// Set the body force per unit mass, m/s^2.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_set_gravity(

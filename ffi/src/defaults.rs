@@ -12,7 +12,7 @@ use shearcell_kernel::particle::PolyhedronDef;
 use shearcell_kernel::{Capacity, CellDef, ContactLaw, SampleDef, SphereDef};
 
 /// Version of the snapshot framing of the C ABI.
-pub(crate) const FFI_SNAPSHOT_FORMAT: u32 = 1;
+pub(crate) const FFI_SNAPSHOT_FORMAT: u32 = shearcell_kernel::snapshot::FORMAT_VERSION;
 
 fn number(s: &str) -> u32 {
     s.parse().unwrap_or(0)

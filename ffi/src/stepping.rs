@@ -11,7 +11,7 @@
 //! `ShearcellParallelFor.run` keeps the contract of `ShearcellRunFn`, or the call returns
 //! `SHEARCELL_STATUS_PANIC` and the handle is poisoned.
 
-use crate::cell::{Inner, ShearcellCell, remember, with_cell};
+use crate::cell::{Inner, ShearcellCell, with_cell};
 use crate::defs::ShearcellProtocol;
 use crate::guard::{check_optional, finite, put, read, step_count, write};
 use crate::parallel::{HostPool, SHEARCELL_MAX_THREADS, ShearcellParallelFor};
@@ -78,8 +78,7 @@ unsafe fn drive(
     };
     let result = if protocol {
         let run = c.protocol.as_mut().ok_or_else(no_protocol)?;
-        let seen = &mut c.seen_runs;
-        run.run_steps(&mut c.cell, count, pool, |r| remember(seen, *r))
+        run.run_steps(&mut c.cell, count, pool)
     } else {
         c.cell.run_steps(count, pool)
     };
@@ -105,7 +104,6 @@ pub unsafe extern "C" fn shearcell_cell_protocol_start(
         let p = unsafe { read(protocol, "protocol") }?.to_kernel()?;
         let run = ProtocolRun::start(p, &mut c.cell)?;
         c.protocol = Some(run);
-        c.remember_run();
         Ok(())
     })
 }
@@ -158,7 +156,6 @@ pub unsafe extern "C" fn shearcell_cell_protocol_record_k0(
         finite(k0, "k0")?;
         let run = c.protocol.as_mut().ok_or_else(no_protocol)?;
         run.record_k0(k0);
-        c.remember_run();
         Ok(())
     })
 }

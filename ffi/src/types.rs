@@ -153,7 +153,7 @@ pub struct ShearcellVersion {
     pub patch: u32,
     /// Version of the kernel's snapshot format (inside a C-ABI snapshot).
     pub kernel_snapshot_format: u32,
-    /// Version of the C-ABI snapshot framing written by `shearcell_cell_write_snapshot`.
+    /// Version of the snapshots `shearcell_cell_write_snapshot` writes (the kernel's format).
     pub snapshot_format: u32,
 }
 

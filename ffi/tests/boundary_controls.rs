@@ -169,6 +169,38 @@ fn walls_law_and_time_step_refuse_bad_values() {
         "wall_friction",
         || unsafe { shearcell_cell_set_friction(h.ptr(), 0.5, -0.5, 0.5) },
     );
+    // The admissible overlap: a positive fraction of the smallest radius (infinity: off).
+    for bad in [0.0, -1.0, f64::NAN] {
+        refused(
+            &h,
+            S::OutOfRange,
+            "shearcell_cell_set_admissible_overlap",
+            "admissible overlap",
+            || unsafe { shearcell_cell_set_admissible_overlap(h.ptr(), bad) },
+        );
+    }
+    refused(
+        &h,
+        S::NullPointer,
+        "shearcell_cell_admissible_overlap",
+        "out is NULL",
+        || unsafe { shearcell_cell_admissible_overlap(h.ptr(), null_mut()) },
+    );
+    let mut limit = 0.0;
+    assert_eq!(
+        unsafe { shearcell_cell_admissible_overlap(h.ptr(), &mut limit) },
+        S::Ok
+    );
+    assert_eq!(limit, 0.5 * RADIUS, "half the radius by default");
+    assert_eq!(
+        unsafe { shearcell_cell_set_admissible_overlap(h.ptr(), 0.25) },
+        S::Ok
+    );
+    assert_eq!(
+        unsafe { shearcell_cell_admissible_overlap(h.ptr(), &mut limit) },
+        S::Ok
+    );
+    assert_eq!(limit, 0.25 * RADIUS);
     for f in [
         "shearcell_cell_time_step",
         "shearcell_cell_stable_time_step",

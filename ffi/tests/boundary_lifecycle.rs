@@ -178,7 +178,9 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
         format!("{}.{}.{}", v.major, v.minor, v.patch),
         env!("CARGO_PKG_VERSION")
     );
-    assert_eq!(v.snapshot_format, 1);
+    // The C ABI's snapshots are the kernel's (no framing of their own since format 4).
+    assert_eq!(v.snapshot_format, v.kernel_snapshot_format);
+    assert_eq!(v.snapshot_format, 4);
 }
 
 // ----- creation ----------------------------------------------------------------------------
@@ -531,6 +533,14 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
             (
                 "shearcell_cell_set_time_step",
                 shearcell_cell_set_time_step(cell, 1e-6),
+            ),
+            (
+                "shearcell_cell_admissible_overlap",
+                shearcell_cell_admissible_overlap(cell, &mut d),
+            ),
+            (
+                "shearcell_cell_set_admissible_overlap",
+                shearcell_cell_set_admissible_overlap(cell, 0.5),
             ),
             (
                 "shearcell_cell_set_gravity",

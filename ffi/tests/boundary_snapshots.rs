@@ -1,5 +1,6 @@
 //! The boundary discipline of snapshots: small buffers and bad bytes are refused without
-//! changing the state; a rollback replays the same bits and protocol stage.
+//! changing the state; a rollback replays the same bits and protocol stage; a snapshot
+//! continues in a fresh handle.
 
 // Tables of (field name, accessor) pairs read best with their types spelled out.
 #![allow(clippy::type_complexity)]
@@ -60,16 +61,23 @@ fn snapshots_refuse_small_buffers_and_bad_bytes_without_changing_the_state() {
         b[at] ^= 0x20;
         b
     };
+    // Every header word is covered by the checksum: a flipped count, flag, length or
+    // fingerprint is refused as corrupted (issue 18: bytes 87 and 95 of a snapshot once made
+    // the restore panic), never as a capacity problem or a panic.
     let cases: Vec<(Vec<u8>, &str)> = vec![
-        (Vec::new(), "shorter than the snapshot header"),
-        (buf[..20].to_vec(), "shorter than the snapshot header"),
+        (Vec::new(), "shorter than its header"),
+        (buf[..20].to_vec(), "shorter than its header"),
         (buf[..size - 8].to_vec(), "length does not match"),
         ([buf.clone(), vec![0; 8]].concat(), "length does not match"),
         (corrupt(0), "magic"),
-        (corrupt(8), "framing version"),
-        (corrupt(13), "flags"),
-        (corrupt(33), "reserved"),
-        (corrupt(40), "magic"), // the kernel's own magic
+        (corrupt(8), "format version"),
+        (corrupt(16), "layout tag"),
+        (corrupt(24), "checksum"),
+        (corrupt(47), "checksum"),
+        (corrupt(64), "checksum"),
+        (corrupt(80), "checksum"),
+        (corrupt(87), "checksum"),
+        (corrupt(95), "checksum"),
         (corrupt(size / 2 + 40), "checksum"),
         (corrupt(size - 1), "checksum"),
     ];
@@ -78,11 +86,14 @@ fn snapshots_refuse_small_buffers_and_bad_bytes_without_changing_the_state() {
             shearcell_cell_restore_snapshot(h.ptr(), bytes.as_ptr(), bytes.len())
         });
     }
-    // A different protocol-run fingerprint: this handle has never been in that state.
-    let other_print = corrupt(17);
-    refused(&h, S::InvalidState, r, "protocol-run state", || unsafe {
-        shearcell_cell_restore_snapshot(h.ptr(), other_print.as_ptr(), other_print.len())
-    });
+    // Every single byte of the header, flipped, is refused as bad and changes nothing.
+    for at in 0..96 {
+        let bytes = corrupt(at);
+        let before = state(&h);
+        let st = unsafe { shearcell_cell_restore_snapshot(h.ptr(), bytes.as_ptr(), bytes.len()) };
+        assert_eq!(st, S::BadSnapshot, "byte {at}");
+        assert_eq!(state(&h), before, "byte {at}");
+    }
     // A snapshot without a protocol into a cell that is too small.
     let small = lattice([1, 1, 1], None);
     let plain = snapshot(&stepped_lattice());
@@ -132,12 +143,40 @@ fn a_protocol_rollback_replays_the_same_bits_and_stage() {
         S::Ok
     );
     assert_eq!(state(&other), before);
-    // A hand-built cell has never been in that protocol state.
+    // So can a fresh, empty handle of enough capacity: the snapshot holds the protocol run,
+    // and the fresh handle continues it bit for bit.
+    let mut fresh = null_mut();
+    let def = cell_def([4, 2, 2]);
+    let cap = capacity(SCENARIO_PARTICLES);
+    assert_eq!(
+        unsafe { shearcell_cell_create(&def, &cap, &mut fresh, null_mut()) },
+        S::Ok
+    );
+    let fresh = Handle(fresh);
+    assert_eq!(
+        unsafe { shearcell_cell_restore_snapshot(fresh.ptr(), snap.as_ptr(), snap.len()) },
+        S::Ok
+    );
+    assert_eq!(state(&fresh), before, "hash, info and protocol stage");
+    assert_eq!(
+        unsafe { shearcell_cell_protocol_step(fresh.ptr(), steps, null_mut()) },
+        S::Ok
+    );
+    assert_eq!(
+        state(&fresh),
+        first,
+        "the fresh handle continues bit for bit"
+    );
+    // A cell too small for it refuses it by name, unchanged.
     let hand = lattice([5, 2, 2], None);
     let r = "shearcell_cell_restore_snapshot";
-    refused(&hand, S::InvalidState, r, "protocol", || unsafe {
-        shearcell_cell_restore_snapshot(hand.ptr(), snap.as_ptr(), snap.len())
-    });
+    refused(
+        &hand,
+        S::CapacityExceeded,
+        r,
+        "to restore the snapshot",
+        || unsafe { shearcell_cell_restore_snapshot(hand.ptr(), snap.as_ptr(), snap.len()) },
+    );
     // A snapshot without a protocol restores anywhere it fits and leaves no protocol.
     let plain = lattice([4, 1, 1], None);
     assert_eq!(

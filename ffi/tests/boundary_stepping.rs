@@ -137,3 +137,41 @@ fn k0_is_recorded_once_and_reported() {
         assert_eq!((ps.k0_valid, ps.k0), (1, 0.45));
     }
 }
+
+/// Issue 18: an absurd body force once drove a sphere 159 radii through the bottom wall and
+/// the step said OK. Now the step is refused before anything changes, naming the overlap
+/// limit, and the cell steps on once the force is reasonable again.
+#[test]
+fn a_step_that_would_overrun_the_admissible_overlap_is_refused_unchanged() {
+    let h = stepped_lattice();
+    for g in [-1e8, -1e300] {
+        let gravity = ShearcellVec3 {
+            x: 0.0,
+            y: 0.0,
+            z: g,
+        };
+        assert_eq!(
+            unsafe { shearcell_cell_set_gravity(h.ptr(), gravity) },
+            S::Ok
+        );
+        let mut done = 77;
+        refused(
+            &h,
+            S::NumericalInstability,
+            "shearcell_cell_step",
+            "admissible",
+            || unsafe { shearcell_cell_step(h.ptr(), 1, &mut done) },
+        );
+        assert_eq!(done, 0);
+    }
+    let calm = ShearcellVec3 {
+        x: 0.0,
+        y: 0.0,
+        z: -9.81,
+    };
+    assert_eq!(unsafe { shearcell_cell_set_gravity(h.ptr(), calm) }, S::Ok);
+    assert_eq!(
+        unsafe { shearcell_cell_step(h.ptr(), 10, null_mut()) },
+        S::Ok
+    );
+}

@@ -252,8 +252,7 @@ impl ProtocolRun {
 impl ProtocolRun {
     /// Advance `count` steps under the protocol on `pool` ([`crate::Serial`] for the serial
     /// step; any pool gives the serial bits): before each step [`ProtocolRun::update`] sets
-    /// the wall load, friction and shear velocities for the current time, then `observe`
-    /// sees the run (to record the states it passes through; `|_| {}` otherwise).
+    /// the wall load, friction and shear velocities for the current time.
     ///
     /// Refused before anything changes (no update, `done` 0) when a velocity gradient is
     /// imposed (the protocol drives the walls itself: release it first) or a step cannot be
@@ -265,7 +264,6 @@ impl ProtocolRun {
         cell: &mut ShearCell<S>,
         count: usize,
         pool: &dyn crate::parallel::ParallelFor,
-        mut observe: impl FnMut(&ProtocolRun),
     ) -> core::result::Result<(), crate::rve::StepsError> {
         if cell.imposed_velocity_gradient().is_some() {
             return Err(crate::rve::StepsError {
@@ -276,10 +274,6 @@ impl ProtocolRun {
                 requested: count,
             });
         }
-        cell.run_steps_with(count, pool, |cell| {
-            let updated = self.update(cell);
-            observe(self);
-            updated
-        })
+        cell.run_steps_with(count, pool, |cell| self.update(cell))
     }
 }
