@@ -360,7 +360,7 @@ impl<S: Storage> ShearCell<S> {
     /// `f64::INFINITY` to switch the check off (a host that creates deep overlaps on
     /// purpose). A setting of the cell, like its capacity: snapshots do not carry it.
     pub fn set_admissible_overlap(&mut self, fraction: f64) -> Result<()> {
-        if !(fraction > 0.0) {
+        if fraction.is_nan() || fraction <= 0.0 {
             return Err(Error::OutOfRange(
                 "admissible overlap fraction (must be positive; infinity switches the check off)",
             ));

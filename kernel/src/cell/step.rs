@@ -166,8 +166,10 @@ impl<S: Storage> ShearCell<S> {
         self.overlap_before = current;
         let limit = self.admissible_overlap();
         let growth = 2.0 * motion + walls + stretch;
-        let too_far = !(growth <= limit);
-        if (too_far || (deepening && !(current + growth <= limit))) && n > 0 {
+        // NaN (a non-finite motion) refuses.
+        let within = |x: f64| x <= limit;
+        let too_far = !within(growth);
+        if (too_far || (deepening && !within(current + growth))) && n > 0 {
             return Err(Error::NumericalInstability(
                 "the step could take an overlap past the admissible limit (particles or walls \
                  move too far in one step: lower the time step, or the forces or velocities)",
