@@ -17,6 +17,7 @@ pub(super) enum Feat {
 }
 
 /// The feature of `poly` spanned by the distinct vertex indices `ids`.
+#[inline]
 pub(super) fn feature_of(poly: &ConvexPolyhedron, ids: &[u8]) -> Feat {
     match ids.len() {
         0 => Feat::V(0),
@@ -38,6 +39,7 @@ fn face_with(poly: &ConvexPolyhedron, ids: &[u8]) -> Option<u8> {
         .find(|&f| poly.face_vertex_mask(f as usize) & m == m)
 }
 
+#[inline]
 pub(super) fn pair_key(fa: Feat, fb: Feat) -> u32 {
     use FeatureKind as K;
     let (kind, x, y) = match (fa, fb) {
@@ -75,6 +77,7 @@ pub(super) fn ratio(num: f64, den: f64) -> f64 {
 }
 
 /// Closest points of two segments `p1 + s (q1 − p1)`, `p2 + t (q2 − p2)` (Ericson §5.1.9).
+#[inline]
 pub(super) fn segment_segment(
     p1: DVec3,
     q1: DVec3,

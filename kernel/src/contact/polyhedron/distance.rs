@@ -37,6 +37,7 @@ pub(super) enum Query {
     Apart(DVec3),
 }
 
+#[inline]
 pub(super) fn query(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,

@@ -129,6 +129,7 @@ impl PairCache {
         c
     }
 
+    #[inline]
     pub(super) fn store(&mut self, axis: DVec3, simplex: &Simplex, touching: bool) {
         self.flags = if touching { IN_CONTACT } else { 0 };
         if is_unit(axis) {
@@ -142,6 +143,7 @@ impl PairCache {
     }
 
     /// Records the closest features of a contact (after [`Self::store`]).
+    #[inline]
     pub(super) fn store_features(&mut self, fa: Feat, fb: Feat) {
         let [ka, ia] = feat_bytes(fa);
         let [kb, ib] = feat_bytes(fb);
@@ -150,6 +152,7 @@ impl PairCache {
     }
 
     /// Updates the axis and contact flag, keeping the simplex and features.
+    #[inline]
     pub(super) fn store_axis(&mut self, axis: DVec3, touching: bool) {
         self.flags &= HAS_FEATURES;
         if touching {
@@ -189,6 +192,7 @@ pub(super) enum Warmed {
 /// both cores along the normal are within the duality-gap tolerance of the two points (for
 /// convex cores this makes them the closest pair). `None`: the features changed (or touch,
 /// or are parallel): the caller runs GJK. The same pass gives the near-set test.
+#[inline]
 pub(super) fn feature_warm(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,

@@ -192,6 +192,7 @@ pub(super) enum Gjk {
     Intersecting,
 }
 
+#[inline]
 pub(super) fn gjk(
     a: &ConvexPolyhedron,
     rel: &Relative<'_>,
@@ -294,6 +295,7 @@ pub(super) fn gjk(
     Gjk::Separated(v)
 }
 
+#[inline]
 pub(super) fn from_simplex(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,

@@ -64,11 +64,13 @@ pub(super) struct Candidates {
 }
 
 impl Candidates {
+    #[inline]
     pub(super) fn new() -> Self {
         Candidates {
             c: heapless::Vec::new(),
         }
     }
+    #[inline]
     pub(super) fn push(&mut self, y: DVec2, w: f64, tag: u32) {
         if w > 0.0 {
             let _ = self.c.push(Cand { y, w, tag });
@@ -76,6 +78,7 @@ impl Candidates {
     }
     /// Merges points closer than `tol` into the first of them (coincident clipping vertices,
     /// e.g. a vertex exactly over an edge), adding their weights.
+    #[inline]
     pub(super) fn merge_coincident(&mut self, tol: f64) {
         let mut k = 0;
         for i in 0..self.c.len() {
@@ -91,6 +94,7 @@ impl Candidates {
         self.c.truncate(k);
     }
     /// Scales the weights to sum to `total`. False when there is nothing to scale.
+    #[inline]
     pub(super) fn normalise(&mut self, total: f64) -> bool {
         let sum: f64 = self.c.iter().map(|c| c.w).sum();
         if !(sum > 0.0 && sum.is_finite()) {

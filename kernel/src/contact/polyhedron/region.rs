@@ -111,6 +111,7 @@ fn crossing_is_single(
 
 /// The multi-point manifold of the contact region; false when the region is a single point
 /// (the caller then pushes the single closest-pair contact).
+#[inline]
 pub(super) fn region_manifold(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,

@@ -12,6 +12,7 @@ use crate::shape::polyhedron::ConvexPolyhedron;
 
 /// Separating-axis test: the minimum-translation axis of intersecting (or barely separated)
 /// cores, with the deepest features. Signed distance = −depth.
+#[inline]
 pub(super) fn sat(
     a: &ConvexPolyhedron,
     b: &ConvexPolyhedron,
