@@ -76,6 +76,23 @@ pub(super) fn ratio(num: f64, den: f64) -> f64 {
     }
 }
 
+impl Closest {
+    /// The pair `d` apart along the unit `n`, centred on the midpoint of `p` and `q` (points
+    /// consistent with the exact direction, within rounding of `p` and `q`).
+    #[inline]
+    pub(super) fn midway(p: DVec3, q: DVec3, d: f64, n: DVec3, fa: Feat, fb: Feat) -> Closest {
+        let mid = 0.5 * (p + q);
+        Closest {
+            d,
+            n,
+            p: mid + n * (0.5 * d),
+            q: mid - n * (0.5 * d),
+            fa,
+            fb,
+        }
+    }
+}
+
 /// Closest points of two segments `p1 + s (q1 − p1)`, `p2 + t (q2 − p2)` (Ericson §5.1.9).
 #[inline]
 pub(super) fn segment_segment(

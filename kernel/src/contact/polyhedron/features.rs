@@ -9,7 +9,7 @@
 
 use super::TOUCH_REL;
 use super::closest::{Closest, Feat, in_face, segment_segment};
-use super::frame::Relative;
+use super::frame::{Relative, highest_two, lowest_two};
 use super::gjk::{GJK_REL, Simplex};
 use crate::shape::polyhedron::ConvexPolyhedron;
 use glam::DVec3;
@@ -132,10 +132,7 @@ impl PairCache {
     #[inline]
     pub(super) fn store(&mut self, axis: DVec3, simplex: &Simplex, touching: bool) {
         self.flags = if touching { IN_CONTACT } else { 0 };
-        if is_unit(axis) {
-            self.axis = axis.to_array();
-            self.flags |= HAS_AXIS;
-        }
+        self.set_axis(axis);
         self.len = simplex.n as u8;
         for k in 0..simplex.n {
             self.simplex[k] = [simplex.v[k].ia, simplex.v[k].ib];
@@ -158,6 +155,13 @@ impl PairCache {
         if touching {
             self.flags |= IN_CONTACT;
         }
+        self.set_axis(axis);
+    }
+
+    /// Stores `axis` and sets its flag when it is a unit vector (else keeps the old one, its
+    /// flag cleared by the caller).
+    #[inline]
+    fn set_axis(&mut self, axis: DVec3) {
         if is_unit(axis) {
             self.axis = axis.to_array();
             self.flags |= HAS_AXIS;
@@ -264,30 +268,8 @@ pub(super) fn feature_warm(
     }
     let n = v / d;
     // Heights along n: the lowest two of A, the highest two of B.
-    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
-    for x in av {
-        let h = x.dot(n);
-        if h < lo2 {
-            if h < lo {
-                lo2 = lo;
-                lo = h;
-            } else {
-                lo2 = h;
-            }
-        }
-    }
-    let (mut hi, mut hi2) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
-    for y in bv {
-        let h = y.dot(n);
-        if h > hi2 {
-            if h > hi {
-                hi2 = hi;
-                hi = h;
-            } else {
-                hi2 = h;
-            }
-        }
-    }
+    let (lo, lo2) = lowest_two(av.iter().map(|x| x.dot(n)));
+    let (hi, hi2) = highest_two(bv.iter().map(|y| y.dot(n)));
     // GJK's termination test: the duality gap (the cores' supporting planes along n versus the
     // two points) within the relative tolerance.
     let gap = (n.dot(p) - lo) + (hi - n.dot(q));
@@ -297,19 +279,8 @@ pub(super) fn feature_warm(
     if d >= reach {
         return Some(Warmed::Apart(n));
     }
-    // Consistent points, as from the simplex: midway, d apart along n.
-    let mid = 0.5 * (p + q);
     let total = reach - d;
     let near = lo2 - lo < total && hi - hi2 < total;
-    Some(Warmed::Contact(
-        Closest {
-            d,
-            n,
-            p: mid + n * (0.5 * d),
-            q: mid - n * (0.5 * d),
-            fa,
-            fb,
-        },
-        near,
-    ))
+    // Consistent points, as from the simplex: midway, d apart along n.
+    Some(Warmed::Contact(Closest::midway(p, q, d, n, fa, fb), near))
 }

@@ -141,3 +141,37 @@ pub(super) fn argmax_dot(vs: &[DVec3], d: DVec3) -> (usize, f64) {
     }
     (best, h)
 }
+
+/// The two most extreme of `heights` by `beyond` (`beyond(x, y)`: `x` lies beyond `y`), from
+/// `init`: `(extreme, runner-up)`. NaN heights are skipped (no comparison holds for them).
+#[inline(always)]
+fn extreme_two(
+    heights: impl Iterator<Item = f64>,
+    init: f64,
+    beyond: impl Fn(f64, f64) -> bool,
+) -> (f64, f64) {
+    let (mut e, mut e2) = (init, init);
+    for h in heights {
+        if beyond(h, e2) {
+            if beyond(h, e) {
+                e2 = e;
+                e = h;
+            } else {
+                e2 = h;
+            }
+        }
+    }
+    (e, e2)
+}
+
+/// The lowest and the second-lowest of `heights` (`+∞` when missing; NaN skipped).
+#[inline(always)]
+pub(super) fn lowest_two(heights: impl Iterator<Item = f64>) -> (f64, f64) {
+    extreme_two(heights, f64::INFINITY, |x, y| x < y)
+}
+
+/// The highest and the second-highest of `heights` (`−∞` when missing; NaN skipped).
+#[inline(always)]
+pub(super) fn highest_two(heights: impl Iterator<Item = f64>) -> (f64, f64) {
+    extreme_two(heights, f64::NEG_INFINITY, |x, y| x > y)
+}

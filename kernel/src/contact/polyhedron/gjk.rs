@@ -47,22 +47,35 @@ impl Simplex {
         self.n = idx.len();
     }
 
+    /// Keeps vertex `i` alone and returns it (the closest point in a vertex region).
+    #[inline]
+    fn at_vertex(&mut self, i: usize) -> DVec3 {
+        let w = self.v[i].w;
+        self.keep(&[i], &[1.0]);
+        w
+    }
+
+    /// Keeps edge `(i, j)` with the weights `(1 − t, t)` and returns its point at `t` (the
+    /// closest point in an edge region).
+    #[inline]
+    fn on_edge(&mut self, i: usize, j: usize, t: f64) -> DVec3 {
+        let (a, b) = (self.v[i].w, self.v[j].w);
+        self.keep(&[i, j], &[1.0 - t, t]);
+        a + (b - a) * t
+    }
+
     fn segment(&mut self, i: usize, j: usize) -> DVec3 {
         let (a, b) = (self.v[i].w, self.v[j].w);
         let ab = b - a;
         let num = -a.dot(ab);
         let den = ab.dot(ab);
         if num <= 0.0 {
-            self.keep(&[i], &[1.0]);
-            return a;
+            return self.at_vertex(i);
         }
         if num >= den {
-            self.keep(&[j], &[1.0]);
-            return b;
+            return self.at_vertex(j);
         }
-        let t = ratio(num, den);
-        self.keep(&[i, j], &[1.0 - t, t]);
-        a + ab * t
+        self.on_edge(i, j, ratio(num, den))
     }
 
     /// Closest point of triangle (i, j, k) to the origin (Ericson 2005, §5.1.5).
@@ -73,38 +86,29 @@ impl Simplex {
         let d1 = -ab.dot(a);
         let d2 = -ac.dot(a);
         if d1 <= 0.0 && d2 <= 0.0 {
-            self.keep(&[i], &[1.0]);
-            return a;
+            return self.at_vertex(i);
         }
         let d3 = -ab.dot(b);
         let d4 = -ac.dot(b);
         if d3 >= 0.0 && d4 <= d3 {
-            self.keep(&[j], &[1.0]);
-            return b;
+            return self.at_vertex(j);
         }
         let vc = d1 * d4 - d3 * d2;
         if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 && d1 - d3 > 0.0 {
-            let t = ratio(d1, d1 - d3);
-            self.keep(&[i, j], &[1.0 - t, t]);
-            return a + ab * t;
+            return self.on_edge(i, j, ratio(d1, d1 - d3));
         }
         let d5 = -ab.dot(c);
         let d6 = -ac.dot(c);
         if d6 >= 0.0 && d5 <= d6 {
-            self.keep(&[k], &[1.0]);
-            return c;
+            return self.at_vertex(k);
         }
         let vb = d5 * d2 - d1 * d6;
         if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 && d2 - d6 > 0.0 {
-            let t = ratio(d2, d2 - d6);
-            self.keep(&[i, k], &[1.0 - t, t]);
-            return a + ac * t;
+            return self.on_edge(i, k, ratio(d2, d2 - d6));
         }
         let va = d3 * d6 - d5 * d4;
         if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 && (d4 - d3) + (d5 - d6) > 0.0 {
-            let t = ratio(d4 - d3, (d4 - d3) + (d5 - d6));
-            self.keep(&[j, k], &[1.0 - t, t]);
-            return b + (c - b) * t;
+            return self.on_edge(j, k, ratio(d4 - d3, (d4 - d3) + (d5 - d6)));
         }
         let sum = va + vb + vc;
         let nrm = ab.cross(ac);
@@ -333,15 +337,12 @@ pub(super) fn from_simplex(
     let n = v / d;
     // Make the points consistent with the exact direction: q stays, p = q + d n is within
     // rounding of the barycentric point.
-    let mid = 0.5 * (p + q);
-    let p2 = mid + n * (0.5 * d);
-    let q2 = mid - n * (0.5 * d);
-    Some(Closest {
+    Some(Closest::midway(
+        p,
+        q,
         d,
         n,
-        p: p2,
-        q: q2,
-        fa: feature_of(a, &ida[..na]),
-        fb: feature_of(b, &idb[..nb]),
-    })
+        feature_of(a, &ida[..na]),
+        feature_of(b, &idb[..nb]),
+    ))
 }

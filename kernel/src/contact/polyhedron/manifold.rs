@@ -9,12 +9,12 @@
 use super::closest::{Closest, pair_key};
 use super::distance::{Query, query};
 use super::features::{PairCache, Warmed, feature_warm};
-use super::frame::{Relative, max_dot, min_dot, unit_quat, with_relative};
+use super::frame::{Relative, lowest_two, max_dot, min_dot, unit_quat, with_relative};
 use super::gjk::Simplex;
 use super::pressure::{NO_TAG, PV, PolyBuf, ShareBuf, fan_shares, positive_part};
 use super::reduce::{Candidates, push_finite, sort_by_feature};
 use super::region::region_manifold;
-use super::{FeatureKind, feature_key};
+use super::{FeatureKind, feature_key, is_finite_point};
 use crate::contact::{ContactPoint, Manifold, ManifoldMode, Plane, Pose};
 use crate::shape::polyhedron::{ConvexPolyhedron, MAX_VERTICES};
 use glam::{DMat3, DVec2, DVec3};
@@ -133,7 +133,7 @@ fn push_single(rel: &Relative<'_>, c: &Closest, ra: f64, rb: f64, total: f64, ou
         overlap: total,
         feature: pair_key(c.fa, c.fb),
     };
-    if cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite() {
+    if is_finite_point(&cp) {
         let _ = out.push(cp);
     }
 }
@@ -144,18 +144,7 @@ fn push_single(rel: &Relative<'_>, c: &Closest, ra: f64, rb: f64, total: f64, ou
 fn two_near(vs: &[DVec3], n: DVec3, sign: f64, total: f64) -> bool {
     // The smallest two heights (NaN heights are skipped): the second is within `total` of
     // the first exactly when two vertices are.
-    let (mut lo, mut lo2) = (f64::INFINITY, f64::INFINITY);
-    for v in vs {
-        let x = sign * v.dot(n);
-        if x < lo2 {
-            if x < lo {
-                lo2 = lo;
-                lo = x;
-            } else {
-                lo2 = x;
-            }
-        }
-    }
+    let (lo, lo2) = lowest_two(vs.iter().map(|v| sign * v.dot(n)));
     lo2 - lo < total
 }
 

@@ -63,6 +63,8 @@ pub use features::PairCache;
 pub use manifold::{polyhedron_plane, polyhedron_polyhedron};
 pub use sphere::{SphereCache, sphere_polyhedron, sphere_polyhedron_cached};
 
+use crate::contact::ContactPoint;
+
 /// Below this distance (relative to the configuration size) the cores are treated as
 /// touching and resolved by the separating-axis test.
 const TOUCH_REL: f64 = 1e-11;
@@ -111,4 +113,11 @@ pub fn feature_key(kind: FeatureKind, id_a: u8, id_b: u8) -> u32 {
 #[inline]
 pub fn decode_feature(key: u32) -> (u8, u8, u8) {
     ((key >> 16) as u8, (key >> 8) as u8, key as u8)
+}
+
+/// Whether every field of `cp` is finite: no routine here outputs a point that is not (an
+/// overflowing input gives no contact instead).
+#[inline]
+fn is_finite_point(cp: &ContactPoint) -> bool {
+    cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite()
 }

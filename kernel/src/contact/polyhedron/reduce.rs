@@ -4,6 +4,7 @@
 //!
 //! Calls nothing else in this module but the polygon capacity of [`super::pressure`].
 
+use super::is_finite_point;
 use super::pressure::POLY_CAP;
 use crate::contact::{ContactPoint, MAX_MANIFOLD_POINTS, Manifold};
 use glam::{DMat3, DVec2, DVec3};
@@ -12,11 +13,7 @@ use glam::{DMat3, DVec2, DVec3};
 /// non-unit plane normal) or a zero share (a weight that underflowed or was reduced to zero).
 #[inline]
 pub(super) fn push_finite(out: &mut Manifold, cp: ContactPoint) {
-    if cp.position.is_finite()
-        && cp.normal.is_finite()
-        && cp.overlap.is_finite()
-        && cp.overlap > 0.0
-    {
+    if is_finite_point(&cp) && cp.overlap > 0.0 {
         let _ = out.push(cp);
     }
 }

@@ -7,9 +7,9 @@
 //! Calls the feature keys of [`super`], the clamped ratio and point-in-face test of
 //! [`super::closest`] and [`super::frame::unit_quat`]; nothing of GJK or the manifold.
 
-use super::closest::ratio;
+use super::closest::{in_face, ratio};
 use super::frame::unit_quat;
-use super::{FeatureKind, TOUCH_REL, decode_feature, feature_key};
+use super::{FeatureKind, TOUCH_REL, decode_feature, feature_key, is_finite_point};
 use crate::contact::{ContactPoint, Pose};
 use crate::shape::polyhedron::ConvexPolyhedron;
 use glam::DVec3;
@@ -65,20 +65,6 @@ enum Warm {
     /// The centre is in the feature's Voronoi region: its closest core point, key, the
     /// offset `c − point` and its length.
     Closest(DVec3, u32, DVec3, f64),
-}
-
-/// Whether `c` projects into face `f` (inclusive), the prism test of the general search.
-#[inline]
-fn face_contains(poly: &ConvexPolyhedron, f: usize, c: DVec3) -> bool {
-    let verts = poly.vertices();
-    let n = poly.face_normal(f);
-    let fv = poly.face_vertices(f);
-    let m = fv.len();
-    (0..m).all(|k| {
-        let p0 = verts[fv[k] as usize];
-        let p1 = verts[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
-        (p1 - p0).cross(c - p0).dot(n) >= 0.0
-    })
 }
 
 /// Closest point of edge `e` to `c` and its key, exactly as the general search computes it.
@@ -137,7 +123,7 @@ fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache
             if !(s < reach) {
                 return Some(Warm::Apart);
             }
-            if !(s > 0.0 && face_contains(poly, id, c)) {
+            if !(s > 0.0 && in_face(poly, id, verts, n, c)) {
                 return None;
             }
             (c - n * s, feature_key(FeatureKind::SphereFace, 0, id as u8))
@@ -230,7 +216,8 @@ fn sphere_general(
         if s <= 0.0 {
             continue;
         }
-        if face_contains(poly, f, c) {
+        // The prism test: `c` projects into face `f` (inclusive).
+        if in_face(poly, f, poly.vertices(), n, c) {
             found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
             cache.set(SC_FACE, f);
             break;
@@ -311,9 +298,5 @@ pub fn sphere_polyhedron_cached(
         overlap,
         feature,
     };
-    if out.position.is_finite() && out.normal.is_finite() && out.overlap.is_finite() {
-        Some(out)
-    } else {
-        None
-    }
+    is_finite_point(&out).then_some(out)
 }
