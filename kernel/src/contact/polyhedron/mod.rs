@@ -117,7 +117,7 @@ pub fn decode_feature(key: u32) -> (u8, u8, u8) {
 
 /// Whether every field of `cp` is finite: no routine here outputs a point that is not (an
 /// overflowing input gives no contact instead).
-#[inline]
+#[inline(always)]
 fn is_finite_point(cp: &ContactPoint) -> bool {
     cp.position.is_finite() && cp.normal.is_finite() && cp.overlap.is_finite()
 }
