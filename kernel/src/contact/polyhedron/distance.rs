@@ -2,7 +2,8 @@
 //! or intersect ([`query`], shared with the manifold), and the public cold signed distance
 //! [`core_distance`].
 //!
-//! Calls [`super::gjk`], [`super::sat`], the relative frame and the feature vocabulary.
+//! Calls [`super::gjk`] (handing it the [`PairCache`]), [`super::sat`], the relative frame and
+//! the feature vocabulary.
 
 use super::closest::{Closest, pair_key};
 use super::features::PairCache;

@@ -3,8 +3,8 @@
 //! point or the region contact. [`polyhedron_plane`]: per-vertex plane distances, the pressure
 //! weights of the lower faces' positive parts, reduced to four points.
 //!
-//! Calls every other file of this module except [`super::sphere`] and [`super::sat`] (reached
-//! through the distance query).
+//! Calls every other file of this module except [`super::sphere`], [`super::sat`] (reached
+//! through the distance query) and [`super::clip`] (reached through the region contact).
 
 use super::closest::{Closest, pair_key};
 use super::distance::{Query, query};

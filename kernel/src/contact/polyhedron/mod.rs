@@ -23,15 +23,16 @@
 //! Input contract: poses must be finite with unit quaternions (they are renormalised on the
 //! full path). Non-finite input gives no contact; no input makes these functions panic.
 //!
-//! One algorithm per file; a file calls only the ones listed above it (`features` and `gjk`
-//! share the warm-start data and the simplex):
-//! - `frame`: B in A's body frame (`with_relative`) and the support
-//!   queries (lowest/highest vertex along a direction);
+//! One algorithm per file; a file calls only the files listed above it (one exception: `gjk`
+//! reads the cached simplex of [`PairCache`], whose `features` file stores GJK's simplex back):
+//! - this file: the feature keys, the touch tolerance, the finite-point check, the public face;
+//! - `frame`: B in A's body frame (`with_relative`) and the support queries (lowest/highest
+//!   vertex along a direction);
 //! - `closest`: the feature vocabulary (vertex, edge, face; the closest point pair and its key)
 //!   and the point primitives (segment–segment, point in face);
 //! - `gjk`: GJK with the warm-start simplex; `sat`: the separating-axis test;
-//! - `distance`: the core distance query (GJK, else SAT) and [`core_distance`];
 //! - `features`: the warm closest-feature test and [`PairCache`];
+//! - `distance`: the core distance query (GJK, else SAT) and [`core_distance`];
 //! - `sphere`: sphere–polyhedron contact and [`SphereCache`];
 //! - `pressure`: positive-overlap part and area shares of a contact polygon;
 //! - `reduce`: reduction of candidate points to four, the output helpers;

@@ -2,7 +2,8 @@
 //! four points that keeps the summed weight and its first moment (so the summed force and
 //! torque), and the output helpers that push finite points and order them by feature key.
 //!
-//! Calls nothing else in this module but the polygon capacity of [`super::pressure`].
+//! Calls nothing else in this module but the finite-point check of [`super`] and the polygon
+//! capacity of [`super::pressure`].
 
 use super::is_finite_point;
 use super::pressure::POLY_CAP;

@@ -4,7 +4,7 @@
 //! largest face-plane distance (a separating face, or the exit face of a centre inside the
 //! core), then a face whose prism holds the centre, else the nearest edge point.
 //!
-//! Calls the feature keys of [`super`], the clamped ratio and point-in-face test of
+//! Calls the feature keys and the finite-point check of [`super`], the clamped ratio and point-in-face test of
 //! [`super::closest`] and [`super::frame::unit_quat`]; nothing of GJK or the manifold.
 
 use super::closest::{in_face, ratio};
