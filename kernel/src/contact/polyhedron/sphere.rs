@@ -4,10 +4,10 @@
 //! largest face-plane distance (a separating face, or the exit face of a centre inside the
 //! core), then a face whose prism holds the centre, else the nearest edge point.
 //!
-//! Calls the feature keys and the finite-point check of [`super`], the clamped ratio and point-in-face test of
+//! Calls the feature keys and the finite-point check of [`super`], the clamped ratio of
 //! [`super::closest`] and [`super::frame::unit_quat`]; nothing of GJK or the manifold.
 
-use super::closest::{in_face, ratio};
+use super::closest::ratio;
 use super::frame::unit_quat;
 use super::{FeatureKind, TOUCH_REL, decode_feature, feature_key, is_finite_point};
 use crate::contact::{ContactPoint, Pose};
@@ -67,6 +67,23 @@ enum Warm {
     Closest(DVec3, u32, DVec3, f64),
 }
 
+/// Whether `c` projects into face `f` (inclusive), the prism test of the general search.
+/// (The same test as [`super::closest::in_face`] on the body-frame vertices and normal, kept
+/// apart: the shared function's extra arguments cost the hot sphere path about 2 % of its
+/// instructions.)
+#[inline]
+fn face_contains(poly: &ConvexPolyhedron, f: usize, c: DVec3) -> bool {
+    let verts = poly.vertices();
+    let n = poly.face_normal(f);
+    let fv = poly.face_vertices(f);
+    let m = fv.len();
+    (0..m).all(|k| {
+        let p0 = verts[fv[k] as usize];
+        let p1 = verts[fv[if k + 1 == m { 0 } else { k + 1 }] as usize];
+        (p1 - p0).cross(c - p0).dot(n) >= 0.0
+    })
+}
+
 /// Closest point of edge `e` to `c` and its key, exactly as the general search computes it.
 #[inline]
 fn edge_closest(poly: &ConvexPolyhedron, e: usize, c: DVec3) -> (DVec3, f64, u32) {
@@ -123,7 +140,7 @@ fn sphere_warm(poly: &ConvexPolyhedron, c: DVec3, reach: f64, cache: SphereCache
             if !(s < reach) {
                 return Some(Warm::Apart);
             }
-            if !(s > 0.0 && in_face(poly, id, verts, n, c)) {
+            if !(s > 0.0 && face_contains(poly, id, c)) {
                 return None;
             }
             (c - n * s, feature_key(FeatureKind::SphereFace, 0, id as u8))
@@ -216,8 +233,7 @@ fn sphere_general(
         if s <= 0.0 {
             continue;
         }
-        // The prism test: `c` projects into face `f` (inclusive).
-        if in_face(poly, f, poly.vertices(), n, c) {
+        if face_contains(poly, f, c) {
             found = Some((c - n * s, feature_key(FeatureKind::SphereFace, 0, f as u8)));
             cache.set(SC_FACE, f);
             break;
