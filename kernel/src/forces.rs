@@ -801,6 +801,8 @@ pub(crate) struct ShapeScene<'a> {
     pub orientations: &'a [DQuat],
     pub shapes: &'a [Option<ConvexPolyhedron>],
     pub mode: ManifoldMode,
+    /// Running motion sums of the particles (see [`ShapePair::gap_threshold`]), m.
+    pub travel: &'a [f64],
 }
 
 /// One polyhedron pair's contact this step: its manifold, then the law over its points
@@ -863,6 +865,11 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
     let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
     for pair in pairs.iter_mut() {
         let (i, j) = (pair.i as usize, pair.j as usize);
+        // A pair certified apart stays apart until its bodies have moved by its gap.
+        let moved = scene.travel[i] + scene.travel[j];
+        if moved < pair.gap_threshold {
+            continue;
+        }
         if let Some(c) = shape_pair_contact::<FRICTION, ROLLING>(
             pair,
             scene,
@@ -877,8 +884,58 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
             wrenches.add_torque(i, c.torque_a);
             wrenches.add_torque(j, c.torque_b);
         }
+        pair.gap_threshold = if manifold.is_empty() {
+            moved + shape_pair_gap(pair, scene, p.lx)
+        } else {
+            0.0
+        };
     }
     stats
+}
+
+/// Relative safety margin of a gap certificate (of the pair's bounding radii): far above
+/// the rounding of the projections and of the running motion sums, far below any gap that
+/// matters.
+const GAP_MARGIN: f64 = 1e-9;
+
+/// A proven lower bound (m) on the gap between the surfaces of a pair the manifold found
+/// apart: the best of the bounding spheres and the projection bounds of
+/// [`polyhedron::polyhedron_gap_bound`] / [`polyhedron::sphere_gap_bound`], less a margin
+/// for rounding. Not positive when nothing is proven.
+#[inline]
+fn shape_pair_gap(pair: &ShapePair, scene: &ShapeScene<'_>, lx: f64) -> f64 {
+    let (i, j) = (pair.i as usize, pair.j as usize);
+    let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
+    let xj = DVec3::new(
+        bj.position.x + pair.image * lx,
+        bj.position.y,
+        bj.position.z,
+    );
+    let bounding = bi.radius + bj.radius;
+    let spheres = (bi.position - xj).length() - bounding;
+    let poly = |s: u32| scene.shapes.get(s as usize - 1).and_then(Option::as_ref);
+    let pose = |x: DVec3, q: DQuat| Pose {
+        position: x,
+        rotation: q,
+    };
+    let (qi, qj) = (scene.orientations[i], scene.orientations[j]);
+    let projected = match (scene.props[i].shape, scene.props[j].shape) {
+        (SPHERE, sj) => poly(sj)
+            .map(|pj| polyhedron::sphere_gap_bound(bi.position, bi.radius, pj, &pose(xj, qj))),
+        (si, SPHERE) => poly(si)
+            .map(|pi| polyhedron::sphere_gap_bound(xj, bj.radius, pi, &pose(bi.position, qi))),
+        (si, sj) => poly(si).zip(poly(sj)).map(|(pi, pj)| {
+            polyhedron::polyhedron_gap_bound(
+                pi,
+                &pose(bi.position, qi),
+                pj,
+                &pose(xj, qj),
+                &pair.cache,
+            )
+        }),
+    };
+    let gap = projected.map_or(spheres, |g| g.max(spheres));
+    gap - GAP_MARGIN * bounding
 }
 
 /// Manifold of a polyhedron with a wall.

@@ -117,32 +117,47 @@ fn free_rotation(q: DQuat, l: DVec3, props: &BodyProps, dt: f64) -> DQuat {
     rotated.normalize()
 }
 
+/// The running motion sums a drift adds to (see [`kick_drift_mixed`]).
+pub(crate) struct Travel<'a> {
+    /// One sum per particle, m.
+    pub sums: &'a mut [f64],
+    /// Added to every sum this step: the change of the periodic length, m.
+    pub stretch: f64,
+}
+
 /// First half kick and drift of a scene with polyhedra (orientations advance; a general
 /// inertia tensor is handled in its principal frame). Returns the largest squared
-/// displacement from `reference`.
+/// displacement from `reference`. Each particle's motion sum grows by a bound on how far
+/// any point of it moved: the drift `|v_half| dt`, plus for a polyhedron its bounding radius
+/// times [`rotation_bound`] of the turn (a rotation by θ moves a point at distance ρ by
+/// `2 ρ sin(θ/2) ≤ ρ θ`), plus the stretch.
 #[inline]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn kick_drift_mixed(
     bodies: &mut [Body],
     props: &[BodyProps],
     orientations: &mut [DQuat],
     wrenches: &[Wrench],
     reference: &[DVec3],
+    travel: Travel<'_>,
     dt: f64,
     gravity: DVec3,
 ) -> f64 {
     let half = 0.5 * dt;
     let mut max_disp2 = 0.0f64;
-    for ((((b, p), q), w), r) in bodies
+    for (((((b, p), q), w), r), moved) in bodies
         .iter_mut()
         .zip(props)
         .zip(orientations.iter_mut())
         .zip(wrenches)
         .zip(reference)
+        .zip(travel.sums.iter_mut())
     {
         let dv = (w.force * p.inv_mass + gravity) * half;
         b.half_velocity = b.velocity + dv;
         b.velocity = b.half_velocity + dv;
         b.position += b.half_velocity * dt;
+        let mut step = b.half_velocity.length() * dt + travel.stretch;
         if p.shape == SPHERE {
             let dw = w.torque * (p.inv_inertia.x * half);
             b.half_angular_velocity = b.angular_velocity + dw;
@@ -150,10 +165,12 @@ pub(crate) fn kick_drift_mixed(
         } else {
             let l_half = world_momentum(*q, p.inertia, b.angular_velocity) + w.torque * half;
             *q = free_rotation(*q, l_half, p, dt);
+            step += rotation_bound(l_half, p, dt) * b.radius;
             b.half_angular_velocity = world_angular_velocity(*q, p.inv_inertia, l_half);
             b.angular_velocity =
                 world_angular_velocity(*q, p.inv_inertia, l_half + w.torque * half);
         }
+        *moved += step;
         let d2 = (b.position - *r).length_squared();
         max_disp2 = max_disp2.max(d2);
     }

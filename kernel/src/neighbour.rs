@@ -109,6 +109,11 @@ pub struct ShapePair {
     pub j: u32,
     /// Periodic image of `j` (see [`SpherePair::image`]).
     pub image: f64,
+    /// Gap certificate of a pair found apart, m: the force loop skips the pair while the
+    /// running motion sums of its two particles (plus the periodic stretch seen by its
+    /// image) stay below this value, because until then the surfaces cannot have met
+    /// (see `crate::cell` "travel"). Zero (always evaluate) for a touching or new pair.
+    pub gap_threshold: f64,
     /// Normal dashpot coefficient of the pair, N·s/m (shared by its points).
     pub damping: f64,
     /// Effective (translational) mass, kg.
@@ -524,6 +529,7 @@ pub(crate) fn search_pairs(
                     .map(|k| old.shape_order[k] as usize)
                 {
                     let o = &old.shape_pairs[k];
+                    entry.gap_threshold = o.gap_threshold;
                     entry.cache = o.cache;
                     entry.sphere_cache = o.sphere_cache;
                     entry.points = o.points;

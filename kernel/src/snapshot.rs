@@ -17,21 +17,24 @@
 //! | 1 | format version ([`FORMAT_VERSION`]) |
 //! | 2 | layout tag: a hash of the record sizes of this build ([`layout_tag`]) |
 //! | 3–7 | counts: particles, sphere pairs, sphere–wall, polyhedron pairs, polyhedron–wall |
-//! | 8 | flags: bit 0 set when a protocol section follows the cell |
+//! | 8 | flags: bit 0 set when a protocol section follows the cell; bit 1 set when the cell holds polyhedra (then the particles' motion sums follow the lists) |
 //! | 9 | payload length, bytes |
 //! | 10 | fingerprint of the shape table (configuration, not state) |
 //! | 11 | checksum ([`crate::hash::Hasher`]) over words 0–10 and the payload |
 //!
 //! The payload is the scalar state, then per particle its body, mass properties,
 //! orientation, accumulator and reference position, then the sphere pairs (each with its
-//! rolling state), the sphere–wall, polyhedron-pair and polyhedron–wall entries, then the
-//! protocol section if flagged.
+//! rolling state), the sphere–wall, polyhedron-pair and polyhedron–wall entries, then (bit 1)
+//! the running motion sum of every particle that the polyhedron pairs' gap certificates are
+//! measured against, then the protocol section if flagged.
 //!
 //! A restore checks, before it changes anything: the length, magic, version and layout tag,
 //! the checksum (which covers the header), the counts against the payload length with
 //! checked arithmetic, the cell's capacity and shape table, and then every record — enum
 //! tags, flags, particle and wall indices, list order, manifold point counts, pairs whose
-//! kind contradicts their particles' shapes, the protocol's parameters. Any failure is an
+//! kind contradicts their particles' shapes, motion sums (finite, not negative) and gap
+//! certificates (none on a touching pair, none larger than the pair's centre distance), the
+//! protocol's parameters. Any failure is an
 //! [`Error::BadSnapshot`] naming what is wrong (or [`Error::CapacityExceeded`] for a valid
 //! snapshot that does not fit), and the cell is left as it was.
 
@@ -59,6 +62,8 @@ const HEADER_WORDS: usize = 12;
 pub const HEADER_BYTES: usize = 8 * HEADER_WORDS;
 /// Header flag: a protocol section follows the cell's payload.
 const FLAG_PROTOCOL: u64 = 1;
+/// Header flag: the payload holds the particles' motion sums (a cell with polyhedra).
+const FLAG_TRAVEL: u64 = 2;
 
 /// Where serialised words go.
 pub(crate) trait Sink {
@@ -292,6 +297,7 @@ persist_struct!(ShapePair {
     i,
     j,
     image,
+    gap_threshold,
     damping,
     effective_mass,
     cache,
@@ -594,6 +600,8 @@ struct Counts {
     sphere_walls: usize,
     shape_pairs: usize,
     shape_walls: usize,
+    /// Whether the motion sums follow the lists.
+    travel: bool,
 }
 
 impl Counts {
@@ -609,10 +617,24 @@ impl Counts {
         ] {
             total = total.checked_add(count.checked_mul(size)?)?;
         }
+        if self.travel {
+            total = total.checked_add(self.particles.checked_mul(8)?)?;
+        }
         if protocol {
             total = total.checked_add(r.protocol)?;
         }
         Some(total)
+    }
+
+    /// Where the motion sums start in the payload (meaningful when `travel`; the payload
+    /// length has been checked against the counts).
+    fn travel_offset(&self, r: &RecordBytes) -> usize {
+        r.state
+            + self.particles * r.particle
+            + self.sphere_pairs * r.sphere_pair
+            + self.sphere_walls * r.sphere_wall
+            + self.shape_pairs * r.shape_pair
+            + self.shape_walls * r.shape_wall
     }
 }
 
@@ -679,6 +701,11 @@ impl<S: Storage> ShearCell<S> {
         }
         for c in &self.buf.shape_walls[..st.n_shape_walls] {
             c.save(s);
+        }
+        if st.n_polyhedra > 0 {
+            for t in &self.buf.travel[..st.n] {
+                t.save(s);
+            }
         }
     }
 
@@ -748,7 +775,8 @@ impl<S: Storage> ShearCell<S> {
             st.n_sphere_walls as u64,
             st.n_shape_pairs as u64,
             st.n_shape_walls as u64,
-            if protocol.is_some() { FLAG_PROTOCOL } else { 0 },
+            if protocol.is_some() { FLAG_PROTOCOL } else { 0 }
+                | if st.n_polyhedra > 0 { FLAG_TRAVEL } else { 0 },
             (size - HEADER_BYTES) as u64,
             self.shapes_fingerprint(),
         ];
@@ -810,7 +838,7 @@ impl<S: Storage> ShearCell<S> {
             return Err(Error::BadSnapshot("checksum mismatch (corrupted)"));
         }
         let flags = word(8);
-        if flags & !FLAG_PROTOCOL != 0 {
+        if flags & !(FLAG_PROTOCOL | FLAG_TRAVEL) != 0 {
             return Err(Error::BadSnapshot("unknown header flags"));
         }
         let has_protocol = flags & FLAG_PROTOCOL != 0;
@@ -823,6 +851,7 @@ impl<S: Storage> ShearCell<S> {
             sphere_walls: count(5)?,
             shape_pairs: count(6)?,
             shape_walls: count(7)?,
+            travel: flags & FLAG_TRAVEL != 0,
         };
         let sizes = record_bytes();
         if counts.payload_bytes(&sizes, has_protocol) != Some(payload.len()) {
@@ -968,10 +997,40 @@ impl<S: Storage> ShearCell<S> {
                 return Err(Error::BadSnapshot("a sphere-wall contact of a polyhedron"));
             }
         }
+        if counts.travel != (state.n_polyhedra > 0) {
+            return Err(Error::BadSnapshot(
+                "motion sums flagged without polyhedra, or missing with them",
+            ));
+        }
+        // Random access to what the certificates are checked against.
+        let at = |pos: usize| Reader { data: payload, pos };
+        let travel_of = |i: usize| f64::load(&mut at(counts.travel_offset(sizes) + 8 * i));
+        let position_of = |i: usize| Body::load(&mut at(sizes.state + i * sizes.particle));
+        for k in 0..n * usize::from(counts.travel) {
+            let t = travel_of(k)?;
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(Error::BadSnapshot("a motion sum not finite and >= 0"));
+            }
+        }
         for _ in 0..counts.shape_pairs {
             let p = ShapePair::load(&mut r)?;
             if pair(p.i, p.j)? == (SPHERE, SPHERE) {
                 return Err(Error::BadSnapshot("a polyhedron pair of two spheres"));
+            }
+            if !p.gap_threshold.is_finite() {
+                return Err(Error::BadSnapshot("a gap certificate not finite"));
+            }
+            if p.gap_threshold > 0.0 {
+                // The certified gap left is at most the centre distance now.
+                let (bi, bj) = (position_of(p.i as usize)?, position_of(p.j as usize)?);
+                let xj = bj.position + DVec3::X * (p.image * state.lx);
+                let d = (bi.position - xj).length();
+                let left = p.gap_threshold - travel_of(p.i as usize)? - travel_of(p.j as usize)?;
+                if p.points != 0 || !(left <= d * (1.0 + 1e-9)) {
+                    return Err(Error::BadSnapshot(
+                        "a gap certificate on a touching pair or beyond its centre distance",
+                    ));
+                }
             }
             if p.points as usize > MAX_MANIFOLD_POINTS {
                 return Err(Error::BadSnapshot(
@@ -992,6 +1051,8 @@ impl<S: Storage> ShearCell<S> {
                 ));
             }
         }
+        // The motion sums were checked above.
+        r.pos += 8 * n * usize::from(counts.travel);
         if has_protocol {
             let run = ProtocolRun::load(&mut r)?;
             if run.protocol.validate().is_err()
@@ -1038,6 +1099,11 @@ impl<S: Storage> ShearCell<S> {
         }
         for c in &mut b.shape_walls[..counts.shape_walls] {
             *c = Persist::load(&mut r).expect(valid);
+        }
+        if counts.travel {
+            for t in &mut b.travel[..counts.particles] {
+                *t = Persist::load(&mut r).expect(valid);
+            }
         }
         let run = has_protocol.then(|| ProtocolRun::load(&mut r).expect(valid));
         self.recount_blocks();

@@ -175,6 +175,10 @@ slab_table! {
         wrenches: Wrench = Wrench::default(),
         /// Positions at the last neighbour build.
         reference_positions: DVec3 = DVec3::ZERO,
+        /// Running motion sum of each particle in a cell with polyhedra, m: the distance any
+        /// point of it can have moved since creation (see
+        /// [`crate::neighbour::ShapePair::gap_threshold`]); zero in a cell of spheres.
+        travel: f64 = 0.0,
         /// Bin chains of the neighbour search.
         bin_next: u32 = 0,
         /// Scratch of a neighbour build.

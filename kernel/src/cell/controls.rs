@@ -286,6 +286,22 @@ impl<S: Storage> ShearCell<S> {
         self.parallel_searches
     }
 
+    /// The gap certificates of the polyhedron pairs, as `(i, j, image, left)` for each pair
+    /// certified apart: `left` (m) is the gap still proven now, the certificate less the
+    /// motion of its two particles since it was issued (the pair is skipped while it is
+    /// positive). A test hook (feature `internals`).
+    #[cfg(feature = "internals")]
+    pub fn gap_certificates(&self) -> impl Iterator<Item = (usize, usize, f64, f64)> + '_ {
+        let travel = &self.buf.travel;
+        self.buf.shape_pairs[..self.state.n_shape_pairs]
+            .iter()
+            .filter(|p| p.gap_threshold > 0.0)
+            .map(move |p| {
+                let (i, j) = (p.i as usize, p.j as usize);
+                (i, j, p.image, p.gap_threshold - travel[i] - travel[j])
+            })
+    }
+
     /// Entries in the sphere-pair neighbour list.
     #[inline]
     pub fn sphere_pair_count(&self) -> usize {

@@ -46,6 +46,7 @@ impl<S: Storage> ShearCell<S> {
         self.buf.orientations[i] = DQuat::IDENTITY;
         self.buf.wrenches[i] = Wrench::default();
         self.buf.reference_positions[i] = position;
+        self.buf.travel[i] = 0.0;
         self.state.n += 1;
         self.state.max_radius = self.state.max_radius.max(def.radius);
         self.state.min_radius = self.state.min_radius.min(def.radius);
@@ -94,6 +95,7 @@ impl<S: Storage> ShearCell<S> {
             buf.orientations.swap(a, b);
             buf.wrenches.swap(a, b);
             buf.reference_positions.swap(a, b);
+            buf.travel.swap(a, b);
         };
         let sift_down = |buf: &mut Buffers<S>, mut root: usize, end: usize| loop {
             let mut child = 2 * root + 1;
@@ -222,6 +224,7 @@ impl<S: Storage> ShearCell<S> {
         self.buf.orientations[i] = def.orientation.normalize();
         self.buf.wrenches[i] = Wrench::default();
         self.buf.reference_positions[i] = position;
+        self.buf.travel[i] = 0.0;
         self.state.n += 1;
         self.state.n_polyhedra += 1;
         self.state.max_radius = self.state.max_radius.max(radius);

@@ -31,6 +31,13 @@ impl<S: Storage> ShearCell<S> {
             walls: &st.walls,
         };
         let b = &mut self.buf;
+        if !st.lists_valid {
+            // Particles were added, removed, reordered or moved by the host: no gap
+            // certificate survives.
+            for p in &mut b.shape_pairs[..nq] {
+                p.gap_threshold = 0.0;
+            }
+        }
         // The current pair lists are in block order: index them in (i, j) order for the
         // merge of histories.
         {

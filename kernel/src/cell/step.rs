@@ -190,13 +190,15 @@ impl<S: Storage> ShearCell<S> {
         self.check_time_step()?;
         self.check_overlap_growth()?;
         let dt = self.state.dt;
+        let lx_before = self.state.lx;
         if let Some(l) = self.state.imposed_gradient {
             self.apply_gradient_to_walls();
             // The periodic length stretches at L_xx (exponential over the step).
             self.state.lx *= libm::exp(l.col(0).x * dt);
         }
         self.walls_half_kick_and_drift(dt);
-        let max_disp = libm::sqrt(self.kick_drift(schedule));
+        let stretch = libm::fabs(self.state.lx - lx_before);
+        let max_disp = libm::sqrt(self.kick_drift(schedule, stretch));
         let mut wall_drift = 0.0f64;
         for (w, o) in self
             .state
@@ -249,8 +251,10 @@ impl<S: Storage> ShearCell<S> {
 
     /// First half kick and drift of every particle, by particle chunk, clearing the
     /// accumulators for this step's forces; the largest squared displacement since the last
-    /// neighbour build.
-    fn kick_drift(&mut self, schedule: &mut Schedule<'_>) -> f64 {
+    /// neighbour build. With polyhedra, each particle's running motion sum grows by how far
+    /// any point of it moved, plus `stretch` (the change of the periodic length, which moves
+    /// a pair's image by at most that).
+    fn kick_drift(&mut self, schedule: &mut Schedule<'_>, stretch: f64) -> f64 {
         let n = self.state.n;
         let (dt, g) = (self.state.dt, self.state.gravity);
         let mixed = self.state.n_polyhedra > 0;
@@ -258,6 +262,7 @@ impl<S: Storage> ShearCell<S> {
         let bodies = SharedSlice::new(&mut b.bodies[..n]);
         let orientations = SharedSlice::new(&mut b.orientations[..n]);
         let wrenches = SharedSlice::new(&mut b.wrenches[..n]);
+        let travel = SharedSlice::new(&mut b.travel[..n]);
         let (props, reference) = (&b.props[..n], &b.reference_positions[..n]);
         let mut max = 0.0f64;
         schedule.run(
@@ -270,8 +275,12 @@ impl<S: Storage> ShearCell<S> {
                 let (props, reference) = (&props[r.clone()], &reference[r.clone()]);
                 let max = if mixed {
                     // SAFETY: as above.
-                    let q = unsafe { orientations.range(r) };
-                    integrate::kick_drift_mixed(bodies, props, q, wrenches, reference, dt, g)
+                    let (q, travel) = unsafe { (orientations.range(r.clone()), travel.range(r)) };
+                    let moved = integrate::Travel {
+                        sums: travel,
+                        stretch,
+                    };
+                    integrate::kick_drift_mixed(bodies, props, q, wrenches, reference, moved, dt, g)
                 } else {
                     integrate::kick_drift_spheres(bodies, props, wrenches, reference, dt, g)
                 };
@@ -345,6 +354,7 @@ impl<S: Storage> ShearCell<S> {
                 orientations: &b.orientations[..n],
                 shapes: &b.shapes,
                 mode: st.manifold,
+                travel: &b.travel[..n],
             },
             walls: &st.walls,
             p: LoopParams::new(&st.law, st.dt, st.lx),

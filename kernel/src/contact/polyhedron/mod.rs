@@ -38,7 +38,8 @@
 //! - `reduce`: reduction of candidate points to four, the output helpers;
 //! - `clip`: clipping of the two contact faces and the shared overlap at its vertices;
 //! - `region`: the choice and projection of the contact faces of a region contact;
-//! - `manifold`: [`polyhedron_polyhedron`] and [`polyhedron_plane`].
+//! - `manifold`: [`polyhedron_polyhedron`] and [`polyhedron_plane`];
+//! - `certificate`: lower bounds on the gap of a pair found apart (the force loop's skip).
 //!
 //! [`ManifoldMode::SinglePoint`]: crate::contact::ManifoldMode::SinglePoint
 //! [`ManifoldMode::MultiPoint`]: crate::contact::ManifoldMode::MultiPoint
@@ -46,6 +47,7 @@
 // `!(x < y)` is deliberate throughout: a NaN must take the rejecting branch.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+mod certificate;
 mod clip;
 mod closest;
 mod distance;
@@ -59,6 +61,7 @@ mod region;
 mod sat;
 mod sphere;
 
+pub use certificate::{polyhedron_gap_bound, sphere_gap_bound};
 pub use distance::{CoreDistance, core_distance};
 pub use features::PairCache;
 pub use manifold::{polyhedron_plane, polyhedron_polyhedron};
