@@ -152,3 +152,21 @@ fn certificates_survive_a_snapshot_and_stay_exact() {
     assert_eq!(a, b);
     assert_eq!(fresh.state_hash(), cell.state_hash());
 }
+
+#[test]
+#[ignore]
+fn report_certificate_share() {
+    let (mut cell, mut run) = loaded(Scenario::MixDense, 600);
+    while cell.time() < 0.2 {
+        run.step(&mut cell).unwrap();
+    }
+    for _ in 0..5 {
+        for _ in 0..200 {
+            run.step(&mut cell).unwrap();
+        }
+        let ((pp, ppt), (sp, spt)) = cell.shape_pair_counts();
+        let live = cell.gap_certificates().filter(|c| c.3 > 0.0).count();
+        let total = cell.gap_certificates().count();
+        eprintln!("t {:.3} pp {pp} ({ppt} touching) sp {sp} ({spt}) certificates {total}, still proven {live}", cell.time());
+    }
+}

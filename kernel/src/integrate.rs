@@ -162,6 +162,19 @@ pub(crate) fn kick_drift_mixed(
             let dw = w.torque * (p.inv_inertia.x * half);
             b.half_angular_velocity = b.angular_velocity + dw;
             b.angular_velocity = b.half_angular_velocity + dw;
+        } else if is_isotropic(p) {
+            // An isotropic body (the regular polyhedra): L = I ω in any frame, and the free
+            // rotation turns about the fixed axis of ω_half by |ω_half| dt.
+            let dw = w.torque * (p.inv_inertia.x * half);
+            b.half_angular_velocity = b.angular_velocity + dw;
+            b.angular_velocity = b.half_angular_velocity + dw;
+            let rate = b.half_angular_velocity.length();
+            let turn = rate * dt;
+            if turn > 0.0 {
+                *q = DQuat::from_axis_angle(b.half_angular_velocity / rate, turn) * *q;
+            }
+            *q = q.normalize();
+            step += turn * b.radius;
         } else {
             let l_half = world_momentum(*q, p.inertia, b.angular_velocity) + w.torque * half;
             *q = free_rotation(*q, l_half, p, dt);
@@ -198,6 +211,10 @@ pub(crate) fn kick_mixed(
         let turn = if p.shape == SPHERE {
             b.angular_velocity = b.half_angular_velocity + w.torque * (p.inv_inertia.x * half);
             0.0
+        } else if is_isotropic(p) {
+            let dw = w.torque * (p.inv_inertia.x * half);
+            b.angular_velocity = b.half_angular_velocity + dw;
+            (b.angular_velocity + dw).length() * dt
         } else {
             let l = world_momentum(*q, p.inertia, b.half_angular_velocity) + w.torque * half;
             b.angular_velocity = world_angular_velocity(*q, p.inv_inertia, l);
@@ -209,6 +226,14 @@ pub(crate) fn kick_mixed(
         next = max_or_nan(next, (b.velocity + dv).length() * dt + turn * b.radius);
     }
     (finite, next)
+}
+
+/// Whether a body's principal moments are equal (spheres, the regular polyhedra): its
+/// angular momentum is then `I ω` in any frame.
+#[inline]
+fn is_isotropic(p: &BodyProps) -> bool {
+    let inv = p.inv_inertia;
+    inv.x == inv.y && inv.y == inv.z
 }
 
 /// The larger of `a` and `b`, NaN if either is NaN (a NaN bound must refuse the step).
