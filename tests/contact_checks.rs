@@ -24,7 +24,7 @@ use shearcell_kernel::contact::{
 use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 
 /// A finite f64 in `[lo, hi]` from 16 bits.
-fn unit_range(u: &mut Unstructured, lo: f64, hi: f64) -> Result<f64> {
+pub(crate) fn unit_range(u: &mut Unstructured, lo: f64, hi: f64) -> Result<f64> {
     let x: u16 = u.arbitrary()?;
     Ok(lo + (hi - lo) * x as f64 / u16::MAX as f64)
 }
@@ -43,7 +43,7 @@ fn raw_f64(u: &mut Unstructured) -> Result<f64> {
 }
 
 /// A shape at length scale `scale`; `None` when the bytes describe a degenerate hull.
-fn shape(u: &mut Unstructured, scale: f64) -> Result<Option<ConvexPolyhedron>> {
+pub(crate) fn shape(u: &mut Unstructured, scale: f64) -> Result<Option<ConvexPolyhedron>> {
     let r = scale * unit_range(u, 0.0, 0.4)?;
     let s = match u.int_in_range(0u8..=5)? {
         0 => scale_shape(&ConvexPolyhedron::paper_tetrahedron(), scale / 0.005),
@@ -78,7 +78,7 @@ fn scale_shape(p: &ConvexPolyhedron, k: f64) -> Option<ConvexPolyhedron> {
         .map(|(p, _)| p)
 }
 
-fn rotation(u: &mut Unstructured) -> Result<DQuat> {
+pub(crate) fn rotation(u: &mut Unstructured) -> Result<DQuat> {
     let q = DQuat::from_xyzw(
         unit_range(u, -1.0, 1.0)?,
         unit_range(u, -1.0, 1.0)?,
@@ -92,7 +92,7 @@ fn rotation(u: &mut Unstructured) -> Result<DQuat> {
     })
 }
 
-fn direction(u: &mut Unstructured) -> Result<DVec3> {
+pub(crate) fn direction(u: &mut Unstructured) -> Result<DVec3> {
     let d = DVec3::new(
         unit_range(u, -1.0, 1.0)?,
         unit_range(u, -1.0, 1.0)?,

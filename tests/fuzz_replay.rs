@@ -2,16 +2,18 @@
 //! stream of inputs through the contact invariant checks, under plain stable `cargo test`.
 
 use shearcell_kernel::math::Rng;
+use shearcell_tests::certificate_checks::check_gap_certificate;
 use shearcell_tests::contact_checks::{
     check_polyhedron_plane, check_polyhedron_polyhedron, check_sphere_polyhedron,
 };
 use std::path::PathBuf;
 
 type Check = fn(&[u8]) -> bool;
-const TARGETS: [(&str, Check); 3] = [
+const TARGETS: [(&str, Check); 4] = [
     ("sphere_polyhedron", check_sphere_polyhedron),
     ("polyhedron_polyhedron", check_polyhedron_polyhedron),
     ("polyhedron_plane", check_polyhedron_plane),
+    ("gap_certificate", check_gap_certificate),
 ];
 
 fn seeds_dir(target: &str) -> PathBuf {

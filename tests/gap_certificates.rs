@@ -7,42 +7,10 @@
 use shearcell_kernel::contact::Pose;
 use shearcell_kernel::contact::polyhedron::core_distance;
 use shearcell_kernel::particle::SPHERE;
-use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
 use shearcell_kernel::{
     DQuat, DVec3, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
 };
-
-/// Distance from `c` to the core of `poly` at `pose` (negative inside: the largest face
-/// distance), by brute force over faces and edges.
-fn point_core_distance(c: DVec3, poly: &ConvexPolyhedron, pose: &Pose) -> f64 {
-    let p = pose.rotation.conjugate() * (c - pose.position);
-    let verts = poly.vertices();
-    let mut outside = f64::NEG_INFINITY;
-    let mut best = f64::INFINITY;
-    for f in 0..poly.face_count() {
-        let n = poly.face_normal(f);
-        let s = n.dot(p) - poly.face_offset(f);
-        outside = outside.max(s);
-        let fv = poly.face_vertices(f);
-        let inside = (0..fv.len()).all(|k| {
-            let a = verts[fv[k] as usize];
-            let b = verts[fv[(k + 1) % fv.len()] as usize];
-            (b - a).cross(p - a).dot(n) >= 0.0
-        });
-        if inside {
-            best = best.min(s.abs());
-        }
-    }
-    if outside <= 0.0 {
-        return outside;
-    }
-    for e in poly.edges() {
-        let (a, b) = (verts[e.vertices[0] as usize], verts[e.vertices[1] as usize]);
-        let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
-        best = best.min((p - (a + (b - a) * t)).length());
-    }
-    best
-}
+use shearcell_tests::certificate_checks::point_core_distance;
 
 /// The true gap (m) between the surfaces of particles `i` and the image of `j`.
 fn true_gap(cell: &ShearCell<Heap>, i: usize, j: usize, image: f64) -> f64 {
@@ -167,6 +135,29 @@ fn report_certificate_share() {
         let ((pp, ppt), (sp, spt)) = cell.shape_pair_counts();
         let live = cell.gap_certificates().filter(|c| c.3 > 0.0).count();
         let total = cell.gap_certificates().count();
-        eprintln!("t {:.3} pp {pp} ({ppt} touching) sp {sp} ({spt}) certificates {total}, still proven {live}", cell.time());
+        eprintln!(
+            "t {:.3} pp {pp} ({ppt} touching) sp {sp} ({spt}) certificates {total}, still proven {live}",
+            cell.time()
+        );
+    }
+}
+
+/// Writes seeds for the `gap_certificate` fuzz target: inputs of the seeded stream that
+/// exercise a certificate (run with `--ignored` to refresh `fuzz/seeds/gap_certificate`).
+#[test]
+#[ignore]
+fn write_gap_certificate_seeds() {
+    let dir =
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/seeds/gap_certificate");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut rng = shearcell_kernel::math::Rng::new(0x5eed_9a9);
+    let mut written = 0;
+    while written < 48 {
+        let len = rng.below(160) + 40;
+        let data: Vec<u8> = (0..len).map(|_| rng.next_u64() as u8).collect();
+        if shearcell_tests::certificate_checks::check_gap_certificate(&data) {
+            std::fs::write(dir.join(format!("seed-{written:02}")), &data).unwrap();
+            written += 1;
+        }
     }
 }

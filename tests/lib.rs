@@ -1,5 +1,6 @@
 //! Shared helpers for the workspace integration tests.
 
+pub mod certificate_checks;
 pub mod contact_checks;
 pub mod snapshot_checks;
 
