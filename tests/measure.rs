@@ -194,3 +194,80 @@ fn an_empty_or_flat_region_gives_no_strain_rate_not_garbage() {
         Err(Error::NotFinite(_))
     ));
 }
+
+/// Columns of spheres along `z` on an `n × n` grid whose spheres overlap by `overlap` within
+/// a column and are `2r + gap_xy` apart between columns (contacts along `z` only).
+fn columns(n: usize, r: f64, overlap: f64, gap_xy: f64) -> ShearCell<Heap> {
+    let (a, b) = (2.0 * r + gap_xy, 2.0 * r - overlap);
+    let l = n as f64 * a;
+    let def = CellDef {
+        length_x: l,
+        length_y: l + 2.0 * r,
+        bottom_z: 0.0,
+        top_z: n as f64 * b + 2.0 * r,
+        law: static_law(),
+        skin: 0.1 * r,
+        ..CellDef::default()
+    };
+    let mut c = cell(&def, Capacity::spheres(n * n * n));
+    for iz in 0..n {
+        for iy in 0..n {
+            for ix in 0..n {
+                let p = DVec3::new((ix as f64 + 0.5) * a, r + iy as f64 * a, r + iz as f64 * b);
+                c.add_sphere(&SphereDef {
+                    position: p,
+                    radius: r,
+                    ..SphereDef::default()
+                })
+                .unwrap();
+            }
+        }
+    }
+    c.set_time_step(c.stable_time_step() * 0.1).unwrap();
+    c.rebuild().unwrap();
+    c
+}
+
+#[test]
+fn fabric_of_a_cubic_lattice_is_isotropic_and_of_columns_is_ez_ez() {
+    let (r, overlap) = (1.0e-3, 2.0e-6);
+    let c = lattice(6, r, overlap);
+    let a = 2.0 * r - overlap;
+    let region = Region {
+        center: DVec3::new(2.5 * a, r + 2.0 * a, r + 2.0 * a),
+        radius: 1.8 * a,
+    };
+    let m = c.measure(&region).unwrap();
+    // 27 sites within 1.8 a (offsets up to (1, 1, 1)); their contacts: 3 · 3 · 3 · 6 pair
+    // ends, each contact between two inner sites counted once: 27 · 6 − 54 = 108.
+    assert_eq!(m.particles_in_region, 27);
+    assert_eq!(m.fabric.contacts, 108);
+    let third = DMat3::IDENTITY / 3.0;
+    for (name, t) in [
+        ("normals", m.fabric.normals),
+        ("force", m.fabric.force_weighted),
+    ] {
+        for row in 0..3 {
+            for col in 0..3 {
+                let (got, want) = (entry(&t, row, col), entry(&third, row, col));
+                assert!((got - want).abs() < 1e-12, "{name} ({row},{col}) {got}");
+            }
+        }
+    }
+    // x–z orientations: half of the in-plane weight along x (bin 0), half along z.
+    assert!((m.fabric.rose_xz[0] - 0.5).abs() < 1e-12);
+    assert!((m.fabric.rose_xz[9] - 0.5).abs() < 1e-12);
+
+    let c = columns(5, r, overlap, 0.2 * r);
+    let m = c.measure_cell().unwrap();
+    assert_eq!(m.fabric.contacts, 5 * 5 * 4);
+    for t in [m.fabric.normals, m.fabric.force_weighted] {
+        for row in 0..3 {
+            for col in 0..3 {
+                let want = if row == 2 && col == 2 { 1.0 } else { 0.0 };
+                assert!((entry(&t, row, col) - want).abs() < 1e-12, "({row},{col})");
+            }
+        }
+    }
+    assert!((m.fabric.rose_xz[9] - 1.0).abs() < 1e-12);
+}

@@ -23,6 +23,7 @@ pub mod cell;
 pub mod contact;
 pub mod continuum;
 pub mod error;
+pub mod fabric;
 mod forces;
 pub mod hash;
 mod integrate;

@@ -7,6 +7,7 @@
 use crate::cell::ShearCell;
 use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode};
 use crate::error::{Error, Result, positive};
+use crate::fabric::{Fabric, FabricSum};
 use crate::forces::{self, LoopParams, Side};
 use crate::math::{self, entry, outer};
 use crate::neighbour::{self, RollingState};
@@ -61,9 +62,14 @@ pub struct Measurement {
     pub ratio_yy_zz: f64,
     /// `σxz / σzz`.
     pub ratio_xz_zz: f64,
-    /// Inertial number `I = γ̇ d √(ρ_s / p)` (eq. 1) with the nominal shear rate of the walls,
-    /// the mean volume-equivalent diameter, the solid density and the region's mean stress.
+    /// Inertial number `I = γ̇ d √(ρ_s / p)` (eq. 1 read with the particle density) with the
+    /// nominal shear rate of the walls, the mean volume-equivalent diameter, the solid
+    /// density and the region's mean stress; NaN without particles or compressive stress.
     pub inertial_number: f64,
+    /// Inertial number `I = γ̇ d √(ρ_b / p)` with eq. 1's bulk density `ρ_b = η ρ_s` (`η` the
+    /// region's solid fraction), otherwise as [`Measurement::inertial_number`]
+    /// (`= inertial_number · √η`).
+    pub inertial_number_bulk: f64,
     /// Nominal shear rate `|v_top,x − v_bottom,x| / gap`, 1/s.
     pub shear_rate: f64,
     /// Normal stress on the top wall (force of the particles / wall area), Pa.
@@ -84,6 +90,10 @@ pub struct Measurement {
     pub kinetic_energy: f64,
     /// Gap between the bottom and top walls, m.
     pub gap: f64,
+    /// Fabric of the particle–particle contacts with at least one particle centre in the
+    /// region (a polyhedral pair is one contact, oriented along its overlap-weighted mean
+    /// normal; each of its points adds its own normal force).
+    pub fabric: Fabric,
 }
 
 impl Measurement {
@@ -96,6 +106,7 @@ impl Measurement {
 /// Accumulated polyhedral contributions of a measurement.
 struct ShapeAccumulator {
     moment: DMat3,
+    fabric: FabricSum,
     contacts: usize,
     overlap_sum: f64,
     overlap_max: f64,
@@ -213,6 +224,7 @@ impl<S: Storage> ShearCell<S> {
         let wall_friction = self.state.law.has_wall_friction();
         let rolling = self.state.law.has_rolling();
         let mut moment = DMat3::ZERO;
+        let mut fabric = FabricSum::new();
         let mut pair_contacts = 0usize;
         let (mut overlap_sum, mut overlap_max) = (0.0f64, 0.0f64);
         let (pairs, rolls) = self.sphere_pairs();
@@ -238,6 +250,7 @@ impl<S: Storage> ShearCell<S> {
             if !(in_i || in_j) {
                 continue;
             }
+            fabric.add(c.normal, c.force.dot(c.normal));
             // Contact point midway through the overlap; branch vectors from each centre.
             let arm_i = c.normal * -(bodies[i].radius - 0.5 * c.overlap);
             let arm_j = c.normal * (bodies[j].radius - 0.5 * c.overlap);
@@ -266,6 +279,7 @@ impl<S: Storage> ShearCell<S> {
         if self.polyhedra() > 0 {
             let mut acc = ShapeAccumulator {
                 moment,
+                fabric,
                 contacts: 0,
                 overlap_sum: 0.0,
                 overlap_max: 0.0,
@@ -278,6 +292,7 @@ impl<S: Storage> ShearCell<S> {
                 }
             });
             moment = acc.moment;
+            fabric = acc.fabric;
             pair_contacts += acc.contacts;
             overlap_sum += acc.overlap_sum;
             overlap_max = overlap_max.max(acc.overlap_max);
@@ -335,13 +350,15 @@ impl<S: Storage> ShearCell<S> {
         } else {
             f64::NAN
         };
+        let solid_fraction_region = solid_in_region / volume;
+        let inertial_number_bulk = inertial_number * libm::sqrt(solid_fraction_region);
 
         Ok(Measurement {
             time: self.time(),
             stress,
             strain_rate,
             particles_in_region: in_region,
-            solid_fraction_region: solid_in_region / volume,
+            solid_fraction_region,
             solid_fraction_cell: solid_total / (area * gap),
             angle_stress_deg,
             angle_strain_rate_deg,
@@ -350,6 +367,7 @@ impl<S: Storage> ShearCell<S> {
             ratio_yy_zz: s(1, 1) / s(2, 2),
             ratio_xz_zz: sym_xz / s(2, 2),
             inertial_number,
+            inertial_number_bulk,
             shear_rate,
             wall_sigma_top,
             wall_sigma_bottom,
@@ -368,6 +386,7 @@ impl<S: Storage> ShearCell<S> {
             max_overlap_ratio: overlap_max,
             kinetic_energy: self.kinetic_energy(),
             gap,
+            fabric: fabric.finish(),
         })
     }
 
@@ -475,6 +494,16 @@ impl<S: Storage> ShearCell<S> {
             acc.overlap_sum += ratio;
             acc.overlap_max = acc.overlap_max.max(ratio);
             let (in_i, in_j) = (inside(i), inside(j));
+            if in_i || in_j {
+                let mean_normal: DVec3 = manifold
+                    .iter()
+                    .map(|cp| cp.normal * cp.overlap.max(0.0))
+                    .sum();
+                acc.fabric.add_orientation(mean_normal);
+                for (cp, f) in manifold.iter().zip(&point_forces) {
+                    acc.fabric.add_force(cp.normal, f.dot(cp.normal));
+                }
+            }
             for (cp, f) in manifold.iter().zip(&point_forces) {
                 if in_i {
                     acc.moment += outer(cp.position - a.center, *f);
