@@ -10,6 +10,7 @@
 //! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
 //!   [`optim`], a bounded Levenberg–Marquardt minimiser;
 //! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's);
+//! - [`rose`]: `rose.csv`, the contact orientations in the `x–z` plane over time;
 //! - [`sample`]: the loaded sample the benchmarks time;
 //! - [`series`]: the columns of `series.csv` (one typed list) and its writer;
 //! - [`stats`]: the median of measured values;
@@ -21,6 +22,7 @@ pub mod figure;
 pub mod fit;
 pub mod optim;
 pub mod pool;
+pub mod rose;
 pub mod sample;
 pub mod series;
 pub mod stats;

@@ -1,6 +1,7 @@
 //! Figures and VTK snapshots of a run.
 
-use shearcell_cli::figure::{Table, dem_figure};
+use shearcell_cli::figure::{Table, dem_figure, rose_svg};
+use shearcell_cli::rose::{ROSE_FILE, discs_at};
 use shearcell_cli::series::SERIES_FILE;
 use shearcell_cli::summary::{RunName, series_label};
 use shearcell_cli::vtk::{self, CellBounds, ParticleView, PolyShape, PvdWriter};
@@ -117,6 +118,10 @@ pub struct FigureArgs {
     /// "series").
     #[arg(long)]
     pub title: Option<String>,
+    /// Times of the rose diagrams of contact orientations in rose.svg, s, comma separated
+    /// (default: shear start, 3.0 s, and the end of the run); needs the run's rose.csv.
+    #[arg(long, value_delimiter = ',')]
+    pub rose_times: Vec<f64>,
 }
 
 /// `shearcell figure`: redraw the figures of a run.
@@ -125,10 +130,18 @@ pub fn figure_command(args: &FigureArgs) -> Result<(), String> {
         .title
         .clone()
         .unwrap_or_else(|| series_label(&args.run.join(SERIES_FILE)));
-    draw(&args.run, &title, args.t_min)?;
+    if let Some(t) = args.rose_times.iter().find(|t| !t.is_finite() || **t < 0.0) {
+        return Err(format!("--rose-times: {t} is not a valid time"));
+    }
+    draw(&args.run, &title, args.t_min, &args.rose_times)?;
     println!(
-        "wrote {}/figure.svg and figure_full.svg",
-        args.run.display()
+        "wrote {}/figure.svg and figure_full.svg{}",
+        args.run.display(),
+        if args.run.join(ROSE_FILE).exists() {
+            " and rose.svg"
+        } else {
+            ""
+        }
     );
     Ok(())
 }
@@ -137,10 +150,15 @@ pub fn figure_command(args: &FigureArgs) -> Result<(), String> {
 /// `figure_full.svg` (the whole run) from `dir/series.csv`.
 pub fn write_figure(dir: &Path, def: &SampleDef) -> Result<(), String> {
     let start = def.protocol().shear_start_time - 0.2;
-    draw(dir, &RunName::of(def).label(), start)
+    draw(dir, &RunName::of(def).label(), start, &[])
 }
 
-fn draw(dir: &Path, title: &str, start: f64) -> Result<(), String> {
+/// Shear start of the paper's protocol, s: the first rose diagram's default time.
+const SHEAR_START: f64 = 3.0;
+
+/// Draw the figures of `dir`; `rose.svg` too when the run has a `rose.csv`, at `rose_times`
+/// (empty: shear start and the last row, those with contacts; none: no `rose.svg`).
+fn draw(dir: &Path, title: &str, start: f64, rose_times: &[f64]) -> Result<(), String> {
     let table =
         Table::from_csv(&dir.join(SERIES_FILE)).map_err(|e| format!("{SERIES_FILE}: {e}"))?;
     dem_figure(title, &table, Some(start))
@@ -149,5 +167,32 @@ fn draw(dir: &Path, title: &str, start: f64) -> Result<(), String> {
     dem_figure(&format!("{title} (whole run)"), &table, None)
         .write_svg(&dir.join("figure_full.svg"))
         .map_err(|e| format!("figure_full.svg: {e}"))?;
+    let rose_path = dir.join(ROSE_FILE);
+    if rose_path.exists() {
+        let rose = Table::from_csv(&rose_path).map_err(|e| format!("{ROSE_FILE}: {e}"))?;
+        let discs = if rose_times.is_empty() {
+            // Shear start and the end, of those that have contacts (none early in a run).
+            let end = rose.column("t").and_then(|t| t.last().copied());
+            let mut v = vec![SHEAR_START];
+            v.extend(end.filter(|e| *e > SHEAR_START));
+            let found: Vec<_> = v
+                .iter()
+                .filter_map(|t| discs_at(&rose, &[*t]).ok())
+                .flatten()
+                .collect();
+            if found.is_empty() {
+                return Ok(());
+            }
+            found
+        } else {
+            discs_at(&rose, rose_times)?
+        };
+        let svg = rose_svg(
+            &format!("{title}: contact orientations in the x–z plane"),
+            &discs,
+        )
+        .map_err(|e| format!("rose.svg: {e}"))?;
+        std::fs::write(dir.join("rose.svg"), svg).map_err(|e| format!("rose.svg: {e}"))?;
+    }
     Ok(())
 }

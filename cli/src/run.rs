@@ -3,6 +3,7 @@
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use shearcell_cli::rose::{ROSE_FILE, RoseWriter};
 use shearcell_cli::series::{RowSource, SERIES_FILE, SeriesWriter};
 use shearcell_cli::summary::{RunName, RunSummary};
 use shearcell_kernel::{
@@ -54,6 +55,15 @@ pub struct RunArgs {
     /// Friction coefficient of the front and back (y) walls (default: the wall friction, 0.9).
     #[arg(long)]
     pub side_wall_friction: Option<f64>,
+    /// What the dense preparation's frictionless stage (to 2.5 s) switches off: `all`
+    /// (particle and wall friction and rolling resistance) or `particle` (particle–particle
+    /// friction only, the paper's words).
+    #[arg(long, value_enum, default_value_t = FrictionlessStage::All)]
+    pub frictionless_stage: FrictionlessStage,
+    /// Contact points of a polyhedron pair: `multi` (one per touching feature pair) or
+    /// `single` (one at the largest overlap, Mack et al. 2011).
+    #[arg(long, value_enum, default_value_t = ManifoldChoice::Multi)]
+    pub manifold: ManifoldChoice,
     /// Do not draw a progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -63,6 +73,55 @@ pub struct RunArgs {
     /// Thread pool of the parallel step (same bits either way).
     #[arg(long, value_enum, default_value_t = crate::pool::PoolKind::Builtin)]
     pub pool: crate::pool::PoolKind,
+}
+
+/// What the frictionless stage of the dense preparation switches off.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrictionlessStage {
+    /// Particle and wall friction and rolling resistance (the default).
+    All,
+    /// Particle–particle friction only; wall friction and rolling resistance stay on.
+    Particle,
+}
+
+/// The contact manifold of polyhedron pairs.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ManifoldChoice {
+    /// One point per touching feature pair (the default).
+    Multi,
+    /// One point at the largest overlap (Mack et al. 2011).
+    Single,
+}
+
+impl RunArgs {
+    /// The run's settings that differ from the defaults of the paper's protocol, for
+    /// `summary.txt` (`default` when none does).
+    pub fn reading(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(mu) = self.side_wall_friction {
+            parts.push(format!("side_wall_friction={mu}"));
+        }
+        if self.frictionless_stage == FrictionlessStage::Particle {
+            parts.push("frictionless_stage=particle".to_owned());
+        }
+        if self.manifold == ManifoldChoice::Single {
+            parts.push("manifold=single".to_owned());
+        }
+        for (name, value) in [
+            ("cell_length", self.cell_length),
+            ("dt_fraction", self.dt_fraction),
+            ("stiffness", self.stiffness),
+        ] {
+            if let Some(v) = value {
+                parts.push(format!("{name}={v}"));
+            }
+        }
+        if parts.is_empty() {
+            "default".to_owned()
+        } else {
+            parts.join(" ")
+        }
+    }
 }
 
 /// The sample definition the options describe.
@@ -141,13 +200,55 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
         .unwrap_or_else(|| PathBuf::from("runs").join(&args.scenario));
     std::fs::create_dir_all(&out)
         .map_err(|e| format!("cannot create output directory {}: {e}", out.display()))?;
-    let started = Instant::now();
     let mut cell = build_cell(&def)?;
-    let mut protocol = ProtocolRun::start(def.protocol(), &mut cell).map_err(|e| e.to_string())?;
+    run_cell(args, pool, &def, &mut cell, &out, None)
+}
+
+/// Where a run reports its progress: an outside progress bar (one over several runs) and
+/// the position on it at which this run starts, in particle-steps weighted by `weight`.
+pub struct Progress<'a> {
+    /// The bar.
+    pub bar: &'a ProgressBar,
+    /// Its position when this run starts.
+    pub start: u64,
+    /// Units per particle-step.
+    pub weight: u64,
+    /// Prefix of the bar's message (the run's name).
+    pub label: String,
+}
+
+/// Run the protocol on `cell` (a freshly populated sample of `def`) to `args.t_end`, writing
+/// the run's files to `out`; with `progress`, on that bar instead of one of its own.
+pub fn run_cell(
+    args: &RunArgs,
+    pool: &crate::pool::StepPool,
+    def: &SampleDef,
+    cell: &mut ShearCell<Heap>,
+    out: &std::path::Path,
+    progress: Option<&Progress<'_>>,
+) -> Result<(), String> {
+    let started = Instant::now();
+    if args.manifold == ManifoldChoice::Single {
+        cell.set_manifold_mode(shearcell_kernel::contact::ManifoldMode::SinglePoint);
+    }
+    let cell = &mut *cell;
+    let mut protocol = ProtocolRun::start(def.protocol(), cell).map_err(|e| e.to_string())?;
+    if args.frictionless_stage == FrictionlessStage::Particle
+        && def.protocol().friction_start_time > 0.0
+    {
+        // Before friction starts the protocol switches everything off; keep the walls' and
+        // the rolling resistance, switching off particle friction only.
+        cell.set_law(shearcell_kernel::ContactLaw {
+            friction: 0.0,
+            ..def.law
+        })
+        .map_err(|e| e.to_string())?;
+    }
     let dt = cell.time_step();
     let steps_per_row = ((args.output_interval / dt).round() as usize).max(1);
     let total_steps = (args.t_end / dt).ceil() as u64;
     let mut series = SeriesWriter::create(&out.join(SERIES_FILE))?;
+    let mut rose = RoseWriter::create(&out.join(ROSE_FILE))?;
     let mut vtk_pending: Vec<f64> = args
         .vtk_times
         .iter()
@@ -157,15 +258,24 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
     vtk_pending.sort_by(f64::total_cmp);
     let mut snapshots = crate::output::Snapshots::new(&out);
 
-    let bar = if args.quiet {
+    let own_bar = if args.quiet || progress.is_some() {
         ProgressBar::hidden()
     } else {
         ProgressBar::new(total_steps)
     };
-    bar.set_style(
+    own_bar.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {msg} ETA {eta}")
             .map_err(|e| e.to_string())?,
     );
+    let (bar, start, weight, label) = match progress {
+        Some(p) => (
+            p.bar,
+            p.start,
+            p.weight * cell.len() as u64,
+            p.label.as_str(),
+        ),
+        None => (&own_bar, 0, 1, ""),
+    };
     let shear_start = def.protocol().shear_start_time;
     let mut x_at_shear_start = None;
     let mut previous: Option<(f64, Vec<glam::DVec3>)> = None;
@@ -174,12 +284,12 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
             .first()
             .is_some_and(|t| cell.time() >= *t - 0.5 * dt)
         {
-            snapshots.write(&cell)?;
+            snapshots.write(cell)?;
             vtk_pending.remove(0);
         }
         let n = steps_per_row.min((total_steps - cell.steps()) as usize);
         for _ in 0..n {
-            protocol.update(&mut cell).map_err(|e| e.to_string())?;
+            protocol.update(cell).map_err(|e| e.to_string())?;
             cell.step_parallel(pool).map_err(|e| {
                 format!("step {} (t = {:.6} s): {e}", cell.steps() + 1, cell.time())
             })?;
@@ -211,9 +321,10 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
             shear_strain: strain,
             k0: protocol.k0(),
         })?;
-        bar.set_position(cell.steps());
+        rose.write(m.time, strain, &m.fabric)?;
+        bar.set_position(start + cell.steps() * weight);
         bar.set_message(format!(
-            "t={:.3}/{:.2} s  {:?}  σzz={:.2} kPa  η={:.3}",
+            "{label}t={:.3}/{:.2} s  {:?}  σzz={:.2} kPa  η={:.3}",
             cell.time(),
             args.t_end,
             protocol.stage(),
@@ -222,14 +333,17 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
         ));
     }
     if !vtk_pending.is_empty() {
-        snapshots.write(&cell)?;
+        snapshots.write(cell)?;
     }
     series.flush()?;
-    bar.finish_and_clear();
+    rose.flush()?;
+    own_bar.finish_and_clear();
     snapshots.finish()?;
     let elapsed = started.elapsed().as_secs_f64();
     let summary = RunSummary {
-        name: RunName::of(&def),
+        name: RunName::of(def),
+        t_end: args.t_end,
+        reading: args.reading(),
         cell_length: def.cell_length,
         time_step: dt,
         steps: cell.steps(),
@@ -241,8 +355,10 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
         state_hash: cell.state_hash(),
     };
     summary.write(&out)?;
-    crate::output::write_figure(&out, &def)?;
-    print!("{}", summary.text());
-    println!("wrote {}", out.display());
+    crate::output::write_figure(out, def)?;
+    if progress.is_none() {
+        print!("{}", summary.text());
+        println!("wrote {}", out.display());
+    }
     Ok(())
 }

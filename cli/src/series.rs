@@ -50,6 +50,41 @@ impl RowSource<'_> {
             .map_or(f64::NAN, |t| entry(&t, r, c))
     }
 
+    /// Entry `(r, c)` of the contact-normal fabric (NaN without contacts).
+    fn fabric(&self, r: usize, c: usize) -> f64 {
+        let f = &self.measurement.fabric;
+        if f.contacts > 0 {
+            entry(&f.normals, r, c)
+        } else {
+            f64::NAN
+        }
+    }
+
+    /// Entry `(r, c)` of the force-weighted fabric (NaN when no contact carries force).
+    fn force_fabric(&self, r: usize, c: usize) -> f64 {
+        let t = &self.measurement.fabric.force_weighted;
+        if *t == DMat3::ZERO {
+            f64::NAN
+        } else {
+            entry(t, r, c)
+        }
+    }
+
+    /// Major principal direction in the `x–z` plane of the fabric (or of the force-weighted
+    /// one), degrees in `[0, 180)` (NaN when undefined).
+    fn fabric_angle(&self, force_weighted: bool) -> f64 {
+        let (xx, zz, xz) = if force_weighted {
+            (
+                self.force_fabric(0, 0),
+                self.force_fabric(2, 2),
+                self.force_fabric(0, 2),
+            )
+        } else {
+            (self.fabric(0, 0), self.fabric(2, 2), self.fabric(0, 2))
+        };
+        major_principal_angle_deg(xx, zz, xz).unwrap_or(f64::NAN)
+    }
+
     /// Major principal direction of the interval strain rate, degrees (NaN without one).
     fn rate_angle(&self) -> f64 {
         self.interval_strain_rate
@@ -150,6 +185,8 @@ series_columns! {
         |r| r.measurement.solid_fraction_cell;
     InertialNumber = "inertial_number", "1", "inertial number γ̇ d √(ρ_s/p) with the walls' shear rate, the mean volume-equivalent diameter, the particle (solid) density and the mean stress (docs/accuracy.md)",
         |r| r.measurement.inertial_number;
+    InertialNumberBulk = "inertial_number_bulk", "1", "inertial number γ̇ d √(ρ_b/p) with eq. 1's bulk density ρ_b = η ρ_s (η of the measurement sphere), otherwise as inertial_number",
+        |r| r.measurement.inertial_number_bulk;
     ShearRate = "shear_rate", "1/s", "nominal shear rate, relative wall speed in x over the gap",
         |r| r.measurement.shear_rate;
     WallSigmaTop = "wall_sigma_top", "Pa", "normal stress on the top wall",
@@ -170,6 +207,36 @@ series_columns! {
         |r| r.measurement.kinetic_energy;
     ParticlesInRegion = "particles_in_region", "count", "particles whose centre lies in the measurement sphere",
         |r| r.measurement.particles_in_region as f64;
+    FabricContacts = "fabric_contacts", "count", "particle–particle contacts of the fabric (at least one particle centre in the measurement sphere)",
+        |r| r.measurement.fabric.contacts as f64;
+    FabricXx = "fabric_xx", "1", "fabric tensor of contact normals ⟨n⊗n⟩, entry xx (trace 1, isotropic 1/3)",
+        |r| r.fabric(0, 0);
+    FabricYy = "fabric_yy", "1", "fabric tensor of contact normals, entry yy",
+        |r| r.fabric(1, 1);
+    FabricZz = "fabric_zz", "1", "fabric tensor of contact normals, entry zz",
+        |r| r.fabric(2, 2);
+    FabricXy = "fabric_xy", "1", "fabric tensor of contact normals, entry xy",
+        |r| r.fabric(0, 1);
+    FabricXz = "fabric_xz", "1", "fabric tensor of contact normals, entry xz",
+        |r| r.fabric(0, 2);
+    FabricYz = "fabric_yz", "1", "fabric tensor of contact normals, entry yz",
+        |r| r.fabric(1, 2);
+    AngleFabricDeg = "angle_fabric_deg", "deg", "major principal direction of the contact-normal fabric in the x–z plane",
+        |r| r.fabric_angle(false);
+    ForceFabricXx = "force_fabric_xx", "1", "normal-force-weighted fabric Σ f_n n⊗n / Σ f_n, entry xx (trace 1)",
+        |r| r.force_fabric(0, 0);
+    ForceFabricYy = "force_fabric_yy", "1", "force-weighted fabric, entry yy",
+        |r| r.force_fabric(1, 1);
+    ForceFabricZz = "force_fabric_zz", "1", "force-weighted fabric, entry zz",
+        |r| r.force_fabric(2, 2);
+    ForceFabricXy = "force_fabric_xy", "1", "force-weighted fabric, entry xy",
+        |r| r.force_fabric(0, 1);
+    ForceFabricXz = "force_fabric_xz", "1", "force-weighted fabric, entry xz",
+        |r| r.force_fabric(0, 2);
+    ForceFabricYz = "force_fabric_yz", "1", "force-weighted fabric, entry yz",
+        |r| r.force_fabric(1, 2);
+    AngleForceFabricDeg = "angle_force_fabric_deg", "deg", "major principal direction of the force-weighted fabric in the x–z plane",
+        |r| r.fabric_angle(true);
 }
 
 impl Column {
@@ -245,6 +312,15 @@ mod tests {
     use super::*;
     use glam::DVec3;
 
+    /// Contacts along x (two), z (one) and at 45° in x–z (one), each carrying 1 N.
+    fn fabric() -> shearcell_kernel::fabric::Fabric {
+        let mut s = shearcell_kernel::fabric::FabricSum::new();
+        for n in [DVec3::X, -DVec3::X, DVec3::Z, DVec3::new(1.0, 0.0, 1.0)] {
+            s.add(n, 1.0);
+        }
+        s.finish()
+    }
+
     fn measurement() -> Measurement {
         Measurement {
             time: 3.25,
@@ -264,6 +340,7 @@ mod tests {
             ratio_yy_zz: 1.3,
             ratio_xz_zz: 0.2,
             inertial_number: 2.6e-4,
+            inertial_number_bulk: 2.6e-4 * 0.612f64.sqrt(),
             shear_rate: 0.1,
             wall_sigma_top: 5.1e3,
             wall_sigma_bottom: 5.0e3,
@@ -274,6 +351,7 @@ mod tests {
             max_overlap_ratio: 1.6e-2,
             kinetic_energy: 2.5e-7,
             gap: 0.081,
+            fabric: fabric(),
         }
     }
 
@@ -284,7 +362,7 @@ mod tests {
             assert!(!a.unit().is_empty() && !a.description().is_empty(), "{a:?}");
             assert!(Column::ALL[i + 1..].iter().all(|b| b.name() != a.name()));
         }
-        assert_eq!(Column::ALL.len(), 35);
+        assert_eq!(Column::ALL.len(), 51);
         assert_eq!(Column::ALL[0], Column::Time);
         assert_eq!(Column::from_name("nope"), None);
     }
@@ -344,5 +422,18 @@ mod tests {
         );
         assert!(close(at(Column::K0, 1), 1.21));
         assert_eq!(at(Column::ParticlesInRegion, 1), 812.0);
+        // Fabric: ⟨n⊗n⟩ of x, x, z and (x + z)/√2.
+        assert_eq!(at(Column::FabricContacts, 1), 4.0);
+        assert!(close(at(Column::FabricXx, 1), (2.0 + 0.5) / 4.0));
+        assert!(close(at(Column::FabricZz, 1), (1.0 + 0.5) / 4.0));
+        assert!(close(at(Column::FabricXz, 1), 0.5 / 4.0));
+        assert!(at(Column::FabricYy, 1).abs() < 1e-12);
+        let fabric_angle = 0.5 * (0.25f64).atan2(0.25).to_degrees();
+        assert!((at(Column::AngleFabricDeg, 1) - fabric_angle).abs() < 1e-7);
+        assert!(close(at(Column::ForceFabricXx, 1), at(Column::FabricXx, 1)));
+        assert!(close(
+            at(Column::InertialNumberBulk, 1),
+            2.6e-4 * 0.612f64.sqrt()
+        ));
     }
 }

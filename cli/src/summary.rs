@@ -40,12 +40,7 @@ impl RunName {
 
     /// The name in the text of a `summary.txt`; `None` if a key is missing or malformed.
     pub fn parse(summary: &str) -> Option<Self> {
-        let value = |key: &str| {
-            summary
-                .lines()
-                .find_map(|l| l.strip_prefix(key)?.strip_prefix('='))
-                .map(str::trim)
-        };
+        let value = |key: &str| summary_value(summary, key);
         Some(RunName {
             scenario: value("scenario").filter(|s| !s.is_empty())?.to_owned(),
             particles: value("particles")?.parse().ok()?,
@@ -59,6 +54,14 @@ impl RunName {
             .ok()
             .and_then(|text| RunName::parse(&text))
     }
+}
+
+/// The value of `key` in the text of a `summary.txt` (`key=value` lines), trimmed.
+pub fn summary_value<'a>(summary: &'a str, key: &str) -> Option<&'a str> {
+    summary
+        .lines()
+        .find_map(|l| l.strip_prefix(key)?.strip_prefix('='))
+        .map(str::trim)
 }
 
 /// How figures name the series in `path`: the [`RunName::label`] of the `summary.txt` beside
@@ -78,6 +81,11 @@ pub fn series_label(path: &Path) -> String {
 pub struct RunSummary {
     /// The run's name.
     pub name: RunName,
+    /// End time of the run, s.
+    pub t_end: f64,
+    /// The protocol's reading: the settings that differ from the defaults
+    /// (`side_wall_friction=0 manifold=single`…), or `default`.
+    pub reading: String,
     /// Cell side, m.
     pub cell_length: f64,
     /// Time step, s.
@@ -102,12 +110,15 @@ impl RunSummary {
     /// The text of `summary.txt`.
     pub fn text(&self) -> String {
         format!(
-            "scenario={}\nparticles={}\nseed={}\ncell_length_m={}\ntime_step_s={:e}\nsteps={}\n\
+            "scenario={}\nparticles={}\nseed={}\nt_end_s={}\nreading={}\ncell_length_m={}\n\
+             time_step_s={:e}\nsteps={}\n\
              neighbour_builds={}\nk0={}\nwall_seconds={:.1}\nparticle_steps_per_s={:.4e}\n\
              threads={}\nstate_hash={:016x}\n",
             self.name.scenario,
             self.name.particles,
             self.name.seed,
+            self.t_end,
+            self.reading,
             self.cell_length,
             self.time_step,
             self.steps,
@@ -139,6 +150,8 @@ mod tests {
         def.seed = 7;
         let summary = RunSummary {
             name: RunName::of(&def),
+            t_end: 6.0,
+            reading: "side_wall_friction=0".into(),
             cell_length: def.cell_length,
             time_step: 5.4e-6,
             steps: 1_103_769,
@@ -150,7 +163,12 @@ mod tests {
             state_hash: 0xde1b_0836_b1d6_e651,
         };
         let text = summary.text();
-        assert!(text.starts_with("scenario=mix-loose\nparticles=2000\nseed=7\n"));
+        assert!(text.starts_with(
+            "scenario=mix-loose\nparticles=2000\nseed=7\nt_end_s=6\nreading=side_wall_friction=0\n"
+        ));
+        assert_eq!(summary_value(&text, "t_end_s"), Some("6"));
+        assert_eq!(summary_value(&text, "steps"), Some("1103769"));
+        assert_eq!(summary_value(&text, "nope"), None);
         assert!(text.contains("\nk0=0.5140\n") && text.ends_with("state_hash=de1b0836b1d6e651\n"));
         let name = RunName::parse(&text).unwrap();
         assert_eq!(name, summary.name);

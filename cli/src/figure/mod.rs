@@ -7,7 +7,8 @@
 //!   series [`Table`] (the `series.csv` columns listed at [`dem_figure`]);
 //! - [`continuum_figure`]: the same four panels for the continuum model (Figs. 9–10: no wall
 //!   stress, no σyy), optionally overlaying the DEM curves dashed in the same colours;
-//! - [`scatter_figure`]: labelled points, e.g. run time against error, optionally log–log.
+//! - [`scatter_figure`]: labelled points, e.g. run time against error, optionally log–log;
+//! - [`rose_svg`]: rose diagrams of contact orientations in the `x–z` plane (Fig. 3).
 //!
 //! Rendering rules:
 //! - a non-finite `x` or `y` (NaN, ±inf; on a log axis also values ≤ 0) is a gap: the line
@@ -31,6 +32,7 @@
 mod draw;
 mod layout;
 mod prepare;
+mod rose;
 mod table;
 #[cfg(test)]
 mod test_support;
@@ -39,6 +41,7 @@ pub use layout::{
     DIRECTION_BRANCH_START, ScatterPoint, continuum_figure, dem_figure, direction_on_branch,
     scatter_figure,
 };
+pub use rose::{RoseDisc, rose_svg};
 pub use table::{Table, TableError};
 
 use std::error::Error as StdError;
