@@ -5,6 +5,7 @@ mod bench;
 mod cputime;
 mod output;
 mod peer;
+mod reproduce;
 
 mod run;
 
@@ -43,6 +44,9 @@ enum Command {
     /// Fit friction, n_str, χz and damping of the continuum model to a DEM series by least
     /// squares: fit.txt, fit.csv, continuum.csv, figure.svg.
     Fit(Box<fit::FitArgs>),
+    /// The paper at its own scale: the four DEM scenarios, the continuum of Figs. 9–10 and
+    /// its fits to the mix runs, and report.md side by side with the paper (resumable).
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -73,6 +77,7 @@ fn main() -> ExitCode {
         Command::Accuracy(args) => accuracy::run(&args),
         Command::Continuum(args) => continuum_cmd::run(&args),
         Command::Fit(args) => fit::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
