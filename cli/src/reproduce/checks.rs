@@ -21,6 +21,10 @@ const SHEAR_START: f64 = 3.0;
 struct Run {
     table: Table,
     wall_seconds: Option<f64>,
+    /// `N particles, seed S, reading R` from the summary.
+    settings: String,
+    /// Cell side `L_x = L_y`, m.
+    cell_length: f64,
 }
 
 impl Run {
@@ -32,9 +36,22 @@ impl Run {
             return None;
         }
         let wall_seconds = summary_value(&summary, "wall_seconds").and_then(|v| v.parse().ok());
+        let value = |k: &str| summary_value(&summary, k).unwrap_or("?").to_owned();
+        let settings = format!(
+            "{} particles, seed {}, threads {}, reading: {}",
+            value("particles"),
+            value("seed"),
+            value("threads"),
+            value("reading")
+        );
+        let cell_length = summary_value(&summary, "cell_length_m")
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN);
         Some(Run {
             table,
             wall_seconds,
+            settings,
+            cell_length,
         })
     }
 
@@ -307,6 +324,21 @@ pub fn report(out: &Path, args: &ReproduceArgs) -> Result<String, String> {
         load("mix-loose"),
     );
     let mut rows = Rows(Vec::new());
+    for (name, run, paper) in [
+        ("mix", with(md.as_ref()), "8.5 cm cell, roughly cubic"),
+        ("spheres", with(sd.as_ref()), "8 cm cell, roughly cubic"),
+    ] {
+        rows.push(
+            "1",
+            &format!("dense {name}: gap / cell length at shear start"),
+            paper,
+            run.map(|r| {
+                let v = r.at_start(Column::Gap) / r.cell_length;
+                (f3(v), (v - 1.0).abs() <= 0.15)
+            }),
+            "1 ± 0.15",
+        );
+    }
     dense_mix(&mut rows, with(md.as_ref()));
     dense_spheres(&mut rows, with(sd.as_ref()), with(md.as_ref()));
     loose_mix(&mut rows, with(ml.as_ref()), with(md.as_ref()));
@@ -321,8 +353,9 @@ pub fn report(out: &Path, args: &ReproduceArgs) -> Result<String, String> {
     let _ = writeln!(
         text,
         "# shearcell against Langston, Ai & Yu (2013), Figs. 4–10\n\n\
-         Written by `shearcell reproduce --out {} --particles {} --t-end {} --seed {}`. \
-         The paper's runs: 5000 particles, shear from 3.0 s to 6.0 s at 0.1 s⁻¹.\n",
+         Written by `shearcell reproduce --out {} --particles {} --t-end {} --seed {}` (the \
+         runs it found are listed with their own settings below). The paper's runs: 5000 \
+         particles, shear from 3.0 s to 6.0 s at 0.1 s⁻¹.\n",
         out.display(),
         args.particles,
         args.t_end,
@@ -337,7 +370,8 @@ pub fn report(out: &Path, args: &ReproduceArgs) -> Result<String, String> {
     ] {
         let state = match run {
             Some(r) => format!(
-                "{} rows to t = {:.2} s{}",
+                "{}; {} rows to t = {:.2} s{}",
+                r.settings,
                 r.table.n_rows(),
                 r.t().last().copied().unwrap_or(0.0),
                 r.wall_seconds

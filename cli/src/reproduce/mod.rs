@@ -216,8 +216,15 @@ fn run_in(args: &ReproduceArgs, pool: &crate::pool::StepPool) -> Result<(), Stri
         )
         .map_err(|e| e.to_string())?,
     );
+    let note = |line: &str| {
+        if args.quiet {
+            println!("{line}");
+        } else {
+            bar.println(line);
+        }
+    };
     for line in &log {
-        bar.println(line);
+        note(line);
     }
     let mut position = 0;
     for mut p in pending {
@@ -230,7 +237,7 @@ fn run_in(args: &ReproduceArgs, pool: &crate::pool::StepPool) -> Result<(), Stri
         run_cell(&p.args, pool, &p.def, &mut p.cell, &p.dir, Some(&progress))?;
         position += p.units;
         bar.set_position(position);
-        bar.println(format!("{}: done ({})", p.args.scenario, p.dir.display()));
+        note(&format!("{}: done ({})", p.args.scenario, p.dir.display()));
     }
 
     // The continuum of Figs. 9–10: the paper's parameters, then from each mix run's state.

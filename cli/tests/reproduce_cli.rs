@@ -1,0 +1,97 @@
+//! `shearcell reproduce` end to end at a tiny scale: two 60-sphere scenarios just past shear
+//! start write their runs, the paper's continuum cases and report.md, whose rows carry
+//! computed verdicts (the mix rows say their runs are missing); a second call finds the
+//! finished runs and does not rerun them; bad options give one clear error.
+
+mod common;
+
+use common::{shearcell, temp_dir};
+
+fn reproduce(out: &std::path::Path) -> common::Output {
+    shearcell(&[
+        "reproduce",
+        "--out",
+        out.to_str().unwrap(),
+        "--particles",
+        "60",
+        "--t-end",
+        "3.06",
+        "--scenarios",
+        "spheres-dense,spheres-loose",
+        "--threads",
+        "1",
+        "--fit-time-limit",
+        "1",
+        "--quiet",
+    ])
+}
+
+#[test]
+fn a_tiny_reproduction_writes_its_report_and_resumes_without_rerunning() {
+    let out = temp_dir("reproduce");
+    let first = reproduce(&out);
+    assert!(first.success, "{}", first.stderr);
+    for f in [
+        "spheres-dense/series.csv",
+        "spheres-dense/rose.csv",
+        "spheres-dense/rose.svg",
+        "spheres-loose/summary.txt",
+        "continuum-dense/continuum.csv",
+        "continuum-loose/continuum.csv",
+        "report.md",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let rows: Vec<&str> = report
+        .lines()
+        .filter(|l| l.starts_with("| 4 |") || l.starts_with("| 5 |") || l.starts_with("| 7 |"))
+        .collect();
+    assert!(rows.len() >= 15, "{report}");
+    // Fig. 4 needs the mix: missing. Fig. 7 reads the loose spheres alone: a verdict.
+    assert!(
+        rows.iter()
+            .filter(|l| l.starts_with("| 4 |"))
+            .all(|l| l.contains("missing run"))
+    );
+    let fig7: Vec<&&str> = rows.iter().filter(|l| l.starts_with("| 7 |")).collect();
+    assert!(
+        fig7.iter()
+            .any(|l| l.contains("| agree |") || l.contains("| **differ** |")),
+        "{report}"
+    );
+    assert!(report.contains("| mix-dense | **missing**"), "{report}");
+    assert!(report.contains("60 particles, seed 1"), "{report}");
+
+    let summary = out.join("spheres-dense/summary.txt");
+    let before = std::fs::read_to_string(&summary).unwrap();
+    let second = reproduce(&out);
+    assert!(second.success, "{}", second.stderr);
+    let stdout = &second.stdout;
+    assert_eq!(stdout.matches("not rerun").count(), 2, "{stdout}");
+    // The summary records the wall time of the run: unchanged, so not run again.
+    assert_eq!(std::fs::read_to_string(&summary).unwrap(), before);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn bad_reproduce_options_give_one_clear_error() {
+    let out = temp_dir("reproduce-bad");
+    for (args, needle) in [
+        (
+            vec!["--scenarios", "spheres-dense,cubes"],
+            "unknown scenario 'cubes'",
+        ),
+        (vec!["--particles", "0"], "--particles 0"),
+        (vec!["--t-end=-1"], "--t-end"),
+    ] {
+        let mut all = vec!["reproduce", "--out", out.to_str().unwrap(), "--quiet"];
+        all.extend(args);
+        let o = shearcell(&all);
+        let stderr = &o.stderr;
+        assert_eq!(o.code, Some(1), "{stderr}");
+        assert!(stderr.contains(needle), "{stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
