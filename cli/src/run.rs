@@ -256,7 +256,7 @@ pub fn run_cell(
         .filter(|t| *t <= args.t_end)
         .collect();
     vtk_pending.sort_by(f64::total_cmp);
-    let mut snapshots = crate::output::Snapshots::new(&out);
+    let mut snapshots = crate::output::Snapshots::new(out);
 
     let own_bar = if args.quiet || progress.is_some() {
         ProgressBar::hidden()
@@ -354,7 +354,7 @@ pub fn run_cell(
         threads: pool.threads(),
         state_hash: cell.state_hash(),
     };
-    summary.write(&out)?;
+    summary.write(out)?;
     crate::output::write_figure(out, def)?;
     if progress.is_none() {
         print!("{}", summary.text());

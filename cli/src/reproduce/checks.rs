@@ -261,7 +261,7 @@ fn kpa(x: f64) -> String {
 }
 
 /// Checks on one run, `None` when it is missing or did not reach shear.
-fn with<'a>(run: Option<&'a Run>) -> Option<&'a Run> {
+fn with(run: Option<&Run>) -> Option<&Run> {
     run.filter(|r| r.sheared())
 }
 
