@@ -527,7 +527,7 @@ fn dense_mix(rows: &mut Rows, md: Option<&Run>) {
     );
     rows.push(
         f,
-        "normal stresses approach each other: |σxx/σzz − 1| at the end against at 3 s",
+        "normal stresses approach each other: \\|σxx/σzz − 1\\| at the end against at 3 s",
         "smaller at the end",
         md.map(|r| {
             let (a, b) = (
@@ -920,11 +920,12 @@ fn continuum(
         }),
         "continuum farther from 45°",
     );
+    let paper_dense = read_continuum(&out.join("continuum-dense"));
     rows.push(
         "9",
-        "continuum σzz: rises on shear start, then falls",
+        "continuum σzz with the paper's parameters (μ = 0.4, η0 = 0.494, ηc = 0.470, K0 = 1.4): rises on shear start, then falls",
         "rises then falls",
-        cd.as_ref().map(|c| {
+        paper_dense.as_ref().map(|c| {
             let (Some(t), Some(s)) = (c.column("t"), c.column("sigma_zz")) else {
                 return ("no column".into(), false);
             };
@@ -943,7 +944,7 @@ fn continuum(
     let both_l = ml.zip(cl.as_ref());
     rows.push(
         "10",
-        "|σxx/σzz − 1| at 0.5 s of shear, continuum against DEM",
+        "\\|σxx/σzz − 1\\| at 0.5 s of shear, continuum against DEM",
         "normal stresses converge faster in the continuum",
         both_l.map(|(r, c)| {
             let t = SHEAR_START + 0.5;
