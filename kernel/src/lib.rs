@@ -30,6 +30,7 @@ pub mod law;
 pub mod math;
 pub mod measure;
 mod neighbour;
+pub mod pair;
 pub mod parallel;
 pub mod particle;
 pub mod protocol;

@@ -279,7 +279,7 @@ pub(crate) struct OldLists<'a> {
 /// Rolling radius and moment of inertia about the contact point of a particle: the sphere
 /// radius, or the volume-equivalent radius of a polyhedron with its mean principal moment.
 #[inline]
-fn rolling_props(b: &Body, p: &BodyProps) -> (f64, f64) {
+pub(crate) fn rolling_props(b: &Body, p: &BodyProps) -> (f64, f64) {
     let r = if p.shape == SPHERE {
         b.radius
     } else {
