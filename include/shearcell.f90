@@ -33,6 +33,8 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_THREADS = 1024_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_CONTINUUM_CELLS = 16777216_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_SPHERE_HISTORY_DOUBLES = 7_c_size_t
+  integer(c_size_t), parameter :: SHEARCELL_SHAPE_HISTORY_DOUBLES = 25_c_size_t
 
   ! ----- ShearcellStatus ---------------------------------------------------------------------
   integer(c_int32_t), parameter :: SHEARCELL_STATUS_OK = 0
@@ -386,6 +388,46 @@ module shearcell
   end type ShearcellMeasurement
 
   ! ----- functions ---------------------------------------------------------------------------
+  ! ----- the per-pair contact (shearcell_pair_*) ---------------------------------------------
+  type, bind(c) :: ShearcellPairBody
+    real(c_double) :: position(3)
+    real(c_double) :: orientation(4)
+    real(c_double) :: velocity(3)
+    real(c_double) :: angular_velocity(3)
+    real(c_double) :: half_velocity(3)
+    real(c_double) :: half_angular_velocity(3)
+    real(c_double) :: radius
+    real(c_double) :: mass
+    real(c_double) :: inertia(3)
+  end type ShearcellPairBody
+
+  type, bind(c) :: ShearcellPairWall
+    real(c_double) :: normal(3)
+    real(c_double) :: offset
+    real(c_double) :: velocity(3)
+    real(c_double) :: half_velocity(3)
+    integer(c_int32_t) :: wall
+  end type ShearcellPairWall
+
+  type, bind(c) :: ShearcellSphereHistory
+    real(c_double) :: tangential(3)
+    real(c_double) :: rolling_torque(3)
+    real(c_double) :: touching
+  end type ShearcellSphereHistory
+
+  type, bind(c) :: ShearcellShapeHistory
+    real(c_double) :: words(SHEARCELL_SHAPE_HISTORY_DOUBLES)
+  end type ShearcellShapeHistory
+
+  type, bind(c) :: ShearcellPairForce
+    real(c_double) :: force(3)
+    real(c_double) :: torque_a(3)
+    real(c_double) :: torque_b(3)
+    real(c_double) :: overlap
+    integer(c_int32_t) :: points
+    integer(c_int32_t) :: touching
+  end type ShearcellPairForce
+
   interface
 
     function shearcell_status_string(status) bind(c, name="shearcell_status_string") result(text)
@@ -1065,6 +1107,115 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_pair_params_create(law, time_step, manifold_mode, corrections, out, message) &
+        bind(c, name="shearcell_pair_params_create") result(status)
+      import :: c_int32_t, c_ptr, c_double, ShearcellContactLaw, ShearcellMessage
+      type(ShearcellContactLaw), intent(in) :: law
+      real(c_double), value :: time_step
+      integer(c_int32_t), value :: manifold_mode
+      integer(c_int32_t), value :: corrections
+      type(c_ptr), intent(out) :: out
+      type(ShearcellMessage), intent(out), optional :: message
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_params_destroy(params) bind(c, name="shearcell_pair_params_destroy") &
+        result(status)
+      import :: c_int32_t, c_ptr
+      type(c_ptr), value :: params
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_create_regular(kind, core_size, rounding, out, message) &
+        bind(c, name="shearcell_pair_shape_create_regular") result(status)
+      import :: c_int32_t, c_ptr, c_double, ShearcellMessage
+      integer(c_int32_t), value :: kind
+      real(c_double), value :: core_size
+      real(c_double), value :: rounding
+      type(c_ptr), intent(out) :: out
+      type(ShearcellMessage), intent(out), optional :: message
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_create_convex(vertices, count, rounding, out, frame, message) &
+        bind(c, name="shearcell_pair_shape_create_convex") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double, ShearcellBodyFrame, ShearcellMessage
+      real(c_double), intent(in) :: vertices(*)
+      integer(c_size_t), value :: count
+      real(c_double), value :: rounding
+      type(c_ptr), intent(out) :: out
+      type(ShearcellBodyFrame), intent(out), optional :: frame
+      type(ShearcellMessage), intent(out), optional :: message
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_info(shape, out) bind(c, name="shearcell_pair_shape_info") &
+        result(status)
+      import :: c_int32_t, c_ptr, ShearcellShapeInfo
+      type(c_ptr), value :: shape
+      type(ShearcellShapeInfo), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_destroy(shape) bind(c, name="shearcell_pair_shape_destroy") &
+        result(status)
+      import :: c_int32_t, c_ptr
+      type(c_ptr), value :: shape
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_sphere_sphere(params, a, b, history, advance, out) &
+        bind(c, name="shearcell_pair_sphere_sphere") result(status)
+      import :: c_int32_t, c_ptr, ShearcellPairBody, ShearcellSphereHistory, ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: a
+      type(ShearcellPairBody), intent(in) :: b
+      type(ShearcellSphereHistory), intent(inout) :: history
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_sphere_wall(params, a, wall, history, advance, out) &
+        bind(c, name="shearcell_pair_sphere_wall") result(status)
+      import :: c_int32_t, c_ptr, ShearcellPairBody, ShearcellPairWall, ShearcellSphereHistory, &
+          ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: a
+      type(ShearcellPairWall), intent(in) :: wall
+      type(ShearcellSphereHistory), intent(inout) :: history
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_pair(params, a, shape_a, b, shape_b, history, advance, out) &
+        bind(c, name="shearcell_pair_shape_pair") result(status)
+      import :: c_int32_t, c_ptr, ShearcellPairBody, ShearcellShapeHistory, ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: a
+      type(c_ptr), value :: shape_a
+      type(ShearcellPairBody), intent(in) :: b
+      type(c_ptr), value :: shape_b
+      type(ShearcellShapeHistory), intent(inout) :: history
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_wall(params, a, shape, wall, history, advance, out) &
+        bind(c, name="shearcell_pair_shape_wall") result(status)
+      import :: c_int32_t, c_ptr, ShearcellPairBody, ShearcellPairWall, ShearcellShapeHistory, &
+          ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: a
+      type(c_ptr), value :: shape
+      type(ShearcellPairWall), intent(in) :: wall
+      type(ShearcellShapeHistory), intent(inout) :: history
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
   end interface
 
 contains

@@ -34,7 +34,8 @@
  *   time (a concurrent call gets BUSY) and destroyed exactly once.
  * - Every other pointer is NULL or points to memory of the documented size: readable when
  *   const, writable otherwise, not aliased by another argument. NULL is refused with
- *   NULL_POINTER, except for the optional `message` of the create calls, `protocol` of
+ *   NULL_POINTER, except for the optional `message` of the create calls (shearcell_pair_*
+ *   ones too, and their `frame`), `shape_a`/`shape_b` of shearcell_pair_shape_pair, `protocol` of
  *   shearcell_cell_create_scenario, `steps_done` of the stepping calls and `frame` of
  *   shearcell_cell_add_convex_shape. The library keeps no pointer after a call.
  * - Doubles must be finite; enum-like uint32_t values and 0/1 flags are checked.
@@ -86,6 +87,12 @@
 
 /// Most threads a pool or a host callback may declare.
 #define SHEARCELL_MAX_THREADS 1024
+
+/// Doubles in a `ShearcellSphereHistory` (sphere-sphere and sphere-wall contacts).
+#define SHEARCELL_SPHERE_HISTORY_DOUBLES 7
+
+/// Doubles in a `ShearcellShapeHistory` (the history of a contact involving a polyhedron).
+#define SHEARCELL_SHAPE_HISTORY_DOUBLES 25
 
 /// Largest `columns * rows` a continuum grid may have (2^24 cells).
 #define SHEARCELL_MAX_CONTINUUM_CELLS 16777216
@@ -312,6 +319,12 @@ typedef struct ShearcellCell ShearcellCell;
 
 /// An opaque continuum-model handle, used by one thread at a time (as `ShearcellCell`).
 typedef struct ShearcellContinuum ShearcellContinuum;
+
+/// The contact law resolved for per-pair calls at one time step (immutable, thread-safe).
+typedef struct ShearcellPairParams ShearcellPairParams;
+
+/// A rounded polyhedron for per-pair calls, in its body frame (immutable, thread-safe).
+typedef struct ShearcellPairShape ShearcellPairShape;
 
 /// Library version.
 typedef struct ShearcellVersion {
@@ -696,6 +709,74 @@ typedef struct ShearcellMeasurement {
     /// Gap between the bottom and top walls, m.
     double gap;
 } ShearcellMeasurement;
+
+/// One body of a pair at the force evaluation.
+typedef struct ShearcellPairBody {
+    /// Centre of mass, m (B at the periodic image that neighbours A).
+    double position[3];
+    /// Body-to-world rotation `{x, y, z, w}`, a unit quaternion (ignored for a sphere).
+    double orientation[4];
+    /// Velocity the dashpots see, m/s.
+    double velocity[3];
+    /// Angular velocity the dashpots see (world frame), rad/s.
+    double angular_velocity[3];
+    /// Mid-step velocity, which advances the springs, m/s (velocity Verlet: the velocity).
+    double half_velocity[3];
+    /// Mid-step angular velocity (world frame), rad/s.
+    double half_angular_velocity[3];
+    /// Radius of a sphere, m (> 0; ignored for a polyhedron).
+    double radius;
+    /// Mass, kg (> 0).
+    double mass;
+    /// Principal moments of inertia, kg m^2 (> 0; a solid sphere: 0.4 m r^2 each).
+    double inertia[3];
+} ShearcellPairBody;
+
+/// History of a contact of two spheres or of a sphere and a wall (all zero: no contact).
+typedef struct ShearcellSphereHistory {
+    /// Tangential spring displacement of A's contact point relative to B's, m.
+    double tangential[3];
+    /// Rolling spring torque on A, N m.
+    double rolling_torque[3];
+    /// 1 if the bodies touched at the last advancing evaluation, else 0.
+    double touching;
+} ShearcellSphereHistory;
+
+/// What one contact evaluation exerts (all zero when the bodies exert no force).
+typedef struct ShearcellPairForce {
+    /// Force on A, N (B or the wall receives the opposite).
+    double force[3];
+    /// Torque on A about its centre of mass, N m.
+    double torque_a[3];
+    /// Torque on B about its centre of mass, N m (zero for a wall).
+    double torque_b[3];
+    /// Overlap, m (largest point overlap of a manifold; negative for a release correction).
+    double overlap;
+    /// Contact points (0: no force).
+    uint32_t points;
+    /// 1 if the history after the call is not all zero: the host must keep the pair.
+    uint32_t touching;
+} ShearcellPairForce;
+
+/// A wall as one side of a contact: a translating plane.
+typedef struct ShearcellPairWall {
+    /// Unit normal pointing into the particles (the contact normal).
+    double normal[3];
+    /// Signed distance of the plane from the origin along `normal`, m.
+    double offset;
+    /// Velocity the dashpots see, m/s.
+    double velocity[3];
+    /// Mid-step velocity, which advances the springs, m/s.
+    double half_velocity[3];
+    /// A `ShearcellWall`, which selects the friction coefficient.
+    uint32_t wall;
+} ShearcellPairWall;
+
+/// History of a contact involving a polyhedron: opaque doubles (all zero: no contact).
+typedef struct ShearcellShapeHistory {
+    /// The stored history.
+    double words[SHEARCELL_SHAPE_HISTORY_DOUBLES];
+} ShearcellShapeHistory;
 
 /// Everything that defines a continuum run (Table 2 of the paper), SI units.
 typedef struct ShearcellContinuumParams {
@@ -1235,6 +1316,82 @@ ShearcellStatus shearcell_cell_restore_snapshot(struct ShearcellCell *cell,
 SHEARCELL_API
 ShearcellStatus shearcell_cell_state_hash(const struct ShearcellCell *cell,
                                           uint64_t *out);
+
+/// Resolve `law` for per-pair calls at time step `time_step` (s); `*out` gets the new handle.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_params_create(const struct ShearcellContactLaw *law,
+                                             double time_step,
+                                             uint32_t manifold_mode,
+                                             uint32_t corrections,
+                                             struct ShearcellPairParams **out,
+                                             struct ShearcellMessage *message);
+
+/// Destroy a params handle (NULL is refused with NULL_POINTER).
+SHEARCELL_API ShearcellStatus shearcell_pair_params_destroy(struct ShearcellPairParams *params);
+
+/// A built-in rounded shape (`kind`, core size and rounding in m); `*out` gets the new handle.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_create_regular(uint32_t kind,
+                                                    double core_size,
+                                                    double rounding,
+                                                    struct ShearcellPairShape **out,
+                                                    struct ShearcellMessage *message);
+
+/// The hull of `count` points (m) rounded by `rounding` (m); `*out` gets the new handle.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_create_convex(const double *vertices,
+                                                   size_t count,
+                                                   double rounding,
+                                                   struct ShearcellPairShape **out,
+                                                   struct ShearcellBodyFrame *frame,
+                                                   struct ShearcellMessage *message);
+
+/// Volume, sizes and inertia per unit density of a pair shape.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_info(const struct ShearcellPairShape *shape,
+                                          struct ShearcellShapeInfo *out);
+
+/// Destroy a shape handle (NULL is refused with NULL_POINTER).
+SHEARCELL_API ShearcellStatus shearcell_pair_shape_destroy(struct ShearcellPairShape *shape);
+
+/// Contact of spheres A and B: `*out` gets the force, `*history` moves on when `advance` is 1.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_sphere_sphere(const struct ShearcellPairParams *params,
+                                             const struct ShearcellPairBody *a,
+                                             const struct ShearcellPairBody *b,
+                                             struct ShearcellSphereHistory *history,
+                                             uint32_t advance,
+                                             struct ShearcellPairForce *out);
+
+/// Contact of sphere A with a wall (see `shearcell_pair_sphere_sphere`).
+SHEARCELL_API
+ShearcellStatus shearcell_pair_sphere_wall(const struct ShearcellPairParams *params,
+                                           const struct ShearcellPairBody *a,
+                                           const struct ShearcellPairWall *wall,
+                                           struct ShearcellSphereHistory *history,
+                                           uint32_t advance,
+                                           struct ShearcellPairForce *out);
+
+/// Contact of A and B of which at least one is a polyhedron (`shape_a`/`shape_b`; NULL: a sphere).
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_pair(const struct ShearcellPairParams *params,
+                                          const struct ShearcellPairBody *a,
+                                          const struct ShearcellPairShape *shape_a,
+                                          const struct ShearcellPairBody *b,
+                                          const struct ShearcellPairShape *shape_b,
+                                          struct ShearcellShapeHistory *history,
+                                          uint32_t advance,
+                                          struct ShearcellPairForce *out);
+
+/// Contact of polyhedron A (`shape`, not NULL) with a wall (see `shearcell_pair_sphere_sphere`).
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_wall(const struct ShearcellPairParams *params,
+                                          const struct ShearcellPairBody *a,
+                                          const struct ShearcellPairShape *shape,
+                                          const struct ShearcellPairWall *wall,
+                                          struct ShearcellShapeHistory *history,
+                                          uint32_t advance,
+                                          struct ShearcellPairForce *out);
 
 /// The parameters of one of the paper's continuum fits (`paper_case` a ShearcellContinuumCase).
 SHEARCELL_API

@@ -67,6 +67,8 @@ mod particles;
 mod rve;
 // Snapshots.
 mod snapshot;
+// The per-pair contact for host engines (LAMMPS).
+mod pair;
 // The continuum model.
 mod continuum;
 
@@ -76,6 +78,7 @@ pub use controls::*;
 pub use defaults::*;
 pub use defs::*;
 pub use measure::*;
+pub use pair::*;
 pub use parallel::{SHEARCELL_MAX_THREADS, ShearcellParallelFor, ShearcellRunFn, ShearcellTaskFn};
 pub use particles::*;
 pub use results::*;

@@ -494,7 +494,11 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 10] = [
+const NULLABLE: [(&str, &str); 14] = [
+    ("shearcell_pair_params_create", "message"),
+    ("shearcell_pair_shape_create_regular", "message"),
+    ("shearcell_pair_shape_create_convex", "frame"),
+    ("shearcell_pair_shape_create_convex", "message"),
     ("shearcell_continuum_create", "message"),
     ("shearcell_continuum_step", "steps_done"),
     ("shearcell_cell_step_parallel", "steps_done"),
@@ -521,7 +525,10 @@ fn check_argument(func: &str, p: &CParam, d: &FDecl) -> Result<(), String> {
             has("optional")
         ));
     }
-    if base == "ShearcellCell" || base == "ShearcellContinuum" {
+    if matches!(
+        base,
+        "ShearcellCell" | "ShearcellContinuum" | "ShearcellPairParams" | "ShearcellPairShape"
+    ) {
         return match stars {
             1 if d.spec == "type(c_ptr)" && has("value") => Ok(()),
             2 if d.spec == "type(c_ptr)" && !has("value") => Ok(()),
@@ -724,6 +731,11 @@ fn rust_size(name: &str) -> usize {
         "ShearcellContinuumMeasurement" => size_of::<ShearcellContinuumMeasurement>(),
         "ShearcellContinuumRow" => size_of::<ShearcellContinuumRow>(),
         "ShearcellContinuumInfo" => size_of::<ShearcellContinuumInfo>(),
+        "ShearcellPairBody" => size_of::<ShearcellPairBody>(),
+        "ShearcellPairWall" => size_of::<ShearcellPairWall>(),
+        "ShearcellSphereHistory" => size_of::<ShearcellSphereHistory>(),
+        "ShearcellShapeHistory" => size_of::<ShearcellShapeHistory>(),
+        "ShearcellPairForce" => size_of::<ShearcellPairForce>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }
