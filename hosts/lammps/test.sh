@@ -1,0 +1,65 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT OR Apache-2.0
+# pair_style shearcell against LAMMPS's gran/hooke/history on the shear5000 scene
+# (../shared/peers/SCENE.md), in the same binary (hosts/lammps/build.sh builds it):
+#   1. per-atom forces and torques every 10 steps over 100 steps, 1 rank: within FORCE_TOL
+#      of each frame's largest magnitude (the laws coincide; rounding differs);
+#   2. the same run on 2 MPI ranks against 1 rank: within RANKS_TOL (LAMMPS itself is not
+#      bitwise across rank counts: gran/hooke/history differs by ~2e-12 there too);
+#   3. 1000 steps: contacts per particle and wall stresses at step 1000 against the peers'
+#      LAMMPS figures (SCENE.md: 5.347, sigma_top 4321.6 Pa, sigma_bot 3402.2 Pa).
+# Environment: SHARED (../shared), PACKING (the packing CSV), LMP (the binary), FORCE_TOL,
+# RANKS_TOL.
+# Prints "N passed, N failed" last; exits non-zero on any failure.
+set -euo pipefail
+HERE=$(cd "$(dirname "$0")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+SHARED=${SHARED:-$ROOT/../shared}
+PACKING=${PACKING:-$SHARED/peers/packing_spheres5000.csv}
+FORCE_TOL=${FORCE_TOL:-1e-11}
+RANKS_TOL=${RANKS_TOL:-1e-10}
+[ -e "$PACKING" ] || { echo "no packing at $PACKING (set PACKING)" >&2; exit 1; }
+LMP=${LMP:-$("$HERE/build.sh" | tail -1)}
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-lammps.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+export OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+python3 "$SHARED/peers/csv2data.py" "$PACKING" "$WORK/shear.data" 0.13 0.13 0.13215866
+
+passed=0; failed=0
+check() {  # name, command...
+  local name=$1; shift
+  if "$@"; then echo "ok   $name"; passed=$((passed + 1)); else echo "FAIL $name"; failed=$((failed + 1)); fi
+}
+run() {  # ranks pair steps every tag
+  local ranks=$1 pair=$2 steps=$3 every=$4 tag=$5
+  local cmd=("$LMP" -in "$HERE/in.shear5000" -var data "$WORK/shear.data" -var nsteps "$steps"
+             -var pair "$pair" -var dump "$WORK/$tag.dump" -var every "$every" -log "$WORK/$tag.log")
+  if [ "$ranks" -gt 1 ]; then
+    mpirun.openmpi -np "$ranks" --oversubscribe "${cmd[@]}" > "$WORK/$tag.out" 2>&1
+  else
+    "${cmd[@]}" > "$WORK/$tag.out" 2>&1
+  fi || { echo "LAMMPS failed ($tag):"; tail -20 "$WORK/$tag.out"; return 1; }
+  grep -E '^Loop time|^RESULT' "$WORK/$tag.out"
+}
+
+run 1 hooke 100 10 hooke1
+run 1 shearcell 100 10 shearcell1
+run 2 shearcell 100 10 shearcell2
+check "per-atom forces and torques vs gran/hooke/history, 100 steps, 1 rank" \
+  python3 "$HERE/compare.py" "$WORK/hooke1.dump" "$WORK/shearcell1.dump" "$FORCE_TOL"
+check "pair_style shearcell on 2 ranks vs 1 rank, 100 steps" \
+  python3 "$HERE/compare.py" "$WORK/shearcell1.dump" "$WORK/shearcell2.dump" "$RANKS_TOL"
+
+run 2 shearcell 1000 1000 long2
+result=$(grep '^RESULT' "$WORK/long2.out")
+within() {  # key reference relative-tolerance
+  local v
+  v=$(sed -E "s/.* $1=([-0-9.e+]+).*/\1/" <<<"$result")
+  python3 -c "import sys; v, r, t = $v, $2, $3; print(f'  $1 = {v} (peers {r}, within {t:.1%}: {abs(v - r) <= t * abs(r)})'); sys.exit(abs(v - r) > t * abs(r))"
+}
+check "contacts per particle at step 1000 (2 ranks)" within contacts 5.347 0.005
+check "sigma_top at step 1000 (2 ranks)" within sigtop 4321.6 0.01
+check "sigma_bot at step 1000 (2 ranks)" within sigbot 3402.2 0.01
+
+echo "$passed passed, $failed failed"
+[ "$failed" = 0 ]
