@@ -58,8 +58,8 @@ within() {  # key reference relative-tolerance
   python3 -c "import sys; v, r, t = $v, $2, $3; print(f'  $1 = {v} (peers {r}, within {t:.1%}: {abs(v - r) <= t * abs(r)})'); sys.exit(abs(v - r) > t * abs(r))"
 }
 check "contacts per particle at step 1000 (2 ranks)" within contacts 5.347 0.005
-check "sigma_top at step 1000 (2 ranks)" within sigtop 4321.6 0.01
-check "sigma_bot at step 1000 (2 ranks)" within sigbot 3402.2 0.01
+check "sigma_top at step 1000 (2 ranks)" within sigtop 4321.6 0.002
+check "sigma_bot at step 1000 (2 ranks)" within sigbot 3402.2 0.002
 
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]
