@@ -1,0 +1,292 @@
+//! The per-pair calls (`shearcell_pair_*`): through the C ABI they give the kernel's
+//! `pair` functions bit for bit (those are checked against the cell's own step in the
+//! kernel), the shape history survives its trip through doubles, and bad input gets its
+//! status with the history and the output untouched.
+
+use shearcell::*;
+use shearcell_kernel::contact::ManifoldMode;
+use shearcell_kernel::pair::{self, PairBody, PairParams, ShapeHistory, SphereHistory};
+use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
+use shearcell_kernel::{ContactLaw, DQuat, DVec3};
+use std::ptr::{null, null_mut};
+
+const DT: f64 = 1e-6;
+
+fn law() -> ShearcellContactLaw {
+    let mut law = std::mem::MaybeUninit::<ShearcellContactLaw>::uninit();
+    assert_eq!(
+        unsafe { shearcell_contact_law_paper(law.as_mut_ptr()) },
+        ShearcellStatus::Ok
+    );
+    unsafe { law.assume_init() }
+}
+
+fn params(corrections: u32) -> *mut ShearcellPairParams {
+    let mut p = null_mut();
+    let status =
+        unsafe { shearcell_pair_params_create(&law(), DT, 1, corrections, &mut p, null_mut()) };
+    assert_eq!(status, ShearcellStatus::Ok);
+    p
+}
+
+fn c_body(b: &PairBody) -> ShearcellPairBody {
+    ShearcellPairBody {
+        position: b.position.to_array(),
+        orientation: b.orientation.to_array(),
+        velocity: b.velocity.to_array(),
+        angular_velocity: b.angular_velocity.to_array(),
+        half_velocity: b.half_velocity.to_array(),
+        half_angular_velocity: b.half_angular_velocity.to_array(),
+        radius: b.radius,
+        mass: b.mass,
+        inertia: b.inertia.to_array(),
+    }
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Two spheres overlapping and sliding: body `A` moves along `step` each call.
+fn spheres(k: usize) -> (PairBody, PairBody) {
+    let m = 2600.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-9;
+    let mut a = PairBody::sphere(
+        DVec3::new(1.99e-3, 1e-6 * k as f64, 0.0),
+        1e-3,
+        m,
+        0.4 * m * 1e-6,
+    );
+    a.velocity = DVec3::new(-0.01, 0.05, 0.02);
+    a.half_velocity = a.velocity;
+    a.angular_velocity = DVec3::new(3.0, -1.0, 2.0);
+    a.half_angular_velocity = a.angular_velocity;
+    let b = PairBody::sphere(
+        DVec3::new(0.0, 0.0, 1e-5),
+        1.02e-3,
+        1.1 * m,
+        0.44 * m * 1e-6,
+    );
+    (a, b)
+}
+
+#[test]
+fn sphere_pairs_through_the_c_abi_are_the_kernels_bits() {
+    for corrections in [0u32, 1] {
+        let p = params(corrections);
+        let kp = PairParams::new(
+            &ContactLaw::PAPER,
+            DT,
+            ManifoldMode::MultiPoint,
+            corrections == 1,
+        )
+        .unwrap();
+        let (mut kh, mut ch) = (SphereHistory::default(), ShearcellSphereHistory::default());
+        for k in 0..20 {
+            let (a, b) = spheres(k);
+            let kf = pair::sphere_sphere(&kp, &a, &b, &mut kh, true).unwrap();
+            let mut out = ShearcellPairForce::default();
+            let status = unsafe {
+                shearcell_pair_sphere_sphere(p, &c_body(&a), &c_body(&b), &mut ch, 1, &mut out)
+            };
+            assert_eq!(status, ShearcellStatus::Ok);
+            assert_eq!(bits(&out.force), bits(&kf.force.to_array()));
+            assert_eq!(bits(&out.torque_a), bits(&kf.torque_a.to_array()));
+            assert_eq!(bits(&out.torque_b), bits(&kf.torque_b.to_array()));
+            assert_eq!(bits(&ch.tangential), bits(&kh.tangential.to_array()));
+            assert_eq!(out.touching, 1);
+            assert!(out.points == 1 && ch.touching == 1.0);
+        }
+        assert!(
+            ch.tangential.iter().any(|x| *x != 0.0),
+            "the spring never loaded"
+        );
+        unsafe { shearcell_pair_params_destroy(p) };
+    }
+}
+
+#[test]
+fn polyhedron_pairs_through_the_c_abi_are_the_kernels_bits() {
+    let p = params(1);
+    let kp = PairParams::new(&ContactLaw::PAPER, DT, ManifoldMode::MultiPoint, true).unwrap();
+    let mut shape = null_mut();
+    let status =
+        unsafe { shearcell_pair_shape_create_regular(1, 1.0e-3, 0.2e-3, &mut shape, null_mut()) };
+    assert_eq!(status, ShearcellStatus::Ok);
+    let mut info = std::mem::MaybeUninit::<ShearcellShapeInfo>::uninit();
+    assert_eq!(
+        unsafe { shearcell_pair_shape_info(shape, info.as_mut_ptr()) },
+        ShearcellStatus::Ok
+    );
+    let info = unsafe { info.assume_init() };
+    let oct = ConvexPolyhedron::octahedron(1.0e-3, 0.2e-3).unwrap();
+    assert_eq!(info.bounding_radius, oct.bounding_radius());
+    let m = oct.mass(2600.0);
+    let body = |x: DVec3, q: DQuat, v: DVec3| PairBody {
+        position: x,
+        orientation: q,
+        velocity: v,
+        half_velocity: v,
+        angular_velocity: DVec3::new(0.0, 5.0, -3.0),
+        half_angular_velocity: DVec3::new(0.0, 5.0, -3.0),
+        radius: 0.0,
+        mass: m,
+        inertia: oct.principal_inertia(2600.0),
+    };
+    let (mut kh, mut ch) = (
+        ShapeHistory::default(),
+        ShearcellShapeHistory {
+            words: [0.0; SHEARCELL_SHAPE_HISTORY_DOUBLES],
+        },
+    );
+    let mut touched = 0;
+    for k in 0..20 {
+        let a = body(
+            DVec3::new(2.1e-3 - 1e-6 * k as f64, 0.1e-3, 0.05e-3),
+            DQuat::from_rotation_z(0.3),
+            DVec3::new(-0.02, 0.01, 0.0),
+        );
+        let b = body(DVec3::ZERO, DQuat::from_rotation_x(0.2), DVec3::ZERO);
+        let kf = pair::shape_pair(&kp, &a, Some(&oct), &b, Some(&oct), &mut kh, true);
+        let mut out = ShearcellPairForce::default();
+        let status = unsafe {
+            shearcell_pair_shape_pair(
+                p,
+                &c_body(&a),
+                shape,
+                &c_body(&b),
+                shape,
+                &mut ch,
+                1,
+                &mut out,
+            )
+        };
+        assert_eq!(status, ShearcellStatus::Ok);
+        let kf = kf.unwrap_or_default();
+        assert_eq!(bits(&out.force), bits(&kf.force.to_array()));
+        assert_eq!(bits(&out.torque_a), bits(&kf.torque_a.to_array()));
+        assert_eq!(bits(&out.torque_b), bits(&kf.torque_b.to_array()));
+        let bytes = kh.to_bytes();
+        let words: Vec<u64> = bytes
+            .chunks_exact(8)
+            .map(|c| u64::from_ne_bytes(c.try_into().unwrap()))
+            .collect();
+        assert_eq!(
+            bits(&ch.words),
+            words,
+            "step {k}: the stored history differs"
+        );
+        touched += usize::from(out.points > 0);
+    }
+    assert!(touched > 5, "the octahedra touched at only {touched} steps");
+    unsafe {
+        shearcell_pair_shape_destroy(shape);
+        shearcell_pair_params_destroy(p);
+    }
+}
+
+#[test]
+fn bad_input_gets_its_status_and_changes_nothing() {
+    let p = params(0);
+    let (a, b) = spheres(0);
+    let (ca, cb) = (c_body(&a), c_body(&b));
+    let mut h = ShearcellSphereHistory {
+        tangential: [1e-7, 0.0, 0.0],
+        ..Default::default()
+    };
+    let kept = h;
+    let sentinel = ShearcellPairForce {
+        overlap: 42.0,
+        ..Default::default()
+    };
+    let mut out = sentinel;
+    let call = |p: *const ShearcellPairParams,
+                a: &ShearcellPairBody,
+                h: &mut ShearcellSphereHistory,
+                advance: u32,
+                out: &mut ShearcellPairForce| unsafe {
+        shearcell_pair_sphere_sphere(p, a, &cb, h, advance, out)
+    };
+    assert_eq!(
+        call(null(), &ca, &mut h, 1, &mut out),
+        ShearcellStatus::NullPointer
+    );
+    let mut nan = ca;
+    nan.position[1] = f64::NAN;
+    assert_eq!(
+        call(p, &nan, &mut h, 1, &mut out),
+        ShearcellStatus::NotFinite
+    );
+    let mut massless = ca;
+    massless.mass = 0.0;
+    assert_eq!(
+        call(p, &massless, &mut h, 1, &mut out),
+        ShearcellStatus::OutOfRange
+    );
+    let mut pointless = ca;
+    pointless.radius = -1e-3;
+    assert_eq!(
+        call(p, &pointless, &mut h, 1, &mut out),
+        ShearcellStatus::OutOfRange
+    );
+    assert_eq!(
+        call(p, &ca, &mut h, 2, &mut out),
+        ShearcellStatus::OutOfRange
+    );
+    let mut inf_history = h;
+    inf_history.rolling_torque[2] = f64::INFINITY;
+    let before = inf_history;
+    assert_eq!(
+        call(p, &ca, &mut inf_history, 1, &mut out),
+        ShearcellStatus::NotFinite
+    );
+    assert_eq!(inf_history, before);
+    assert_eq!(h, kept);
+    assert_eq!(out, sentinel);
+    let status = unsafe { shearcell_pair_sphere_sphere(p, &ca, &cb, &mut h, 1, null_mut()) };
+    assert_eq!(status, ShearcellStatus::NullPointer);
+    assert_eq!(h, kept);
+    // A wall that is not one, and a normal that is not a unit vector.
+    let mut wall = ShearcellPairWall {
+        normal: [0.0, 0.0, 1.0],
+        offset: 0.0,
+        velocity: [0.0; 3],
+        half_velocity: [0.0; 3],
+        wall: 4,
+    };
+    let st = unsafe { shearcell_pair_sphere_wall(p, &ca, &wall, &mut h, 1, &mut out) };
+    assert_eq!(st, ShearcellStatus::OutOfRange);
+    wall.wall = 0;
+    wall.normal = [0.0, 0.0, 2.0];
+    let st = unsafe { shearcell_pair_sphere_wall(p, &ca, &wall, &mut h, 1, &mut out) };
+    assert_eq!(st, ShearcellStatus::OutOfRange);
+    assert_eq!((h, out), (kept, sentinel));
+    // A polyhedron wall call needs its shape.
+    let mut sh = ShearcellShapeHistory {
+        words: [0.0; SHEARCELL_SHAPE_HISTORY_DOUBLES],
+    };
+    wall.normal = [0.0, 0.0, 1.0];
+    let st = unsafe { shearcell_pair_shape_wall(p, &ca, null(), &wall, &mut sh, 1, &mut out) };
+    assert_eq!(st, ShearcellStatus::NullPointer);
+    // A bad law and a bad time step are named.
+    let mut bad = law();
+    bad.friction = -1.0;
+    let mut made = null_mut();
+    let mut message = ShearcellMessage {
+        text: [0; SHEARCELL_MESSAGE_CAPACITY],
+    };
+    let st = unsafe { shearcell_pair_params_create(&bad, DT, 1, 0, &mut made, &mut message) };
+    assert_eq!(st, ShearcellStatus::OutOfRange);
+    let text: String = message
+        .text
+        .iter()
+        .take_while(|c| **c != 0)
+        .map(|c| *c as u8 as char)
+        .collect();
+    assert!(text.contains("friction"), "{text}");
+    assert!(made.is_null());
+    let st = unsafe { shearcell_pair_params_create(&law(), 0.0, 1, 0, &mut made, null_mut()) };
+    assert_eq!(st, ShearcellStatus::OutOfRange);
+    let st = unsafe { shearcell_pair_params_create(&law(), DT, 2, 0, &mut made, null_mut()) };
+    assert_eq!(st, ShearcellStatus::OutOfRange);
+    unsafe { shearcell_pair_params_destroy(p) };
+}
