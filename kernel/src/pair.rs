@@ -141,9 +141,9 @@ impl PairBody {
         }
     }
 
-    /// Checks a host's body: every number finite, mass and inertia > 0, a sphere's radius
-    /// > 0 (`sphere`), a polyhedron's orientation a unit quaternion (to 1e-6). Errors name
-    /// the field.
+    /// Checks a host's body: every number finite, mass and inertia positive, a sphere's
+    /// radius positive (`sphere`), a polyhedron's orientation a unit quaternion (to 1e-6).
+    /// Errors name the field.
     pub fn validate(&self, sphere: bool) -> Result<()> {
         let vectors = [
             (self.position, "body.position"),
