@@ -1,0 +1,39 @@
+# Makefile: the femxdem hosts (C and Fortran 2008) against the static libshearcell.
+#
+#   cargo build --release -p shearcell-ffi      # target/release/libshearcell.a
+#   make -C hosts/femxdem                       # build/femxdem, build/femxdem_f
+#   mpirun -np 2 hosts/femxdem/build/femxdem --help
+#
+# MPICC / MPIFC name the MPI compiler wrappers (OpenMPI's or MPICH's), LIB the static
+# library, BUILD the output directory.
+ROOT   ?= $(abspath ../..)
+LIB    ?= $(ROOT)/target/release/libshearcell.a
+BUILD  ?= build
+MPICC  ?= mpicc
+MPIFC  ?= mpif90
+CFLAGS ?= -O2 -g -std=c99 -Wall -Wextra -pedantic
+FFLAGS ?= -O2 -g -std=f2008 -Wall -Wno-maybe-uninitialized
+LIBS    = $(LIB) -lm -lpthread -ldl
+
+C_SOURCES = femxdem.c femxdem_options.c column.c rve_cells.c
+C_HEADERS = column.h femxdem_options.h rve_cells.h
+F_SOURCES = femxdem_column.f90 femxdem_cells.f90 femxdem_f.f90
+
+all: $(BUILD)/femxdem $(BUILD)/femxdem_f
+
+$(BUILD)/femxdem: $(C_SOURCES) $(C_HEADERS) $(ROOT)/include/shearcell.h $(LIB) | $(BUILD)
+	$(MPICC) $(CFLAGS) -I$(ROOT)/include $(C_SOURCES) -o $@ $(LIBS)
+
+$(BUILD)/shearcell.o: $(ROOT)/include/shearcell.f90 | $(BUILD)
+	$(MPIFC) $(FFLAGS) -J$(BUILD) -c $< -o $@
+
+$(BUILD)/femxdem_f: $(BUILD)/shearcell.o $(F_SOURCES) $(LIB) | $(BUILD)
+	$(MPIFC) $(FFLAGS) -J$(BUILD) -I$(BUILD) $(F_SOURCES) $(BUILD)/shearcell.o -o $@ $(LIBS)
+
+$(BUILD):
+	mkdir -p $@
+
+clean:
+	rm -rf $(BUILD)
+
+.PHONY: all clean
