@@ -212,6 +212,10 @@ static void print_state(Run *run, long k, double step_time) {
             }
             printf(",%016llx\n", (unsigned long long)hashes[e]);
         }
+        for (e = 0; e < run->n; ++e) {
+            const double *d = run->record + (size_t)e * RECORD + 10;
+            printf("tangent,%ld,%d,%.17g,%.17g,%.17g,%.17g\n", k, e, d[0], d[1], d[2], d[3]);
+        }
         for (i = 0; i <= run->n; ++i) {
             double vx = step_time > 0.0 ? run->du_sum[2 * i] / step_time : 0.0;
             double vz = step_time > 0.0 ? run->du_sum[2 * i + 1] / step_time : 0.0;
@@ -612,8 +616,10 @@ static const char *const DOUBLE_NAMES[COLUMN_DOUBLES] = {
     "height", "normal_stress", "shear", "vertical_strain", "tol",
     "probe_shear", "probe_normal", "dt", "time", "prev_top_x"};
 
-/* Read dir/column.bin on every rank and check it was written by a run of this
- * configuration (naming the first field that differs); then each rank loads its cells. */
+/* Read dir/column.bin on every rank and check it was written for this column (elements,
+ * top condition, height: naming the first field that differs); then each rank loads its
+ * cells. The loading and solver options are this run's: with the options of the run that
+ * wrote the checkpoint, the restart continues it bit for bit. */
 static int restart(Run *run, const char *dir) {
     int64_t ints[COLUMN_INTS], want_ints[COLUMN_INTS];
     double dbl[COLUMN_DOUBLES], want_dbl[COLUMN_DOUBLES];
@@ -636,12 +642,13 @@ static int restart(Run *run, const char *dir) {
         run->have_prev = (int)ints[5];
         column_header(run, want_ints, want_dbl);
         for (i = 0; i < COLUMN_INTS && why[0] == '\0'; ++i) {
-            if (i != 2 && i != 5 && ints[i] != want_ints[i]) {
+            /* the column itself must be the same; the loading and the solver may change */
+            if ((i == 0 || i == 1 || i == 3) && ints[i] != want_ints[i]) {
                 snprintf(why, sizeof why, "written with %s = %lld, this run has %lld",
                          INT_NAMES[i], (long long)ints[i], (long long)want_ints[i]);
             }
         }
-        for (i = 0; i < 7 && why[0] == '\0'; ++i) {
+        for (i = 0; i < 1 && why[0] == '\0'; ++i) {
             if (dbl[i] != want_dbl[i]) {
                 snprintf(why, sizeof why, "written with %s = %.17g, this run has %.17g",
                          DOUBLE_NAMES[i], dbl[i], want_dbl[i]);

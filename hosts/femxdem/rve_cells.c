@@ -1,12 +1,14 @@
 /*
  * rve_cells.c: the shearcell RVEs of femxdem (see rve_cells.h).
  */
+#define _POSIX_C_SOURCE 200809L /* getpid */
 #include "rve_cells.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char CELL_MAGIC[8] = {'F', 'X', 'D', 'M', 'C', 'E', 'L', 'L'};
 enum { CELL_VERSION = 1, CELL_HEADER_WORDS = 9 };
@@ -244,7 +246,7 @@ void fx_rve_destroy(FxRve *rve) {
 int fx_cell_file_write(const char *path, const ShearcellCapacity *capacity,
                        const unsigned char *bytes, size_t length, FxError *error) {
     uint64_t header[CELL_HEADER_WORDS];
-    char tmp[FX_PATH + 8];
+    char tmp[FX_PATH + 32];
     FILE *f;
     int ok;
     memcpy(&header[0], CELL_MAGIC, 8);
@@ -259,8 +261,8 @@ int fx_cell_file_write(const char *path, const ShearcellCapacity *capacity,
     if (strlen(path) >= FX_PATH) {
         return host_fail(error, "the path is too long", path);
     }
-    memcpy(tmp, path, strlen(path));
-    memcpy(tmp + strlen(path), ".tmp", 5);
+    /* one temporary name per process: ranks preparing the same sample write it at once */
+    snprintf(tmp, sizeof tmp, "%s.%ld.tmp", path, (long)getpid());
     f = fopen(tmp, "wb");
     if (f == NULL) {
         return host_fail(error, "cannot create the file", tmp);
