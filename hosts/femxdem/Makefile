@@ -5,14 +5,16 @@
 #   mpirun -np 2 hosts/femxdem/build/femxdem --help
 #
 # MPICC / MPIFC name the MPI compiler wrappers (OpenMPI's or MPICH's), LIB the static
-# library, BUILD the output directory.
+# library, BUILD the output directory. -ffp-contract=off keeps both drivers' arithmetic
+# free of fused multiply-adds, so that C and Fortran give the same bits on every target;
+# -std=f2018 because include/shearcell.f90 has optional bind(c) arguments (TS 29113).
 ROOT   ?= $(abspath ../..)
 LIB    ?= $(ROOT)/target/release/libshearcell.a
 BUILD  ?= build
 MPICC  ?= mpicc
 MPIFC  ?= mpif90
-CFLAGS ?= -O2 -g -std=c99 -Wall -Wextra -pedantic
-FFLAGS ?= -O2 -g -std=f2008 -Wall -Wno-maybe-uninitialized
+CFLAGS ?= -O2 -g -std=c99 -Wall -Wextra -pedantic -ffp-contract=off
+FFLAGS ?= -O2 -g -std=f2018 -Wall -ffp-contract=off
 LIBS    = $(LIB) -lm -lpthread -ldl
 
 C_SOURCES = femxdem.c femxdem_options.c column.c rve_cells.c
@@ -25,10 +27,10 @@ $(BUILD)/femxdem: $(C_SOURCES) $(C_HEADERS) $(ROOT)/include/shearcell.h $(LIB) |
 	$(MPICC) $(CFLAGS) -I$(ROOT)/include $(C_SOURCES) -o $@ $(LIBS)
 
 $(BUILD)/shearcell.o: $(ROOT)/include/shearcell.f90 | $(BUILD)
-	$(MPIFC) $(FFLAGS) -J$(BUILD) -c $< -o $@
+	cd $(BUILD) && $(MPIFC) $(FFLAGS) -c $< -o shearcell.o
 
 $(BUILD)/femxdem_f: $(BUILD)/shearcell.o $(F_SOURCES) $(LIB) | $(BUILD)
-	$(MPIFC) $(FFLAGS) -J$(BUILD) -I$(BUILD) $(F_SOURCES) $(BUILD)/shearcell.o -o $@ $(LIBS)
+	cd $(BUILD) && $(MPIFC) $(FFLAGS) $(addprefix $(CURDIR)/,$(F_SOURCES)) shearcell.o -o femxdem_f $(LIBS)
 
 $(BUILD):
 	mkdir -p $@
