@@ -19,7 +19,7 @@ LIBS    = $(LIB) -lm -lpthread -ldl
 
 C_SOURCES = femxdem.c femxdem_options.c column.c rve_cells.c
 C_HEADERS = column.h femxdem_options.h rve_cells.h
-F_SOURCES = femxdem_column.f90 femxdem_cells.f90 femxdem_f.f90
+F_SOURCES = femxdem_column.f90 femxdem_cells.f90 femxdem_options.f90 femxdem_f.f90
 
 all: $(BUILD)/femxdem $(BUILD)/femxdem_f
 

@@ -13,7 +13,8 @@
 #define WIDTH (3 * FX_BAND + 1)
 #define AB(a, r, j) ((a)[(size_t)(r) * WIDTH + (size_t)((j) - (r) + FX_BAND)])
 
-void fx_column_init(FxColumn *column, int elements, double height, int top_z, double normal_stress) {
+void fx_column_init(FxColumn *column, int elements, double height, int top_z,
+                    double normal_stress) {
     column->elements = elements;
     column->height = height;
     column->element_height = height / (double)elements;

@@ -43,7 +43,8 @@ typedef struct FxColumn {
 } FxColumn;
 
 /** Fill `column`; h = H / N. */
-void fx_column_init(FxColumn *column, int elements, double height, int top_z, double normal_stress);
+void fx_column_init(FxColumn *column, int elements, double height, int top_z,
+                    double normal_stress);
 
 /** Number of free degrees of freedom: 2 (N - 1), plus 1 when the top is under load. */
 int fx_free_count(const FxColumn *column);

@@ -131,7 +131,8 @@ static void exchange(Run *run) {
         for (e = 0; e < run->n; ++e) {
             if (run->owner[e] == r) {
                 memcpy(run->record + (size_t)e * RECORD,
-                       run->gathered + run->displs[r] + (size_t)k * RECORD, RECORD * sizeof(double));
+                       run->gathered + run->displs[r] + (size_t)k * RECORD,
+                       RECORD * sizeof(double));
                 ++k;
             }
         }
@@ -410,7 +411,8 @@ static int increment(Run *run, long k) {
     while (remaining > 0) {
         double scale = 1.0 / (double)(1L << level);
         size_t steps = (size_t)run->opt.steps >> level;
-        if (steps > 0 && newton_piece(run, dux * scale, duz * scale, steps, &iterations, &residual)) {
+        if (steps > 0 &&
+            newton_piece(run, dux * scale, duz * scale, steps, &iterations, &residual)) {
             remaining -= units >> level;
             step_time += (double)steps * run->dt;
             total_iterations += iterations;

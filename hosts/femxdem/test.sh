@@ -17,8 +17,10 @@
 #   6. equilibrium: sym sigma_xz of neighbouring elements within the tolerance, sigma_zz of
 #      the top element within it of the load, at every increment;
 #   7. tangent: the column's response to a small extra shear increment equals the series
-#      combination of its RVEs' tangents (for one element: the single RVE's tangent);
-#   8. the Fortran 2008 driver prints the C driver's lines, bit for bit, on 1, 2 and 3 ranks.
+#      combination of its RVEs' tangents,
+#      and a homogeneous column's response the tangent of one RVE alone;
+#   8. the Fortran 2008 driver prints the C driver's lines, bit for bit, on 1, 2 and 3 ranks,
+#      with migrations, a refused migration, and restarted from the C driver's checkpoint.
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
@@ -87,7 +89,11 @@ run m3 3 "$C" "${COL[@]}" --prep-dir "$OUT/prep" --migrate 1:1:2,1:4:0,2:1:0,3:2
 same "2 ranks with 3 migrations equal 1 rank" c1 m2
 same "3 ranks with 4 migrations equal 1 rank" c1 m3
 accepted=$(cat "$OUT/m2.csv" "$OUT/m3.csv" | grep -c '^migrate,.*,accepted$' || true)
-if [ "$accepted" -eq 7 ]; then pass "7 migrations accepted"; else fail "$accepted of 7 migrations accepted"; fi
+if [ "$accepted" -eq 7 ]; then
+  pass "7 migrations accepted"
+else
+  fail "$accepted of 7 migrations accepted"
+fi
 
 # 3. restart from files (written on 2 ranks, continued on 3 and on 1)
 mkdir -p "$OUT/ckpt"
@@ -106,14 +112,16 @@ else
 fi
 
 # 4. wire faults: the cell stays on its rank, the run continues unchanged
+REFUSED="rank 1: element 0: the snapshot from rank 0 .* was refused, the cell stays on rank 0"
+REFUSED="$REFUSED: restore the snapshot: SHEARCELL_STATUS_BAD_SNAPSHOT"
 for fault in truncate flip; do
   run "w$fault" 2 "$C" "${COL[@]}" --prep-dir "$OUT/prep" --migrate 2:0:1 --wire-fault "$fault"
   ran "w$fault" || continue
   if grep -q '^migrate,2,0,0,1,refused$' "$OUT/w$fault.csv" \
-      && grep -q "rank 1: element 0: the snapshot from rank 0 .* was refused, the cell stays on rank 0: restore the snapshot: SHEARCELL_STATUS_BAD_SNAPSHOT" "$OUT/w$fault.err"; then
+      && grep -q "$REFUSED" "$OUT/w$fault.err"; then
     pass "a $fault snapshot over the wire is refused as BAD_SNAPSHOT by the receiving rank"
   else
-    fail "a $fault snapshot over the wire: $(grep -m1 'rank 1' "$OUT/w$fault.err" || echo 'no report')"
+    fail "a $fault snapshot over the wire: $(grep -m1 'rank 1' "$OUT/w$fault.err" || true)"
   fi
   same "the run goes on unchanged after the refused ($fault) migration" c1 "w$fault"
 done
@@ -141,17 +149,23 @@ check_equilibrium() { # NAME TOL P
     $1 == "step" { n++ }
     END {
       d = top - p; if (d < 0) d = -d
-      printf "max |jump of sym sigma_xz| %.3g Pa, |sigma_zz(top) - p| %.3g Pa over %d increments\n", worst, d, n
+      printf "max |jump of sym sigma_xz| %.3g Pa, |sigma_zz(top) - p| %.3g Pa", worst, d
+      printf " over %d increments\n", n
       exit !(n > 0 && worst <= tol && d <= tol)
     }' "$OUT/$1.csv"
 }
-if msg=$(check_equilibrium c1 5 5000); then pass "equilibrium: $msg"; else fail "equilibrium: $msg"; fi
+if msg=$(check_equilibrium c1 5 5000); then
+  pass "equilibrium: $msg"
+else
+  fail "equilibrium: $msg"
+fi
 
 # 7. tangent: from the checkpoint after increment 2, one more increment of shear 5e-5 and
 #    one of 0, both with a tolerance of 0.05 Pa. The column's d(sym sigma_xz) / d(shear)
 #    must match 1 / mean(1 / G_e), G_e = D11 - D12 D21 / D22 from the RVEs' probes (the
 #    normal stress held), within 15 %.
-TAN=(--elements 6 --particles 200 --prep-time 0.3 --increments 3 --steps 150 --tol 0.05 --max-iter 20)
+TAN=(--elements 6 --particles 200 --prep-time 0.3 --increments 3 --steps 150 --tol 0.05
+  --max-iter 20)
 run t1 1 "$C" "${TAN[@]}" --shear 5e-5 --restart "$OUT/ckpt" && ran t1
 run t0 1 "$C" "${TAN[@]}" --shear 0 --restart "$OUT/ckpt" && ran t0
 if msg=$(awk -F, -v shear=5e-5 '
@@ -170,11 +184,58 @@ else
   fail "tangent: $msg"
 fi
 
-# 8. the Fortran driver prints the C driver's lines
+# 7b. a homogeneous column (3 copies of element 0's sample) against one RVE alone: the
+#     column's d(sym sigma_xz) / d(shear) after one increment must match that RVE's own
+#     response within 5 % and its tangent G = D11 - D12 D21 / D22 within 15 %.
+HOM=(--particles 200 --prep-time 0.3 --steps 150 --tol 0.05 --max-iter 20)
+mkdir -p "$OUT/ckh" "$OUT/cks"
+run hc 1 "$C" "${HOM[@]}" --elements 3 --homogeneous --prep-dir "$OUT/prep" --increments 1 \
+  --checkpoint 1:"$OUT/ckh" && ran hc
+run sc 1 "$C" "${HOM[@]}" --elements 1 --prep-dir "$OUT/prep" --increments 1 \
+  --checkpoint 1:"$OUT/cks" && ran sc
+run h1 1 "$C" "${HOM[@]}" --elements 3 --increments 2 --shear 5e-5 --restart "$OUT/ckh" && ran h1
+run h0 1 "$C" "${HOM[@]}" --elements 3 --increments 2 --shear 0 --restart "$OUT/ckh" && ran h0
+run s1 1 "$C" "${HOM[@]}" --elements 1 --increments 2 --shear 5e-5 --restart "$OUT/cks" && ran s1
+run s0 1 "$C" "${HOM[@]}" --elements 1 --increments 2 --shear 0 --restart "$OUT/cks" && ran s0
+if msg=$(awk -F, -v shear=5e-5 '
+    FNR == 1 { file++ }
+    $1 == "elem" && $2 == 2 && file <= 2 { s[file, $3] = 0.5 * ($9 + $13); n = $3 + 1 }
+    $1 == "elem" && $2 == 2 && file >= 3 { one[file] = 0.5 * ($9 + $13) }
+    $1 == "tangent" && $2 == 2 && file == 3 { g = $4 - $5 * $6 / $7 }
+    END {
+      for (e = 0; e < n; e++) col += (s[1, e] - s[2, e]) / n
+      col /= shear; rve = (one[3] - one[4]) / shear
+      r = (col - g) / g; if (r < 0) r = -r
+      q = (col - rve) / rve; if (q < 0) q = -q
+      printf "homogeneous column %.4g Pa, the RVE alone %.4g Pa (%.1f %%),", col, rve, 100 * q
+      printf " its tangent %.4g Pa", g
+      printf " (%.1f %%)\n", 100 * r
+      exit !(n == 3 && q <= 0.05 && r <= 0.15)
+    }' "$OUT/h1.csv" "$OUT/h0.csv" "$OUT/s1.csv" "$OUT/s0.csv"); then
+  pass "tangent: $msg"
+else
+  fail "tangent: $msg"
+fi
+
+# 8. the Fortran driver prints the C driver's lines, also with migrations, with a refused
+#    migration and restarted from the C driver's checkpoint
 for np in 1 2 3; do
   run "f$np" "$np" "$F" "${COL[@]}" --prep-dir "$OUT/prep" && ran "f$np"
   same "Fortran on $np rank(s) equals C" c1 "f$np"
 done
+run fm3 3 "$F" "${COL[@]}" --prep-dir "$OUT/prep" --migrate 1:1:2,1:4:0,2:1:0,3:2:0 && ran fm3
+same "Fortran on 3 ranks with 4 migrations equals C" c1 fm3
+run fw 2 "$F" "${COL[@]}" --prep-dir "$OUT/prep" --migrate 2:0:1 --wire-fault flip && ran fw
+if grep -q '^migrate,2,0,0,1,refused$' "$OUT/fw.csv" \
+    && grep -q "$REFUSED" "$OUT/fw.err"; then
+  pass "Fortran: a corrupted snapshot over the wire is refused as BAD_SNAPSHOT"
+else
+  fail "Fortran: a corrupted snapshot over the wire: $(grep -m1 'rank 1' "$OUT/fw.err" || true)"
+fi
+same "Fortran: the run goes on unchanged after the refused migration" c1 fw
+run fr2 2 "$F" "${COL[@]}" --restart "$OUT/ckpt" && ran fr2
+cat "$OUT/s2.csv" "$OUT/fr2.csv" >"$OUT/sfr2.csv"
+same "C stopped after 2 + Fortran restarted from its files on 2 ranks = uninterrupted" c1 sfr2
 
 if [ "$failures" -ne 0 ]; then
   echo "femxdem tests: $failures failed (outputs in $OUT)"
