@@ -19,8 +19,8 @@
  * ranks.
  *
  * usage: mpirun -np K femxdem [options]   (femxdem --help lists them)
- * Output (rank 0, stdout): CSV lines tagged config, step, elem, node, migrate, timing;
- * diagnostics on stderr.
+ * Output (rank 0, stdout): CSV lines tagged config, dt, step, elem, tangent, node, migrate,
+ * checkpoint, restart, timing (docs/femxdem.md lists their fields); diagnostics on stderr.
  */
 #include "column.h"
 #include "femxdem_options.h"
@@ -34,8 +34,10 @@
 /* Doubles per element in the exchange: status, stress (9), tangent (4). */
 enum { RECORD = 14 };
 
+/* Wall time per activity, s: preparation, RVE trials and snapshots, waiting for the other
+ * ranks before an exchange (load imbalance), communication, the FE solve, file I/O. */
 typedef struct Timers {
-    double prep, rve, comm, solve, io;
+    double prep, rve, wait, comm, solve, io;
 } Timers;
 
 /* Everything a rank holds. The column state is the same on every rank. */
@@ -109,6 +111,9 @@ static int owns(const Run *run, int e) { return run->owner[e] == run->rank; }
 static void exchange(Run *run) {
     int e, r, k = 0;
     double t0 = now();
+    MPI_Barrier(MPI_COMM_WORLD); /* timed apart: the wait for the slowest rank */
+    run->t.wait += now() - t0;
+    t0 = now();
     for (r = 0; r < run->ranks; ++r) {
         run->counts[r] = 0;
     }
@@ -775,7 +780,7 @@ static void initial_state(Run *run) {
 /* ----- timing ---------------------------------------------------------------------------- */
 
 static void print_timing(Run *run, double total) {
-    double mine[9], *all = NULL;
+    double mine[10], *all = NULL;
     uint64_t trials = 0, steps = 0;
     int e, r;
     for (e = 0; e < run->n; ++e) {
@@ -786,22 +791,26 @@ static void print_timing(Run *run, double total) {
     }
     mine[0] = run->t.prep;
     mine[1] = run->t.rve;
-    mine[2] = run->t.comm;
-    mine[3] = run->t.solve;
-    mine[4] = run->t.io;
-    mine[5] = total - (run->t.prep + run->t.rve + run->t.comm + run->t.solve + run->t.io);
-    mine[6] = total;
-    mine[7] = (double)trials;
-    mine[8] = (double)steps;
+    mine[2] = run->t.wait;
+    mine[3] = run->t.comm;
+    mine[4] = run->t.solve;
+    mine[5] = run->t.io;
+    mine[6] = total - (run->t.prep + run->t.rve + run->t.wait + run->t.comm + run->t.solve +
+                       run->t.io);
+    mine[7] = total;
+    mine[8] = (double)trials;
+    mine[9] = (double)steps;
     if (run->rank == 0) {
-        all = (double *)alloc((size_t)run->ranks * 9, sizeof(double));
+        all = (double *)alloc((size_t)run->ranks * 10, sizeof(double));
     }
-    MPI_Gather(mine, 9, MPI_DOUBLE, all, 9, MPI_DOUBLE, 0, MPI_COMM_WORLD);
+    MPI_Gather(mine, 10, MPI_DOUBLE, all, 10, MPI_DOUBLE, 0, MPI_COMM_WORLD);
     if (run->rank == 0) {
+        printf("timing,rank,prep_s,rve_s,wait_s,comm_s,solve_s,io_s,other_s,total_s,trials,"
+               "dem_steps\n");
         for (r = 0; r < run->ranks; ++r) {
-            const double *t = all + 9 * r;
-            printf("timing,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.0f,%.0f\n", r, t[0], t[1], t[2],
-                   t[3], t[4], t[5], t[6], t[7], t[8]);
+            const double *t = all + 10 * r;
+            printf("timing,%d,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.0f,%.0f\n", r, t[0], t[1],
+                   t[2], t[3], t[4], t[5], t[6], t[7], t[8], t[9]);
         }
         free(all);
     }

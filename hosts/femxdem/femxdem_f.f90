@@ -31,7 +31,8 @@ program femxdem_f
   logical :: have_prev = .false.
   real(c_double) :: prev_top_x = 0.0_c_double, dt = 0.0_c_double, time = 0.0_c_double
   integer(c_int64_t) :: done = 0, k
-  real(c_double) :: t_prep = 0, t_rve = 0, t_comm = 0, t_solve = 0, t_io = 0, start
+  ! Wall time per activity, s (as femxdem.c's Timers).
+  real(c_double) :: t_prep = 0, t_rve = 0, t_wait = 0, t_comm = 0, t_solve = 0, t_io = 0, start
   integer :: status, m, e
 
   call MPI_Init()
@@ -174,6 +175,9 @@ contains
   subroutine exchange()
     integer :: el, r, j
     real(c_double) :: t0
+    t0 = MPI_Wtime()
+    call MPI_Barrier(MPI_COMM_WORLD) ! timed apart: the wait for the slowest rank
+    t_wait = t_wait + (MPI_Wtime() - t0)
     t0 = MPI_Wtime()
     call layout(RECORD)
     j = 0
@@ -806,7 +810,7 @@ contains
 
   subroutine print_timing(total)
     real(c_double), intent(in) :: total
-    real(c_double) :: mine(9)
+    real(c_double) :: mine(10)
     real(c_double), allocatable :: all(:)
     integer(c_int64_t) :: trial_count, step_count
     integer :: el, r, c
@@ -820,22 +824,24 @@ contains
         step_count = step_count + rve(el)%dem_steps
       end if
     end do
-    mine = [t_prep, t_rve, t_comm, t_solve, t_io, &
-            total - (t_prep + t_rve + t_comm + t_solve + t_io), total, &
+    mine = [t_prep, t_rve, t_wait, t_comm, t_solve, t_io, &
+            total - (t_prep + t_rve + t_wait + t_comm + t_solve + t_io), total, &
             real(trial_count, c_double), real(step_count, c_double)]
-    allocate (all(9 * ranks))
-    call MPI_Gather(mine, 9, MPI_DOUBLE_PRECISION, all, 9, MPI_DOUBLE_PRECISION, 0, &
+    allocate (all(10 * ranks))
+    call MPI_Gather(mine, 10, MPI_DOUBLE_PRECISION, all, 10, MPI_DOUBLE_PRECISION, 0, &
                     MPI_COMM_WORLD)
     if (rank /= 0) return
+    write (*, '(a)') 'timing,rank,prep_s,rve_s,wait_s,comm_s,solve_s,io_s,other_s,total_s,'// &
+      'trials,dem_steps'
     do r = 0, ranks - 1
       line = 'timing,'//itoa(int(r, c_int64_t))
-      do c = 1, 7
-        write (buf, '(F0.6)') all(9 * r + c)
+      do c = 1, 8
+        write (buf, '(F0.6)') all(10 * r + c)
         if (buf(1:1) == '.') buf = '0'//trim(buf)
         line = line//','//trim(buf)
       end do
-      write (*, '(a)') line//','//itoa(int(all(9 * r + 8), c_int64_t))//','// &
-        itoa(int(all(9 * r + 9), c_int64_t))
+      write (*, '(a)') line//','//itoa(int(all(10 * r + 9), c_int64_t))//','// &
+        itoa(int(all(10 * r + 10), c_int64_t))
     end do
   end subroutine print_timing
 
