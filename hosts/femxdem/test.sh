@@ -31,11 +31,11 @@ if ! command -v mpirun >/dev/null 2>&1; then
   exit 0
 fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-if mpirun --version 2>&1 | grep -q "Open MPI"; then
-  MPIRUN=(mpirun --oversubscribe)
-else
-  MPIRUN=(mpirun)
-fi
+version="$(mpirun --version 2>&1 || true)"
+case "$version" in
+  *"Open MPI"*) MPIRUN=(mpirun --oversubscribe) ;;
+  *) MPIRUN=(mpirun) ;;
+esac
 
 rm -rf "$OUT"
 mkdir -p "$OUT/prep"
