@@ -8,10 +8,10 @@
  * equilibrium: every rank applies the element increments of its own RVEs (trials that
  * start from the kept converged state), the stresses are gathered on every rank, and every
  * rank solves the same small banded system (column.c), so all ranks hold the same bits.
- * The tangent of each RVE is formed once per increment by forward differences at the
- * predictor. A converged increment is kept (each RVE snapshots its state); an unconverged
- * one is rolled back from the snapshots and retried in halves (the DEM steps halved too, so
- * the strain rate stays the same).
+ * The tangent of each RVE is formed once per piece (the increment, or a half of it after a
+ * cut) by forward differences at the predictor. A converged piece is kept (each RVE
+ * snapshots its state); an unconverged one is rolled back from the snapshots and retried in
+ * halves (the DEM steps halved too, so the strain rate stays about the same).
  *
  * Cells move between ranks through their snapshot bytes (MPI_Send, restored into a fresh
  * handle on the receiver, which checks the state hash) and a run stops and restarts from

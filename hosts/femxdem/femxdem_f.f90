@@ -719,7 +719,8 @@ contains
       if (owns(el)) then
         if (fx_rve_read_file(rve(el), el, dir//'/cell_'//itoa(int(el, c_int64_t))//'.cell', &
                              error) /= 0) then
-          call report(error, el)
+          write (0, '(a)') 'femxdem: rank '//itoa(int(rank, c_int64_t))//': restart: element '// &
+            itoa(int(el, c_int64_t))//': '//trim(error%text)
           failed = .true.
         end if
       end if

@@ -3,6 +3,7 @@
 # MPICH: mpicc, mpif90, mpirun) and gfortran; skips with a message when mpirun is absent.
 #
 #   hosts/femxdem/test.sh [OUT]     (OUT: a scratch directory, default target/femxdem-test)
+#   MPICC=mpicc.mpich MPIFC=mpif90.mpich MPIRUN=mpirun.mpich hosts/femxdem/test.sh   (MPICH)
 #
 # Builds target/release/libshearcell.a and both hosts, then checks:
 #   1. ranks: every RVE's state hash and the column's whole history (stresses, strains,
@@ -26,15 +27,16 @@ HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
 OUT="${1:-$ROOT/target/femxdem-test}"
 
-if ! command -v mpirun >/dev/null 2>&1; then
-  echo "femxdem tests: no mpirun on this machine: skipped"
+LAUNCHER="${MPIRUN:-mpirun}"
+if ! command -v "$LAUNCHER" >/dev/null 2>&1; then
+  echo "femxdem tests: no $LAUNCHER on this machine: skipped"
   exit 0
 fi
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-version="$(mpirun --version 2>&1 || true)"
+version="$("$LAUNCHER" --version 2>&1 || true)"
 case "$version" in
-  *"Open MPI"*) MPIRUN=(mpirun --oversubscribe) ;;
-  *) MPIRUN=(mpirun) ;;
+  *"Open MPI"*) MPIRUN=("$LAUNCHER" --oversubscribe) ;;
+  *) MPIRUN=("$LAUNCHER") ;;
 esac
 
 rm -rf "$OUT"
@@ -109,6 +111,33 @@ if [ "$rc" -ne 0 ] && grep -q "written with elements = 6, this run has 5" "$OUT/
   pass "a restart with another column is refused by name"
 else
   fail "a restart with another column was not refused by name"
+fi
+
+# 3b. damaged checkpoint files: the rank that reads one reports it by name, and the run
+#     stops with status 2 instead of crashing
+flip_byte() { # FILE OFFSET: invert the bits of one byte in place
+  local b
+  b=$(od -An -tu1 -j "$2" -N1 "$1" | tr -d ' ')
+  printf "\\$(printf '%03o' $((b ^ 255)))" | dd of="$1" bs=1 seek="$2" count=1 conv=notrunc \
+    2>/dev/null
+}
+cp -r "$OUT/ckpt" "$OUT/ckflip"
+flip_byte "$OUT/ckflip/cell_4.cell" 5000
+run rflip 3 "$C" "${COL[@]}" --restart "$OUT/ckflip"
+want="rank 2: restart: element 4: .*ckflip/cell_4.cell: restore the snapshot"
+if [ "$rc" -eq 2 ] && grep -q "$want: SHEARCELL_STATUS_BAD_SNAPSHOT" "$OUT/rflip.err"; then
+  pass "a corrupted checkpoint cell is refused as BAD_SNAPSHOT by its rank"
+else
+  fail "a corrupted checkpoint cell (rc $rc): $(grep -m1 'element 4' "$OUT/rflip.err" || true)"
+fi
+cp -r "$OUT/ckpt" "$OUT/ckcut"
+head -c 20000 "$OUT/ckpt/cell_1.cell" >"$OUT/ckcut/cell_1.cell"
+run rcut 2 "$F" "${COL[@]}" --restart "$OUT/ckcut"
+want="rank 0: restart: element 1: .*ckcut/cell_1.cell: truncated cell file"
+if [ "$rc" -eq 2 ] && grep -q "$want" "$OUT/rcut.err"; then
+  pass "a truncated checkpoint cell is refused by name by its rank (Fortran)"
+else
+  fail "a truncated checkpoint cell (rc $rc): $(grep -m1 'element 1' "$OUT/rcut.err" || true)"
 fi
 
 # 4. wire faults: the cell stays on its rank, the run continues unchanged
