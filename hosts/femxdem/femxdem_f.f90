@@ -6,8 +6,7 @@
 ! increment with rollback from the snapshots, migration of cells through their snapshot
 ! bytes, checkpoints and restarts through the cell files of rve_cells.h.
 !
-! usage: mpirun -np K femxdem_f [options]   (the options of femxdem --help, except
-!        --approach and --init-cell)
+! usage: mpirun -np K femxdem_f [options]   (the options of femxdem --help)
 program femxdem_f
   use, intrinsic :: iso_c_binding
   use mpi_f08
@@ -42,18 +41,19 @@ program femxdem_f
   prep%prep_dir = ''
   checkpoint_dir = ''
   restart_dir = ''
+  init_cell = ''
   call parse_options(rank == 0, status)
   if (status /= 0) then
     call MPI_Finalize()
     if (status == 1) stop
-    error stop 2
+    stop 2, quiet=.true.
   end if
   do m = 1, migrations
     if (mig_to(m) >= ranks) then
       if (rank == 0) write (0, '(a)') 'femxdem: --migrate: rank '//itoa(int(mig_to(m), c_int64_t)) &
         //' does not exist ('//itoa(int(ranks, c_int64_t))//' ranks)'
       call MPI_Finalize()
-      error stop 2
+      stop 2, quiet=.true.
     end if
   end do
   call fx_column_init(column, n, height, top_z, normal_stress)
@@ -95,8 +95,8 @@ program femxdem_f
   end do
   call MPI_Finalize()
   if (status /= 0) then
-    if (status == 3) error stop 3
-    error stop 2
+    if (status == 3) stop 3, quiet=.true.
+    stop 2, quiet=.true.
   end if
 
 contains
@@ -735,7 +735,7 @@ contains
 
   ! ----- preparation -------------------------------------------------------------------------
 
-  ! Prepare this rank's RVEs (or load them from the cache), then give every cell the
+  ! Prepare this rank's RVEs (or load them: --init-cell, the cache), then give every cell the
   ! smallest time step of them all (MPI_MIN).
   integer function prepare() result(out)
     integer :: el, base
@@ -751,7 +751,9 @@ contains
     do el = 0, n - 1
       if (failed) exit
       if (.not. owns(el)) cycle
-      if (prep%homogeneous .and. have_base) then
+      if (len(init_cell) > 0) then
+        failed = fx_rve_read_file(rve(el), el, init_cell, error) /= 0
+      else if (prep%homogeneous .and. have_base) then
         failed = fx_rve_from_bytes(rve(el), el, rve(base)%capacity, rve(base)%kept, &
                                    rve(base)%kept_length, error) /= 0
       else

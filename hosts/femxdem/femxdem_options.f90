@@ -1,5 +1,5 @@
 ! femxdem_options.f90: the command line of the Fortran femxdem driver: femxdem_options.c's
-! options and defaults (except --approach and --init-cell), as module variables.
+! options and defaults, as module variables.
 module femxdem_options
   use, intrinsic :: iso_c_binding
   use femxdem_column, only: FX_TOP_Z_LOAD, FX_TOP_Z_STRAIN
@@ -22,7 +22,7 @@ module femxdem_options
   integer :: migrations = 0, wire_fault = WIRE_NONE
   integer(c_int64_t) :: mig_after(MAX_MIGRATIONS)
   integer :: mig_element(MAX_MIGRATIONS), mig_to(MAX_MIGRATIONS)
-  character(len=:), allocatable :: checkpoint_dir, restart_dir
+  character(len=:), allocatable :: checkpoint_dir, restart_dir, init_cell
 
   private :: parse_migrations, bad_option, arg
 
@@ -44,7 +44,7 @@ contains
       name = arg(i)
       if (name == '--help' .or. name == '-h') then
         if (root) write (*, '(a)') 'usage: mpirun -np K femxdem_f [options]: '// &
-          'the options of femxdem --help, except --approach and --init-cell'
+          'the options of femxdem --help'
         status = 1
         return
       end if
@@ -117,6 +117,11 @@ contains
         prep%has_seed = .true.
       case ('--prep-dir')
         prep%prep_dir = v
+      case ('--approach')
+        read (v, *, iostat=ios) prep%approach_velocity
+        if (ios == 0 .and. prep%approach_velocity < 0) ios = 1
+      case ('--init-cell')
+        init_cell = v
       case ('--migrate')
         call parse_migrations(v, ios)
       case ('--wire-fault')
@@ -152,6 +157,14 @@ contains
         return
       end if
     end do
+    if (len(init_cell) > 0 .and. n /= 1) then
+      call bad_option(root, '--init-cell needs --elements 1', init_cell, status)
+      return
+    end if
+    if (len(init_cell) > 0 .and. len(restart_dir) > 0) then
+      call bad_option(root, '--init-cell and --restart exclude each other', init_cell, status)
+      return
+    end if
     do i = 1, migrations
       if (mig_element(i) >= n) then
         call bad_option(root, '--migrate: no such element', &
