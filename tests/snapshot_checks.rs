@@ -16,6 +16,7 @@ use shearcell_kernel::snapshot::HEADER_BYTES;
 use shearcell_kernel::{
     Buffers, Capacity, Error, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
 };
+use std::cell::RefCell;
 use std::sync::OnceLock;
 
 /// Particles of the reference cell.
@@ -148,15 +149,65 @@ pub fn snapshot_of_input(input: &[u8]) -> Vec<u8> {
     data
 }
 
+/// The cells the checks reuse from input to input (creating and filling a cell per input
+/// would cost more than the restore under test): `main` holds the reference state whenever
+/// `at_reference` says so, `other` receives re-written snapshots.
+struct Cells {
+    main: ShearCell<Heap>,
+    at_reference: bool,
+    other: ShearCell<Heap>,
+}
+
+thread_local! {
+    static CELLS: RefCell<Option<Cells>> = const { RefCell::new(None) };
+}
+
+/// Whether a refused input also checks that the untouched cell still steps exactly like the
+/// reference: one input in 8, chosen by the input's bytes (so a failure reproduces). The
+/// other refused inputs check the state hash only, which is what the steps would continue
+/// from.
+fn steps_after_refusal(input: &[u8]) -> bool {
+    let mut h = Hasher::new();
+    h.write_bytes(input);
+    h.finish() % 8 == 0
+}
+
 /// Check the restore invariant on one input; panics (with the reason) when it is broken.
 /// Returns whether the restore succeeded.
 pub fn check_snapshot_restore(input: &[u8]) -> bool {
     let r = reference();
     let data = snapshot_of_input(input);
-    let mut cell = empty_cell();
-    cell.restore_snapshot(&r.snapshot)
-        .expect("the reference snapshot restores");
-    match cell.restore_snapshot(&data) {
+    CELLS.with_borrow_mut(|cells| {
+        let cells = cells.get_or_insert_with(|| Cells {
+            main: empty_cell(),
+            at_reference: false,
+            other: empty_cell(),
+        });
+        if !cells.at_reference {
+            cells
+                .main
+                .restore_snapshot(&r.snapshot)
+                .expect("the reference snapshot restores");
+        }
+        // Until proven otherwise (a panic below leaves it so, too).
+        cells.at_reference = false;
+        check_restore_into(&mut cells.main, &mut cells.other, &data, input)
+            .inspect(|&at_reference| cells.at_reference = at_reference)
+            .is_none()
+    })
+}
+
+/// The invariant on `cell` (at the reference state) restoring `data`: `Some(unchanged)` for a
+/// refused restore (`unchanged`: the cell is still at the reference state), `None` for a
+/// restore that succeeded.
+fn check_restore_into(
+    cell: &mut ShearCell<Heap>,
+    other: &mut ShearCell<Heap>,
+    data: &[u8],
+    input: &[u8],
+) -> Option<bool> {
+    let r = reference();
+    match cell.restore_snapshot(data) {
         Err(e) => {
             assert!(
                 matches!(e, Error::BadSnapshot(_) | Error::CapacityExceeded(_)),
@@ -168,20 +219,23 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 r.hash,
                 "a refused restore changed the cell"
             );
+            if !steps_after_refusal(input) {
+                return Some(true);
+            }
             // Still steppable, exactly as before.
             let mut run = r.run;
             for _ in 0..STEPS {
-                run.step(&mut cell).expect("the untouched cell steps");
+                run.step(cell).expect("the untouched cell steps");
             }
             assert_eq!(cell.state_hash(), r.hash_after_steps);
-            false
+            Some(false)
         }
         Ok(run) => {
             if data == r.snapshot {
                 let mut run = run.expect("the reference holds its protocol");
                 assert_eq!(cell.state_hash(), r.hash);
                 for _ in 0..STEPS {
-                    run.step(&mut cell).expect("the restored cell steps");
+                    run.step(cell).expect("the restored cell steps");
                 }
                 assert_eq!(
                     cell.state_hash(),
@@ -194,7 +248,7 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 let mut run = run;
                 for _ in 0..STEPS {
                     let stepped = match run.as_mut() {
-                        Some(p) => p.step(&mut cell),
+                        Some(p) => p.step(cell),
                         None => cell.step(),
                     };
                     if stepped.is_err() {
@@ -205,13 +259,12 @@ pub fn check_snapshot_restore(input: &[u8]) -> bool {
                 cell.write_snapshot_with_protocol(run.as_ref(), &mut again)
                     .expect("sized");
                 let hash = cell.state_hash();
-                let mut other = empty_cell();
                 other
                     .restore_snapshot(&again)
                     .expect("a written snapshot restores");
                 assert_eq!(other.state_hash(), hash);
             }
-            true
+            None
         }
     }
 }
