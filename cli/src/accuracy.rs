@@ -16,7 +16,7 @@ use shearcell_cli::series::{Column, RowSource};
 use shearcell_cli::stats::median;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::{
-    Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage, WallId,
+    Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage, WallId,
 };
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -116,8 +116,10 @@ fn simulate(
     def.law.normal_stiffness *= s.stiffness_factor;
     let mut cell_def = def.cell_def();
     cell_def.manifold = s.manifold;
+    let buffers =
+        shearcell_cli::memory::buffers_for(&def.capacity(), &format!("{particles} particles"))?;
     let mut cell: ShearCell<Heap> =
-        ShearCell::new(&cell_def, Buffers::allocate(&def.capacity())).map_err(|e| e.to_string())?;
+        ShearCell::new(&cell_def, buffers).map_err(|e| e.to_string())?;
     def.populate(&mut cell).map_err(|e| e.to_string())?;
     let protocol = protocol_of(&def);
     let mut run = ProtocolRun::start(protocol, &mut cell).map_err(|e| e.to_string())?;

@@ -11,7 +11,7 @@ use clap::Args;
 use shearcell_cli::stats::median;
 use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::law::ContactLaw;
-use shearcell_kernel::{Buffers, Capacity, Heap, Scenario, ShearCell};
+use shearcell_kernel::{Capacity, Heap, Scenario, ShearCell};
 use std::time::Instant;
 
 /// Options of `shearcell bench`.
@@ -393,8 +393,9 @@ fn energy_drift(steps: usize) -> Result<(), String> {
         skin: 0.2 * r,
         ..CellDef::default()
     };
-    let mut cell = ShearCell::new(&def, Buffers::allocate(&Capacity::spheres(n)))
-        .map_err(|e| e.to_string())?;
+    let buffers =
+        shearcell_cli::memory::buffers_for(&Capacity::spheres(n), &format!("{n} spheres"))?;
+    let mut cell = ShearCell::new(&def, buffers).map_err(|e| e.to_string())?;
     let mut rng = Rng::new(5);
     let mut placed: Vec<DVec3> = Vec::new();
     while placed.len() < n {

@@ -9,6 +9,7 @@
 //!   paper's cases or from a DEM run;
 //! - [`fit`]: `shearcell fit`, least-squares fit of continuum parameters to a DEM run, with
 //!   [`optim`], a bounded Levenberg–Marquardt minimiser;
+//! - [`memory`]: cell buffers allocated only when the machine has the memory;
 //! - [`pool`]: the thread pools that run the parallel step (the library's and rayon's);
 //! - [`sample`]: the loaded sample the benchmarks time;
 //! - [`series`]: the columns of `series.csv` (one typed list) and its writer;
@@ -19,6 +20,7 @@
 pub mod continuum_cmd;
 pub mod figure;
 pub mod fit;
+pub mod memory;
 pub mod optim;
 pub mod pool;
 pub mod sample;

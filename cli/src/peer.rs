@@ -5,7 +5,7 @@ use crate::cputime::process_cpu_seconds;
 use clap::Args;
 use glam::DVec3;
 use shearcell_kernel::{
-    Buffers, Capacity, CellDef, ContactLaw, Heap, ShearCell, SphereDef, WallControl, WallId,
+    Capacity, CellDef, ContactLaw, Heap, ShearCell, SphereDef, WallControl, WallId,
 };
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -131,8 +131,9 @@ pub(crate) fn build_cell(args: &PeerArgs) -> Result<(ShearCell<Heap>, f64), Stri
         time_step: 0.0,
         ..CellDef::default()
     };
-    let mut cell = ShearCell::new(&def, Buffers::allocate(&Capacity::spheres(packing.len())))
-        .map_err(|e| e.to_string())?;
+    let what = format!("{} spheres", packing.len());
+    let buffers = shearcell_cli::memory::buffers_for(&Capacity::spheres(packing.len()), &what)?;
+    let mut cell = ShearCell::new(&def, buffers).map_err(|e| e.to_string())?;
     for (k, p) in packing.iter().enumerate() {
         cell.add_sphere(&SphereDef {
             position: DVec3::new(p[0], p[1], p[2]),

@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use shearcell_cli::series::{RowSource, SERIES_FILE, SeriesWriter};
 use shearcell_cli::summary::{RunName, RunSummary};
 use shearcell_kernel::{
-    Buffers, Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, Stage, WallId,
+    Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, Stage, WallId,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -119,7 +119,9 @@ fn check_args(args: &RunArgs) -> Result<(), String> {
 
 /// A cell of the right capacity, populated with the sample.
 pub fn build_cell(def: &SampleDef) -> Result<ShearCell<Heap>, String> {
-    let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&def.capacity()))
+    let what = format!("{} particles", def.particles);
+    let buffers = shearcell_cli::memory::buffers_for(&def.capacity(), &what)?;
+    let mut cell = ShearCell::new(&def.cell_def(), buffers)
         .map_err(|e| format!("cannot create the cell: {e}"))?;
     def.populate(&mut cell)
         .map_err(|e| format!("cannot create the sample: {e}"))?;

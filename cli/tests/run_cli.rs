@@ -135,3 +135,25 @@ fn bad_options_give_one_error_line_and_a_nonzero_exit() {
         assert!(lines[0].starts_with("shearcell: "), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn a_cell_larger_than_the_machine_is_refused_before_allocating() {
+    match shearcell_pool::memory::machine_memory() {
+        Some(m) if m.available < 280_000_000_000 => {}
+        _ => return, // not Linux (nothing to compare with), or a machine that holds it
+    }
+    let out = temp_dir("huge");
+    let dir = out.to_str().unwrap();
+    // About 285 GB: the case, which used to allocate until the OOM killer struck.
+    let args = ["run", "--particles", "100000000", "--out", dir];
+    let (code, _, stderr) = shearcell(&args);
+    assert_ne!(code, 0, "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "{stderr}");
+    assert!(
+        lines[0].starts_with("shearcell: error: a cell of 100000000 particles needs "),
+        "{stderr}"
+    );
+    assert!(lines[0].contains("this machine has"), "{stderr}");
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -15,7 +15,7 @@ use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{ShearcellMessage, ShearcellVec3};
 use core::ffi::c_char;
 use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ProtocolRun, ShearCell};
-use shearcell_pool::SpinPool;
+use shearcell_pool::{SpinPool, memory};
 
 /// An opaque shear-cell handle, used by one thread at a time (a concurrent call gets BUSY).
 ///
@@ -81,27 +81,20 @@ fn buffer_bytes(c: &Capacity) -> Option<usize> {
     Buffers::<Heap>::bytes_needed(c)
 }
 
-/// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort) when the memory is
-/// clearly not there: the whole amount is reserved once, and released, before the kernel
-/// allocates.
+/// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort or the operating
+/// system's out-of-memory killer) when the memory is not there: the need is compared with
+/// what the machine has available (`shearcell_pool::memory`, Linux), then the whole amount
+/// is reserved once, and released, before the kernel allocates.
 fn new_cell(def: &CellDef, c: &Capacity) -> FfiResult<ShearCell<Heap>> {
-    let oom = |bytes: Option<usize>| {
-        Failure::new(
-            ShearcellStatus::OutOfMemory,
-            match bytes {
-                Some(b) => format!("cannot allocate {b} bytes for the requested capacity"),
-                None => "the requested capacity overflows the address space".to_string(),
-            },
-        )
-    };
-    let bytes = buffer_bytes(c).filter(|b| *b <= isize::MAX as usize);
-    let Some(bytes) = bytes else {
-        return Err(oom(None));
-    };
+    let oom = |text: String| Failure::new(ShearcellStatus::OutOfMemory, text);
+    let bytes = buffer_bytes(c);
+    let what = format!("a cell of capacity {} particles", c.particles);
+    memory::check_fits(bytes, &what).map_err(oom)?;
+    let bytes = bytes.unwrap_or(usize::MAX);
     let mut probe: Vec<u8> = Vec::new();
     probe
         .try_reserve_exact(bytes)
-        .map_err(|_| oom(Some(bytes)))?;
+        .map_err(|_| oom(format!("cannot allocate {bytes} bytes for {what}")))?;
     drop(probe);
     Ok(ShearCell::new(def, Buffers::allocate(c))?)
 }

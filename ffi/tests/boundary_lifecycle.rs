@@ -330,7 +330,46 @@ fn a_capacity_that_cannot_be_allocated_is_out_of_memory_not_an_abort() {
     };
     let (s, msg, _) = create_status(&def, &cap);
     assert_eq!(s, S::OutOfMemory, "{msg}");
-    assert!(msg.contains("cannot allocate"), "{msg}");
+    assert!(msg.contains("needs"), "{msg}");
+}
+
+#[test]
+#[cfg_attr(miri, ignore = "reads /proc/meminfo")]
+fn a_capacity_beyond_the_machine_is_refused_in_one_line_before_allocating() {
+    // Reservable on an overcommitting system, but more than this machine has: refused by
+    // the comparison with the machine's memory, not by the out-of-memory killer.
+    let mut cap = ShearcellCapacity {
+        particles: 0,
+        sphere_pairs: 0,
+        shape_pairs: 0,
+        wall_contacts: 0,
+        bins: 0,
+        shapes: 0,
+    };
+    assert_eq!(
+        unsafe { shearcell_capacity_spheres(SHEARCELL_MAX_PARTICLES, &mut cap) },
+        S::Ok
+    );
+    let kernel_cap = shearcell_kernel::Capacity::spheres(SHEARCELL_MAX_PARTICLES);
+    let need = shearcell_kernel::Buffers::<shearcell_kernel::Heap>::bytes_needed(&kernel_cap)
+        .unwrap() as u64;
+    let Some(machine) = shearcell_pool::memory::machine_memory() else {
+        return; // not Linux: only try_reserve guards
+    };
+    if machine.available >= need {
+        return; // a machine that holds it
+    }
+    let (s, msg, _) = create_status(&cell_def(DIMS), &cap);
+    assert_eq!(s, S::OutOfMemory, "{msg}");
+    assert!(
+        msg.starts_with("shearcell_cell_create: a cell of capacity 67108864 particles needs "),
+        "{msg}"
+    );
+    assert!(
+        msg.contains(&format!("({need} bytes); this machine has ")),
+        "{msg}"
+    );
+    assert!(!msg.contains('\n'), "{msg}");
 }
 
 #[test]

@@ -18,6 +18,7 @@
 
 #![warn(missing_docs)]
 
+pub mod memory;
 #[cfg(feature = "rayon")]
 mod rayon_pool;
 mod spin;
