@@ -245,7 +245,7 @@ fn refused_increments_change_nothing() {
 fn the_step_precondition_is_the_one_every_step_makes() {
     let mut empty = cell(&CellDef::default(), Capacity::spheres(4));
     let e = empty.check_time_step().unwrap_err();
-    assert!(matches!(e, Error::OutOfRange(_)), "{e}");
+    assert_eq!(e, Error::TimeStepNotSet, "{e}");
     assert_eq!(empty.step().unwrap_err(), e);
     // At the limit, then a lighter particle lowers the limit: unstable, for both.
     let (mut c, _) = compressed(60, 10);

@@ -169,7 +169,7 @@ thread_local! {
 fn steps_after_refusal(input: &[u8]) -> bool {
     let mut h = Hasher::new();
     h.write_bytes(input);
-    h.finish() % 8 == 0
+    h.finish().is_multiple_of(8)
 }
 
 /// Check the restore invariant on one input; panics (with the reason) when it is broken.

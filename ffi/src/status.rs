@@ -25,7 +25,7 @@ pub enum ShearcellStatus {
     OutOfRange = 4,
     /// A fixed-capacity store of the cell is full (particles, pairs, wall contacts, bins).
     CapacityExceeded = 5,
-    /// The requested time step exceeds the stable limit.
+    /// The time step exceeds the stable limit, or no time step is set (an empty cell).
     UnstableTimeStep = 6,
     /// The state became non-finite or overlaps grew past the admissible limit during a step.
     NumericalInstability = 7,
@@ -104,7 +104,8 @@ impl ShearcellStatus {
                 b"SHEARCELL_STATUS_CAPACITY_EXCEEDED: a fixed-capacity store is full\0"
             }
             ShearcellStatus::UnstableTimeStep => {
-                b"SHEARCELL_STATUS_UNSTABLE_TIME_STEP: the time step exceeds the stable limit\0"
+                b"SHEARCELL_STATUS_UNSTABLE_TIME_STEP: the time step exceeds the stable limit \
+                  or is not set\0"
             }
             ShearcellStatus::NumericalInstability => {
                 b"SHEARCELL_STATUS_NUMERICAL_INSTABILITY: the state became non-finite or \
@@ -173,7 +174,7 @@ pub(crate) fn status_of(e: &Error) -> ShearcellStatus {
         Error::NotFinite(_) => ShearcellStatus::NotFinite,
         Error::OutOfRange(_) => ShearcellStatus::OutOfRange,
         Error::CapacityExceeded(_) => ShearcellStatus::CapacityExceeded,
-        Error::UnstableTimeStep { .. } => ShearcellStatus::UnstableTimeStep,
+        Error::UnstableTimeStep { .. } | Error::TimeStepNotSet => ShearcellStatus::UnstableTimeStep,
         Error::NumericalInstability(_) => ShearcellStatus::NumericalInstability,
         Error::DegenerateShape(_) => ShearcellStatus::DegenerateShape,
         Error::IllConditioned(_) => ShearcellStatus::IllConditioned,

@@ -90,9 +90,9 @@ fn stepping_refuses_bad_counts_unstable_steps_and_missing_protocols() {
     let e = Handle(e);
     refused(
         &e,
-        S::OutOfRange,
+        S::UnstableTimeStep,
         "shearcell_cell_step",
-        "time step",
+        "no time step is set",
         || unsafe { shearcell_cell_step(e.ptr(), 1, null_mut()) },
     );
     let s = sample(8);

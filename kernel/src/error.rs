@@ -19,6 +19,9 @@ pub enum Error {
         /// The largest accepted time step for the current particles and stiffness, s.
         limit: f64,
     },
+    /// No time step is set (an empty cell with the automatic time step, which is chosen when
+    /// particles are added): nothing can step.
+    TimeStepNotSet,
     /// The state went non-finite or overlaps grew past the admissible limit during a step.
     /// The state is the one reached when the problem was detected.
     NumericalInstability(&'static str),
@@ -53,6 +56,10 @@ impl fmt::Display for Error {
             Error::UnstableTimeStep { requested, limit } => write!(
                 f,
                 "time step {requested:e} s exceeds the stable limit {limit:e} s"
+            ),
+            Error::TimeStepNotSet => write!(
+                f,
+                "no time step is set (add particles for the automatic one, or set one)"
             ),
             Error::NumericalInstability(what) => write!(f, "numerical instability: {what}"),
             Error::DegenerateShape(what) => write!(f, "degenerate shape: {what}"),

@@ -21,6 +21,7 @@ extern crate std;
 mod blocks;
 pub mod cell;
 pub mod contact;
+pub mod contacts;
 pub mod continuum;
 pub mod error;
 mod forces;
@@ -43,6 +44,7 @@ pub mod wall;
 #[cfg(feature = "internals")]
 pub use blocks::BlockLayout;
 pub use cell::{Buffers, CellDef, FixedBuffers, ShearCell, StepDiagnostics};
+pub use contacts::{Contact, ContactPartner};
 pub use error::{Error, Result};
 pub use glam::{DMat3, DQuat, DVec3};
 pub use law::{ContactLaw, NormalDamping};

@@ -301,8 +301,8 @@ fn place<S: Storage>(
     const ATTEMPTS: usize = 50_000;
     let mut manifold = Manifold::new();
     for k in 0..def.particles {
-        let kind = kind(k);
-        let (radius, shape) = match kind {
+        let this = kind(k);
+        let (radius, shape) = match this {
             Kind::Sphere(r) => (r, SPHERE),
             Kind::Polyhedron(id) => match cell.shape(id) {
                 Some(s) => (s.bounding_radius(), id),
@@ -331,32 +331,144 @@ fn place<S: Storage>(
             }
         }
         let Some((p, q)) = placed else {
+            // Random addition jams in a small cell, where the walls exclude a large part of
+            // the column from the centres: place on a lattice instead.
             cell.clear();
-            return Err(Error::InvalidState(
-                "could not place a particle without contact: lower the initial solid fraction",
-            ));
+            return place_on_lattice(cell, def, rng, r_max, kind);
         };
-        let added = match kind {
-            Kind::Sphere(r) => cell.add_sphere(&SphereDef {
-                position: p,
-                radius: r,
-                density: def.density,
-                ..SphereDef::default()
-            }),
-            Kind::Polyhedron(id) => cell.add_polyhedron(&PolyhedronDef {
-                shape: id,
-                position: p,
-                orientation: q,
-                density: def.density,
-                ..PolyhedronDef::default()
-            }),
-        };
-        match added {
+        match add(cell, def, this, p, q) {
             Ok(i) => cell.index_placed(&grid, i),
             Err(e) => {
                 cell.clear();
                 return Err(e);
             }
+        }
+    }
+    Ok(())
+}
+
+/// Add particle `kind` at `p` with orientation `q` (ignored for a sphere).
+fn add<S: Storage>(
+    cell: &mut ShearCell<S>,
+    def: &SampleDef,
+    kind: Kind,
+    p: DVec3,
+    q: DQuat,
+) -> Result<usize> {
+    match kind {
+        Kind::Sphere(r) => cell.add_sphere(&SphereDef {
+            position: p,
+            radius: r,
+            density: def.density,
+            ..SphereDef::default()
+        }),
+        Kind::Polyhedron(id) => cell.add_polyhedron(&PolyhedronDef {
+            shape: id,
+            position: p,
+            orientation: q,
+            density: def.density,
+            ..PolyhedronDef::default()
+        }),
+    }
+}
+
+/// The fallback of [`place`] when random addition jams (small cells, where the walls keep
+/// the centres out of a large part of the column): the particles go to the sites of a
+/// lattice of staggered layers whose sites lie at least the largest bounding diameter
+/// `d = 2 r_max` apart (so no two bounding spheres meet). A layer is a grid of `n_x` sites
+/// along the periodic `x` (spacing `s_x = L / n_x >= d`) by `n_y` between the side walls
+/// (spacing `s_y >= d`); every other layer is shifted by half a spacing in `x` and `y`, so the
+/// layers can be closer than `d` (the densest packing of this kind that fits). The sites are
+/// taken in a seeded random order, each moved by a random jitter that keeps the distance, at
+/// random orientations. It succeeds whenever the lattice has `def.particles` sites; on
+/// failure the cell is left empty.
+fn place_on_lattice<S: Storage>(
+    cell: &mut ShearCell<S>,
+    def: &SampleDef,
+    rng: &mut Rng,
+    r_max: f64,
+    kind: impl Fn(usize) -> Kind,
+) -> Result<()> {
+    let jammed = Error::InvalidState(
+        "could not place the particles without contact (not even on a lattice): lower the \
+         initial solid fraction",
+    );
+    let l = def.cell_length;
+    let (z0, z1) = (cell.bottom_z(), cell.top_z());
+    let d = 2.0 * r_max;
+    let (room_y, room_z) = (l - d, z1 - z0 - d);
+    if !(room_y >= 0.0 && room_z >= 0.0 && l >= d) {
+        return Err(jammed);
+    }
+    let nx = libm::floor(l / d) as usize;
+    let sx = l / nx as f64;
+    let ny = libm::floor(room_y / d) as usize + 1;
+    let sy = if ny > 1 {
+        room_y / (ny - 1) as f64
+    } else {
+        0.0
+    };
+    // The shifted layers: half a spacing along x and (with two or more rows) along y.
+    let (ny_odd, oy) = if ny > 1 { (ny - 1, 0.5 * sy) } else { (1, 0.0) };
+    let lateral = (0.5 * sx) * (0.5 * sx) + oy * oy;
+    let sz = libm::sqrt((d * d - lateral).max(0.0)).max(0.5 * d);
+    let nz = libm::floor(room_z / sz) as usize + 1;
+    let (even, odd) = (nx * ny, nx * ny_odd);
+    let sites = (nz.div_ceil(2))
+        .checked_mul(even)
+        .and_then(|e| (nz / 2).checked_mul(odd).and_then(|o| e.checked_add(o)));
+    let Some(sites) = sites.filter(|s| *s >= def.particles) else {
+        return Err(jammed);
+    };
+    // The smallest distance between sites, and the jitter that keeps it at least d.
+    let mut nearest = sx.min(2.0 * sz).min(libm::sqrt(lateral + sz * sz));
+    if ny > 1 {
+        nearest = nearest.min(sy);
+    }
+    let jitter = 0.5 * (nearest - d).max(0.0) / libm::sqrt(3.0);
+    // A seeded random order of the sites: k -> (a k + b) mod sites with a coprime to sites.
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let mut stride = 1 + rng.below(sites);
+    while gcd(stride, sites) != 1 {
+        stride = stride % sites + 1;
+    }
+    let offset = rng.below(sites);
+    for k in 0..def.particles {
+        let site = ((stride as u128 * k as u128 + offset as u128) % sites as u128) as usize;
+        let (pair, rest) = (site / (even + odd), site % (even + odd));
+        let (layer, index, shift) = if rest < even {
+            (2 * pair, rest, 0.0)
+        } else {
+            (2 * pair + 1, rest - even, 1.0)
+        };
+        let (ix, iy) = (index % nx, index / nx);
+        let mut p = DVec3::new(
+            sx * (ix as f64 + 0.5 * shift),
+            r_max + sy * iy as f64 + oy * shift,
+            z0 + r_max + sz * layer as f64,
+        );
+        p += DVec3::new(
+            rng.range(-jitter, jitter),
+            rng.range(-jitter, jitter),
+            rng.range(-jitter, jitter),
+        );
+        // Walls: keep the centres a bounding radius inside (moving a centre back towards
+        // its site never brings it closer to another).
+        p.y = p.y.clamp(r_max, l - r_max);
+        p.z = p.z.clamp(z0 + r_max, z1 - r_max);
+        let kind = kind(k);
+        let q = match kind {
+            Kind::Sphere(_) => DQuat::IDENTITY,
+            Kind::Polyhedron(_) => rng.rotation(),
+        };
+        if let Err(e) = add(cell, def, kind, p, q) {
+            cell.clear();
+            return Err(e);
         }
     }
     Ok(())

@@ -102,8 +102,8 @@ impl<S: Storage> ShearCell<S> {
         }
         if l.col(0).y != 0.0 || l.col(0).z != 0.0 {
             return Err(Error::OutOfRange(
-                "velocity gradient: dv_y/dx and dv_z/dx need a sheared periodic cell; only L_xx \
-                 of the x column can be imposed",
+                "velocity gradient entry dv_y/dx or dv_z/dx (it must be 0: walls normal to y \
+                 and z cannot impose it, only L_xx of the x column)",
             ));
         }
         for id in WallId::ALL {
@@ -258,6 +258,26 @@ impl<S: Storage> ShearCell<S> {
         self.state.auto_dt = false;
         self.motion_changed();
         Ok(())
+    }
+
+    /// Switch the automatic time step back on (after [`ShearCell::set_time_step`]): the
+    /// time step becomes [`DEFAULT_FRACTION_OF_CONTACT_TIME`] of
+    /// [`ShearCell::contact_time`] now (unset for an empty cell) and follows the particles
+    /// added or removed and the law set from then on, as for a cell created with time step 0.
+    pub fn set_automatic_time_step(&mut self) {
+        self.state.auto_dt = true;
+        self.state.dt = if self.state.n == 0 {
+            0.0
+        } else {
+            DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time()
+        };
+        self.motion_changed();
+    }
+
+    /// Whether the time step is chosen automatically (see
+    /// [`ShearCell::set_automatic_time_step`]).
+    pub fn automatic_time_step(&self) -> bool {
+        self.state.auto_dt
     }
 
     /// Simulated time, s.

@@ -3,7 +3,7 @@
 use super::{Buffers, DEFAULT_FRACTION_OF_CONTACT_TIME, ShearCell};
 use crate::contact::ManifoldMode;
 use crate::error::{Error, Result, finite_vec, positive};
-use crate::neighbour;
+use crate::neighbour::{self, ShapePair, ShapeWallContact, SpherePair, SphereWallContact};
 use crate::particle::{Body, BodyProps, PolyhedronDef, SPHERE, SphereDef, Wrench};
 use crate::shape;
 use crate::shape::polyhedron::ConvexPolyhedron;
@@ -373,6 +373,154 @@ impl<S: Storage> ShearCell<S> {
         }
         self.motion_changed();
         Ok(())
+    }
+
+    /// Move particle `i` to `position` (m; `x` is wrapped into `[0, L_x)`), keeping its
+    /// velocities. Refused (cell unchanged) for an unknown index, a non-finite position or
+    /// one outside the walls. Its contacts start afresh: their histories are erased, and the
+    /// neighbour lists are rebuilt at the next step (the other contacts keep theirs).
+    pub fn set_position(&mut self, i: usize, position: DVec3) -> Result<()> {
+        finite_vec(position, "particle position")?;
+        self.body(i)?;
+        self.check_inside(position)?;
+        self.buf.bodies[i].position = DVec3::new(
+            neighbour::wrap_x(position.x, self.state.lx),
+            position.y,
+            position.z,
+        );
+        self.forget_contacts_of(i, false);
+        Ok(())
+    }
+
+    /// Turn particle `i` to `orientation` (body to world; normalised here). Refused (cell
+    /// unchanged) for an unknown index or a quaternion that is not finite or is zero. The
+    /// contacts of a polyhedron start afresh as for [`ShearCell::set_position`]; a sphere's
+    /// contacts do not depend on its orientation and keep their histories.
+    pub fn set_orientation(&mut self, i: usize, orientation: DQuat) -> Result<()> {
+        if !orientation.is_finite() || orientation.length_squared() == 0.0 {
+            return Err(Error::NotFinite("particle orientation"));
+        }
+        self.body(i)?;
+        self.buf.orientations[i] = orientation.normalize();
+        if self.buf.props[i].shape != SPHERE {
+            self.forget_contacts_of(i, false);
+        } else {
+            self.motion_changed();
+        }
+        Ok(())
+    }
+
+    /// Remove particle `i`: the particles after it move down one index (their order is
+    /// kept), its contacts go, the others keep their histories, and the neighbour lists are
+    /// rebuilt at the next step. The radius range, the smallest contact mass, the contact
+    /// scale and an automatic time step follow the remaining particles.
+    pub fn remove_particle(&mut self, i: usize) -> Result<()> {
+        self.body(i)?;
+        let n = self.state.n;
+        let b = &mut self.buf;
+        b.bodies[i..n].rotate_left(1);
+        b.props[i..n].rotate_left(1);
+        b.orientations[i..n].rotate_left(1);
+        b.wrenches[i..n].rotate_left(1);
+        b.reference_positions[i..n].rotate_left(1);
+        // The lists are cleaned while `i` still names the removed particle.
+        self.state.n = n - 1;
+        self.forget_contacts_of(i, true);
+        let n = self.state.n;
+        let (mut max_radius, mut min_radius, mut min_mass) = (0.0f64, f64::INFINITY, f64::INFINITY);
+        let mut polyhedra = 0;
+        for (p, body) in self.buf.props[..n].iter().zip(&self.buf.bodies[..n]) {
+            max_radius = max_radius.max(body.radius);
+            min_radius = min_radius.min(body.radius);
+            let mass = if p.shape == SPHERE {
+                p.mass
+            } else {
+                polyhedra += 1;
+                1.0 / (1.0 / p.mass + body.radius * body.radius / p.inertia.min_element())
+            };
+            min_mass = min_mass.min(mass);
+        }
+        let st = &mut self.state;
+        st.max_radius = max_radius;
+        st.min_radius = min_radius;
+        st.min_mass = min_mass;
+        st.n_polyhedra = polyhedra;
+        self.contact_scale = self.compute_contact_scale();
+        if self.state.auto_dt {
+            self.state.dt = if n == 0 {
+                0.0
+            } else {
+                DEFAULT_FRACTION_OF_CONTACT_TIME * self.contact_time()
+            };
+        }
+        Ok(())
+    }
+
+    /// Drop every neighbour-list entry of particle `k` (its pairs and wall candidates, with
+    /// their histories), keeping the order of the others, and mark the lists for a rebuild
+    /// at the next step. With `removed`, particle `k` has left the cell: the indices above
+    /// it move down one.
+    fn forget_contacts_of(&mut self, k: usize, removed: bool) {
+        let k = k as u32;
+        let renumber = |x: u32| if removed && x > k { x - 1 } else { x };
+        let st = &mut self.state;
+        let b = &mut self.buf;
+        let mut kept = 0;
+        for e in 0..st.n_sphere_pairs {
+            let p = b.sphere_pairs[e];
+            if p.i != k && p.j != k {
+                b.sphere_pairs[kept] = SpherePair {
+                    i: renumber(p.i),
+                    j: renumber(p.j),
+                    ..p
+                };
+                b.rolling[kept] = b.rolling[e];
+                kept += 1;
+            }
+        }
+        st.n_sphere_pairs = kept;
+        let mut kept = 0;
+        for e in 0..st.n_shape_pairs {
+            let p = b.shape_pairs[e];
+            if p.i != k && p.j != k {
+                b.shape_pairs[kept] = ShapePair {
+                    i: renumber(p.i),
+                    j: renumber(p.j),
+                    ..p
+                };
+                kept += 1;
+            }
+        }
+        st.n_shape_pairs = kept;
+        let mut kept = 0;
+        for e in 0..st.n_sphere_walls {
+            let c = b.sphere_walls[e];
+            if c.particle != k {
+                b.sphere_walls[kept] = SphereWallContact {
+                    particle: renumber(c.particle),
+                    ..c
+                };
+                kept += 1;
+            }
+        }
+        st.n_sphere_walls = kept;
+        let mut kept = 0;
+        for e in 0..st.n_shape_walls {
+            let c = b.shape_walls[e];
+            if c.particle != k {
+                b.shape_walls[kept] = ShapeWallContact {
+                    particle: renumber(c.particle),
+                    ..c
+                };
+                kept += 1;
+            }
+        }
+        st.n_shape_walls = kept;
+        // The kept entries are still in block order: recount the block ends so that
+        // anything reading the lists before the next step sees consistent ranges.
+        self.recount_blocks();
+        self.state.lists_valid = false;
+        self.motion_changed();
     }
 
     /// The contact scale of the particles: the smallest sphere radius or polyhedron rounding

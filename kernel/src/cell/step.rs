@@ -76,9 +76,7 @@ impl<S: Storage> ShearCell<S> {
     pub fn check_time_step(&self) -> Result<()> {
         let dt = self.state.dt;
         if dt.is_nan() || dt <= 0.0 {
-            return Err(Error::OutOfRange(
-                "time step (not set: add particles or set it)",
-            ));
+            return Err(Error::TimeStepNotSet);
         }
         let limit = self.stable_time_step();
         if dt > limit {
