@@ -29,6 +29,7 @@ module shearcell
   integer(c_size_t), parameter :: SHEARCELL_MAX_PAIRS = 2147483648_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPES = 65536_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_STEPS_PER_CALL = 2147483647_c_size_t
+  integer(c_int32_t), parameter :: SHEARCELL_NO_WALL = 4
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_POINTS = 64_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_SHAPE_VERTICES = 32_c_size_t
   integer(c_size_t), parameter :: SHEARCELL_MAX_THREADS = 1024_c_size_t
@@ -354,6 +355,17 @@ module shearcell
     integer(c_int32_t) :: protocol_active
   end type ShearcellCellInfo
 
+  type, bind(c) :: ShearcellContact
+    integer(c_size_t) :: particle
+    integer(c_size_t) :: other
+    integer(c_int32_t) :: wall
+    real(c_double) :: point(3)
+    real(c_double) :: normal(3)
+    real(c_double) :: overlap
+    real(c_double) :: normal_force
+    real(c_double) :: tangential_force(3)
+  end type ShearcellContact
+
   type, bind(c) :: ShearcellMeasurement
     real(c_double) :: time
     real(c_double) :: stress(9)
@@ -397,6 +409,12 @@ module shearcell
     function shearcell_version(out) bind(c, name="shearcell_version") result(status)
       import :: c_int32_t, ShearcellVersion
       type(ShearcellVersion), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_set_quiet_panics(quiet) bind(c, name="shearcell_set_quiet_panics") result(status)
+      import :: c_int32_t
+      integer(c_int32_t), value :: quiet
       integer(c_int32_t) :: status
     end function
 
@@ -510,6 +528,32 @@ module shearcell
       integer(c_size_t), value :: index
       type(ShearcellVec3), value :: velocity
       type(ShearcellVec3), value :: angular_velocity
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_set_particle_position(cell, index, position) &
+        bind(c, name="shearcell_cell_set_particle_position") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellVec3
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: index
+      type(ShearcellVec3), value :: position
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_set_particle_orientation(cell, index, orientation) &
+        bind(c, name="shearcell_cell_set_particle_orientation") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: index
+      real(c_double), intent(in) :: orientation(4)
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_remove_particle(cell, index) bind(c, name="shearcell_cell_remove_particle") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), value :: index
       integer(c_int32_t) :: status
     end function
 
@@ -645,6 +689,13 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_cell_set_automatic_time_step(cell) &
+        bind(c, name="shearcell_cell_set_automatic_time_step") result(status)
+      import :: c_int32_t, c_ptr
+      type(c_ptr), value :: cell
+      integer(c_int32_t) :: status
+    end function
+
     function shearcell_cell_admissible_overlap(cell, out) &
         bind(c, name="shearcell_cell_admissible_overlap") result(status)
       import :: c_int32_t, c_ptr, c_double
@@ -732,7 +783,7 @@ module shearcell
     function shearcell_cell_positions(cell, out, count) bind(c, name="shearcell_cell_positions") result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -740,7 +791,7 @@ module shearcell
     function shearcell_cell_velocities(cell, out, count) bind(c, name="shearcell_cell_velocities") result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -749,7 +800,7 @@ module shearcell
         result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -758,7 +809,7 @@ module shearcell
         result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -766,7 +817,7 @@ module shearcell
     function shearcell_cell_radii(cell, out, count) bind(c, name="shearcell_cell_radii") result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -774,7 +825,7 @@ module shearcell
     function shearcell_cell_masses(cell, out, count) bind(c, name="shearcell_cell_masses") result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -782,7 +833,15 @@ module shearcell
     function shearcell_cell_shape_ids(cell, out, count) bind(c, name="shearcell_cell_shape_ids") result(status)
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: cell
-      integer(c_int32_t), intent(out) :: out(*)
+      integer(c_int32_t), intent(out), optional :: out(*)
+      integer(c_size_t), intent(inout) :: count
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_contacts(cell, out, count) bind(c, name="shearcell_cell_contacts") result(status)
+      import :: c_int32_t, c_ptr, c_size_t, ShearcellContact
+      type(c_ptr), value :: cell
+      type(ShearcellContact), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -860,7 +919,7 @@ module shearcell
         bind(c, name="shearcell_cell_principal_inertias") result(status)
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -927,7 +986,7 @@ module shearcell
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: cell
       integer(c_int32_t), value :: shape_id
-      real(c_double), intent(out) :: out(*)
+      real(c_double), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -1041,7 +1100,7 @@ module shearcell
       import :: c_int32_t, c_ptr, c_size_t, ShearcellContinuumRow
       type(c_ptr), value :: continuum
       integer(c_size_t), value :: column
-      type(ShearcellContinuumRow), intent(out) :: out(*)
+      type(ShearcellContinuumRow), intent(out), optional :: out(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function
@@ -1051,8 +1110,8 @@ module shearcell
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: continuum
       integer(c_size_t), value :: column
-      real(c_double), intent(out) :: u_x(*)
-      real(c_double), intent(out) :: u_z(*)
+      real(c_double), intent(out), optional :: u_x(*)
+      real(c_double), intent(out), optional :: u_z(*)
       integer(c_size_t), intent(inout) :: count
       integer(c_int32_t) :: status
     end function

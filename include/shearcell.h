@@ -78,6 +78,9 @@
 /// Most steps one stepping call takes (2^31 - 1; a negative count cast to size_t is above it).
 #define SHEARCELL_MAX_STEPS_PER_CALL 2147483647
 
+/// The `wall` of a `ShearcellContact` between two particles (no wall).
+#define SHEARCELL_NO_WALL 4
+
 /// Most points `shearcell_cell_add_convex_shape` accepts (interior points included).
 #define SHEARCELL_MAX_SHAPE_POINTS 64
 
@@ -108,7 +111,7 @@ enum ShearcellStatus
     SHEARCELL_STATUS_OUT_OF_RANGE = 4,
     /// A fixed-capacity store of the cell is full (particles, pairs, wall contacts, bins).
     SHEARCELL_STATUS_CAPACITY_EXCEEDED = 5,
-    /// The requested time step exceeds the stable limit.
+    /// The time step exceeds the stable limit, or no time step is set (an empty cell).
     SHEARCELL_STATUS_UNSTABLE_TIME_STEP = 6,
     /// The state became non-finite or overlaps grew past the admissible limit during a step.
     SHEARCELL_STATUS_NUMERICAL_INSTABILITY = 7,
@@ -453,9 +456,9 @@ typedef struct ShearcellSampleDef {
 
 /// The paper's shear protocol. All times are simulated seconds from creation.
 typedef struct ShearcellProtocol {
-    /// External normal stress on the bottom wall during preparation, Pa (>= 0).
+    /// External normal stress on the bottom wall during preparation, Pa (>= 0; not N).
     double preparation_stress;
-    /// External normal stress from `load_change_time` on, Pa (>= 0).
+    /// External normal stress from `load_change_time` on, Pa (>= 0; not N).
     double shear_stress;
     /// Time at which the load changes from the preparation to the shear value, s.
     double load_change_time;
@@ -697,6 +700,26 @@ typedef struct ShearcellMeasurement {
     double gap;
 } ShearcellMeasurement;
 
+/// One contact point: particle `particle` touching particle `other` or wall `wall`.
+typedef struct ShearcellContact {
+    /// The particle (of a pair, the lower index).
+    size_t particle;
+    /// The other particle of a pair; SHEARCELL_MAX_PARTICLES (no particle) for a wall contact.
+    size_t other;
+    /// The wall (a `ShearcellWall`) of a wall contact; SHEARCELL_NO_WALL for a pair.
+    uint32_t wall;
+    /// Contact point, m (of a sphere: midway through its overlap).
+    double point[3];
+    /// Unit normal from the partner towards `particle`.
+    double normal[3];
+    /// Overlap along the normal, m (of a multi-point polyhedral contact: this point's share).
+    double overlap;
+    /// Normal force on `particle`, N (positive: repulsive).
+    double normal_force;
+    /// Tangential force on `particle`, N (normal to `normal`).
+    double tangential_force[3];
+} ShearcellContact;
+
 /// Everything that defines a continuum run (Table 2 of the paper), SI units.
 typedef struct ShearcellContinuumParams {
     /// Columns, periodic in x (>= 1; the state is uniform along x).
@@ -859,6 +882,9 @@ SHEARCELL_API const char *shearcell_status_string(int32_t status);
 /// The library version and the snapshot format versions.
 SHEARCELL_API ShearcellStatus shearcell_version(struct ShearcellVersion *out);
 
+/// Print nothing on a panic inside the library (`quiet` = 1) or print as usual (0, default).
+SHEARCELL_API ShearcellStatus shearcell_set_quiet_panics(uint32_t quiet);
+
 /// The contact law of the paper's Table 1: k_n = 4e4 N/m, restitution 0.5, friction 0.6 / 0.9.
 SHEARCELL_API ShearcellStatus shearcell_contact_law_paper(struct ShearcellContactLaw *out);
 
@@ -936,6 +962,23 @@ ShearcellStatus shearcell_cell_set_particle_velocity(struct ShearcellCell *cell,
                                                      size_t index,
                                                      struct ShearcellVec3 velocity,
                                                      struct ShearcellVec3 angular_velocity);
+
+/// Move particle `index` to `position`, m, keeping its velocities (x wraps into [0, L_x)).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_particle_position(struct ShearcellCell *cell,
+                                                     size_t index,
+                                                     struct ShearcellVec3 position);
+
+/// Turn particle `index` to `orientation`, a quaternion `{x, y, z, w}` (body to world).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_set_particle_orientation(struct ShearcellCell *cell,
+                                                        size_t index,
+                                                        const double *orientation);
+
+/// Remove particle `index`; the particles after it move down one index, in order.
+SHEARCELL_API
+ShearcellStatus shearcell_cell_remove_particle(struct ShearcellCell *cell,
+                                               size_t index);
 
 /// Register a built-in rounded shape (`kind`; core size and rounding, m); `*shape_id` gets its id.
 SHEARCELL_API
@@ -1028,7 +1071,7 @@ ShearcellStatus shearcell_cell_set_wall_velocity(struct ShearcellCell *cell,
                                                  uint32_t wall,
                                                  struct ShearcellVec3 velocity);
 
-/// Make a wall load-controlled: mass `mass` (kg, > 0), force `load` (N, into the particles).
+/// Make a wall load-controlled: mass (kg, > 0), a force `load` in N (not Pa) into the particles.
 SHEARCELL_API
 ShearcellStatus shearcell_cell_set_wall_load(struct ShearcellCell *cell,
                                              uint32_t wall,
@@ -1083,6 +1126,9 @@ ShearcellStatus shearcell_cell_stable_time_step(const struct ShearcellCell *cell
 SHEARCELL_API
 ShearcellStatus shearcell_cell_set_time_step(struct ShearcellCell *cell,
                                              double time_step);
+
+/// Switch the automatic time step back on: 1/25 of the shortest contact duration, from now on.
+SHEARCELL_API ShearcellStatus shearcell_cell_set_automatic_time_step(struct ShearcellCell *cell);
 
 /// The admissible overlap, m: its fraction times the smallest sphere radius or rounding.
 SHEARCELL_API
@@ -1190,6 +1236,12 @@ ShearcellStatus shearcell_cell_shape_ids(const struct ShearcellCell *cell,
                                          uint32_t *out,
                                          size_t *count);
 
+/// Copy the current contacts into `out` (`*count` in/out; NULL `out`: the count alone).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_contacts(const struct ShearcellCell *cell,
+                                        struct ShearcellContact *out,
+                                        size_t *count);
+
 /// Impose the velocity gradient `l` (9 doubles row-major, dv_i/dx_j, 1/s, tension positive).
 SHEARCELL_API
 ShearcellStatus shearcell_cell_impose_velocity_gradient(struct ShearcellCell *cell,
@@ -1205,7 +1257,7 @@ ShearcellStatus shearcell_cell_velocity_gradient(const struct ShearcellCell *cel
                                                  double *out,
                                                  uint32_t *active);
 
-/// Impose L = dh / (steps dt) for `steps` steps, then measure the whole cell (Pa); all or nothing.
+/// Impose dh (tension positive) over `steps` steps; `out`: the stress, compression positive.
 SHEARCELL_API
 ShearcellStatus shearcell_cell_apply_strain_increment(struct ShearcellCell *cell,
                                                       const double *dh,

@@ -9,7 +9,8 @@
 use crate::defs::ShearcellSphereDef;
 use crate::defs::{ShearcellCapacity, ShearcellCellDef, ShearcellProtocol, ShearcellSampleDef};
 use crate::guard::{
-    Guarded, Handle, check_ptr, destroy, last_error, read, with_handle, with_message, write,
+    Guarded, Handle, check_ptr, destroy, last_error, read, read_finite, with_handle, with_message,
+    write,
 };
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{ShearcellMessage, ShearcellVec3};
@@ -222,6 +223,57 @@ pub unsafe extern "C" fn shearcell_cell_set_particle_velocity(
         let v = velocity.to_kernel("velocity")?;
         let w = angular_velocity.to_kernel("angular_velocity")?;
         c.cell.set_velocity(index, v, w)?;
+        Ok(())
+    })
+}
+
+/// Move particle `index` to `position`, m, keeping its velocities (x wraps into [0, L_x)).
+///
+/// Its contacts start afresh (their histories are erased) and the neighbour lists are rebuilt
+/// at the next step. `NO_SUCH_OBJECT` for an unknown index, `OUT_OF_RANGE` outside the walls.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_particle_position(
+    cell: *mut ShearcellCell,
+    index: usize,
+    position: ShearcellVec3,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_particle_position", |c| {
+        let p = position.to_kernel("position")?;
+        c.cell.set_position(index, p)?;
+        Ok(())
+    })
+}
+
+/// Turn particle `index` to `orientation`, a quaternion `{x, y, z, w}` (body to world).
+///
+/// Normalised here (zero: `NOT_FINITE`); a polyhedron's contacts start afresh as for
+/// `shearcell_cell_set_particle_position`, a sphere's keep their histories.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_particle_orientation(
+    cell: *mut ShearcellCell,
+    index: usize,
+    orientation: *const f64,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_particle_orientation", |c| {
+        // SAFETY: the caller's contract: 4 readable doubles.
+        let [x, y, z, w] = unsafe { read_finite::<4>(orientation, "orientation") }?;
+        c.cell
+            .set_orientation(index, shearcell_kernel::DQuat::from_xyzw(x, y, z, w))?;
+        Ok(())
+    })
+}
+
+/// Remove particle `index`; the particles after it move down one index, in order.
+///
+/// Its contacts go, the others keep their histories; the neighbour lists are rebuilt at the
+/// next step, and an automatic time step follows the remaining particles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_remove_particle(
+    cell: *mut ShearcellCell,
+    index: usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_remove_particle", |c| {
+        c.cell.remove_particle(index)?;
         Ok(())
     })
 }

@@ -9,7 +9,7 @@
 
 use crate::guard::{
     Guarded, Handle, check_optional, check_ptr, destroy, fill, finite, last_error, put, read,
-    room_for, slice_mut, step_count, with_handle, with_message, write,
+    room_for, size_query, slice_mut, step_count, with_handle, with_message, write,
 };
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{ShearcellMessage, flag, opt};
@@ -567,10 +567,12 @@ pub unsafe extern "C" fn shearcell_continuum_profile(
     count: *mut usize,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_profile", |c| {
-        check_ptr(count, "count")?;
-        check_ptr(out, "out")?;
         column_exists(c, column)?;
         let rows = c.cell.params().rows;
+        // SAFETY: the caller's contract.
+        if unsafe { size_query(out, count, || Ok(rows), "out") }? {
+            return Ok(());
+        }
         // SAFETY: the caller's contract.
         unsafe { room_for(count, rows, "the buffer holds", "rows", "the grid") }?;
         let mut profile = vec![RowProfile::default(); rows];
@@ -599,11 +601,14 @@ pub unsafe extern "C" fn shearcell_continuum_face_velocities(
     count: *mut usize,
 ) -> ShearcellStatus {
     with(continuum, "shearcell_continuum_face_velocities", |c| {
-        check_ptr(count, "count")?;
-        check_ptr(u_x, "u_x")?;
-        check_ptr(u_z, "u_z")?;
         column_exists(c, column)?;
         let faces = c.cell.params().rows + 1;
+        // SAFETY: the caller's contract.
+        if u_x.is_null() && unsafe { size_query(u_z, count, || Ok(faces), "u_z") }? {
+            return Ok(()); // both NULL: the size query
+        }
+        check_ptr(u_x, "u_x")?;
+        check_ptr(u_z, "u_z")?;
         // SAFETY: the caller's contract.
         unsafe { room_for(count, faces, "the buffers hold", "faces", "the grid") }?;
         // SAFETY: the caller's contract: `given >= faces` doubles each, not aliased.

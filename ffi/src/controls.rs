@@ -29,9 +29,10 @@ pub unsafe extern "C" fn shearcell_cell_set_wall_velocity(
     })
 }
 
-/// Make a wall load-controlled: mass `mass` (kg, > 0), force `load` (N, into the particles).
+/// Make a wall load-controlled: mass (kg, > 0), a force `load` in N (not Pa) into the particles.
 ///
-/// The wall is free along its normal; its tangential velocity stays prescribed.
+/// The wall is free along its normal; its tangential velocity stays prescribed. The
+/// protocol's loads are stresses (Pa, `ShearcellProtocol`); it sets `stress * L_x * L_y`.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_set_wall_load(
     cell: *mut ShearcellCell,
@@ -182,6 +183,20 @@ pub unsafe extern "C" fn shearcell_cell_set_time_step(
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_set_time_step", |c| {
         c.cell.set_time_step(time_step)?;
+        Ok(())
+    })
+}
+
+/// Switch the automatic time step back on: 1/25 of the shortest contact duration, from now on.
+///
+/// As for a cell created with time step 0: it follows the particles added or removed and the
+/// law set (unset while the cell is empty), until `shearcell_cell_set_time_step`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_automatic_time_step(
+    cell: *mut ShearcellCell,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_automatic_time_step", |c| {
+        c.cell.set_automatic_time_step();
         Ok(())
     })
 }

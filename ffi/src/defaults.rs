@@ -5,9 +5,9 @@ use crate::defs::{
     ShearcellCapacity, ShearcellCellDef, ShearcellContactLaw, ShearcellPolyhedronDef,
     ShearcellProtocol, ShearcellSampleDef, ShearcellSphereDef,
 };
-use crate::guard::{fill, read};
+use crate::guard::{fill, read, set_quiet_panics, with_message};
 use crate::status::{Failure, ShearcellStatus};
-use crate::types::{SHEARCELL_MAX_PARTICLES, ShearcellVersion, scenario};
+use crate::types::{SHEARCELL_MAX_PARTICLES, ShearcellVersion, flag, scenario};
 use shearcell_kernel::particle::PolyhedronDef;
 use shearcell_kernel::{Capacity, CellDef, ContactLaw, SampleDef, SphereDef};
 
@@ -29,6 +29,19 @@ pub unsafe extern "C" fn shearcell_version(out: *mut ShearcellVersion) -> Shearc
             kernel_snapshot_format: shearcell_kernel::snapshot::FORMAT_VERSION,
             snapshot_format: FFI_SNAPSHOT_FORMAT,
         })
+    })
+}
+
+/// Print nothing on a panic inside the library (`quiet` = 1) or print as usual (0, default).
+///
+/// A process-wide switch over the panic hook (the only global state of the library): a
+/// caught panic still returns `PANIC` with its message in the handle's last error, but
+/// nothing reaches the host's stderr. `quiet` other than 0 or 1 is `OUT_OF_RANGE`.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_set_quiet_panics(quiet: u32) -> ShearcellStatus {
+    with_message("shearcell_set_quiet_panics", core::ptr::null_mut(), || {
+        set_quiet_panics(flag(quiet, "quiet")?);
+        Ok(())
     })
 }
 

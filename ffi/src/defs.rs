@@ -172,9 +172,9 @@ pub struct ShearcellSampleDef {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShearcellProtocol {
-    /// External normal stress on the bottom wall during preparation, Pa (>= 0).
+    /// External normal stress on the bottom wall during preparation, Pa (>= 0; not N).
     pub preparation_stress: f64,
-    /// External normal stress from `load_change_time` on, Pa (>= 0).
+    /// External normal stress from `load_change_time` on, Pa (>= 0; not N).
     pub shear_stress: f64,
     /// Time at which the load changes from the preparation to the shear value, s.
     pub load_change_time: f64,

@@ -244,6 +244,28 @@ pub(crate) fn fill<T>(
     })
 }
 
+// ----- panic output -------------------------------------------------------------------------
+
+/// Whether panics print nothing (`shearcell_set_quiet_panics`).
+static QUIET_PANICS: AtomicBool = AtomicBool::new(false);
+
+/// Keep panics quiet or not. The first call replaces the process's panic hook, once, by one
+/// that prints nothing while [`QUIET_PANICS`] is set and otherwise calls the hook that was in
+/// place before (the default hook prints the message and location to stderr). A caught panic
+/// still becomes `PANIC` with its message in the handle's last error.
+pub(crate) fn set_quiet_panics(quiet: bool) {
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !QUIET_PANICS.load(Ordering::Relaxed) {
+                previous(info);
+            }
+        }));
+    });
+    QUIET_PANICS.store(quiet, Ordering::Relaxed);
+}
+
 /// Copy `text` into `out` NUL-terminated, truncated at a character boundary to fit; returns
 /// the bytes copied excluding the NUL. `out` must not be empty.
 pub(crate) fn copy_c_string(text: &str, out: &mut [c_char]) -> usize {
@@ -354,6 +376,29 @@ pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, len: usize, what: &str) -> FfiR
     fits::<T>(len, what)?;
     // SAFETY: as documented; the byte length fits in isize.
     Ok(unsafe { core::slice::from_raw_parts_mut(p, len) })
+}
+
+/// The size query of the buffer calls (Box2D style): with a NULL `out`, `*count` receives
+/// `needed` and the call is done (`Ok(true)`); otherwise `out` is checked like any output
+/// and the copy goes on (`Ok(false)`). `count` itself must not be NULL.
+///
+/// # Safety
+/// `count` is NULL or points to a writable `size_t`.
+pub(crate) unsafe fn size_query<T>(
+    out: *const T,
+    count: *mut usize,
+    needed: impl FnOnce() -> FfiResult<usize>,
+    what: &str,
+) -> FfiResult<bool> {
+    check_ptr(count, "count")?;
+    if out.is_null() {
+        let n = needed()?;
+        // SAFETY: checked; writable by the caller's contract.
+        unsafe { count.write(n) };
+        return Ok(true);
+    }
+    check_ptr(out, what)?;
+    Ok(false)
 }
 
 /// The `count` in/out argument of the buffer calls: checks it and reads the caller's room.

@@ -13,8 +13,8 @@
 //!   status, and a failed call leaves the state unchanged (except the documented mid-run
 //!   stepping failures);
 //! - each handle keeps the text of its last failure (`shearcell_cell_last_error`); creation
-//!   calls, which have no handle yet, take an optional `ShearcellMessage` out-argument. There
-//!   is no global mutable state.
+//!   calls, which have no handle yet, take an optional `ShearcellMessage` out-argument. The
+//!   only global state is the switch of `shearcell_set_quiet_panics` (panic output).
 //! - a handle is used by one thread at a time (a concurrent call gets
 //!   `SHEARCELL_STATUS_BUSY`); different handles are independent.
 //!
@@ -63,6 +63,8 @@ mod controls;
 mod measure;
 // Particle data.
 mod particles;
+// The contact network.
+mod contacts;
 // The representative volume.
 mod rve;
 // Snapshots.
@@ -71,6 +73,7 @@ mod snapshot;
 mod continuum;
 
 pub use cell::*;
+pub use contacts::*;
 pub use continuum::*;
 pub use controls::*;
 pub use defaults::*;

@@ -3,10 +3,11 @@
 //! Rules of the family: `*count` is, on entry, the number of particles `out` has room for
 //! (`W * *count` values of W per particle) and, on return, the number of particles in the
 //! cell. When the buffer is too small nothing is written to it, `*count` receives the
-//! particle count and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`.
+//! particle count and the status is `SHEARCELL_STATUS_BUFFER_TOO_SMALL`. A NULL `out` is the
+//! size query: `*count` receives the particle count and the status is OK.
 
 use crate::cell::{Inner, ShearcellCell, with_cell};
-use crate::guard::{check_ptr, put, room_for, slice_mut, write};
+use crate::guard::{put, room_for, size_query, slice_mut, write};
 use crate::status::{FfiResult, ShearcellStatus};
 use shearcell_kernel::{Heap, ShearCell};
 
@@ -21,9 +22,11 @@ unsafe fn copy_out<T: Copy, const W: usize>(
     count: *mut usize,
     value: impl Fn(&ShearCell<Heap>, usize) -> FfiResult<[T; W]>,
 ) -> FfiResult {
-    check_ptr(count, "count")?;
-    check_ptr(out, "out")?;
     let n = c.cell.len();
+    // SAFETY: the caller's contract.
+    if unsafe { size_query(out, count, || Ok(n), "out") }? {
+        return Ok(());
+    }
     // SAFETY: the caller's contract.
     unsafe { room_for(count, n, "the buffer holds", "particles", "the cell") }?;
     // SAFETY: the caller's contract: room for at least `n` particles of `W` values.

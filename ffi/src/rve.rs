@@ -69,7 +69,7 @@ pub unsafe extern "C" fn shearcell_cell_velocity_gradient(
     })
 }
 
-/// Impose L = dh / (steps dt) for `steps` steps, then measure the whole cell (Pa); all or nothing.
+/// Impose dh (tension positive) over `steps` steps; `out`: the stress, compression positive.
 ///
 /// `dh` is the displacement-gradient increment, 9 doubles row-major, dimensionless, tension
 /// positive (for a symmetric small-strain increment, the strain increment); `affine` as for

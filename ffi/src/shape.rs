@@ -6,7 +6,8 @@
 use crate::cell::{ShearcellCell, with_cell};
 use crate::defs::{ShearcellBodyFrame, ShearcellPolyhedronDef};
 use crate::guard::{
-    check_optional, check_ptr, finite, finite_all, put, read, room_for, slice, slice_mut, write,
+    check_optional, check_ptr, finite, finite_all, put, read, room_for, size_query, slice,
+    slice_mut, write,
 };
 use crate::results::ShearcellShapeInfo;
 use crate::status::{Failure, FfiResult, ShearcellStatus};
@@ -207,8 +208,18 @@ pub unsafe extern "C" fn shearcell_cell_shape_vertices(
     count: *mut usize,
 ) -> ShearcellStatus {
     with_cell(cell, "shearcell_cell_shape_vertices", |c| {
-        check_ptr(count, "count")?;
-        check_ptr(out, "out")?;
+        // SAFETY: the caller's contract.
+        let query = unsafe {
+            size_query(
+                out,
+                count,
+                || Ok(registered(&c.cell, shape_id)?.vertices().len()),
+                "out",
+            )
+        }?;
+        if query {
+            return Ok(());
+        }
         let shape = registered(&c.cell, shape_id)?;
         let v = shape.vertices();
         // SAFETY: the caller's contract.

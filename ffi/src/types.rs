@@ -41,6 +41,9 @@ pub const SHEARCELL_MAX_SHAPES: usize = 65536;
 /// `shearcell_cell_apply_strain_increment` and `shearcell_continuum_step`.
 pub const SHEARCELL_MAX_STEPS_PER_CALL: usize = 2147483647;
 
+/// The `wall` of a `ShearcellContact` between two particles (no wall).
+pub const SHEARCELL_NO_WALL: u32 = 4;
+
 /// The four walls of the cell (values of the `wall` arguments).
 #[repr(u32)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

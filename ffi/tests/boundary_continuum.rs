@@ -260,9 +260,13 @@ fn continuum_calls_refuse_bad_arguments_without_changing_the_state() {
     continuum_refused(&c, S::NullPointer, f, "count is NULL", || unsafe {
         shearcell_continuum_profile(c.0, 0, rows.as_mut_ptr(), null_mut())
     });
-    continuum_refused(&c, S::NullPointer, f, "out is NULL", || unsafe {
-        shearcell_continuum_profile(c.0, 0, null_mut(), &mut n)
-    });
+    let mut asked = 0;
+    assert_eq!(
+        unsafe { shearcell_continuum_profile(c.0, 0, null_mut(), &mut asked) },
+        S::Ok,
+        "the size query"
+    );
+    assert_eq!(asked, 11);
     for col in [4, usize::MAX] {
         continuum_refused(&c, S::NoSuchObject, f, "column", || unsafe {
             shearcell_continuum_profile(c.0, col, rows.as_mut_ptr(), &mut n)
@@ -296,6 +300,13 @@ fn continuum_calls_refuse_bad_arguments_without_changing_the_state() {
     continuum_refused(&c, S::NullPointer, f, "u_z is NULL", || unsafe {
         shearcell_continuum_face_velocities(c.0, 0, ux.as_mut_ptr(), null_mut(), &mut faces)
     });
+    let mut asked = 0;
+    assert_eq!(
+        unsafe { shearcell_continuum_face_velocities(c.0, 0, null_mut(), null_mut(), &mut asked) },
+        S::Ok,
+        "the size query"
+    );
+    assert_eq!(asked, 12);
     continuum_refused(&c, S::NoSuchObject, f, "column", || unsafe {
         shearcell_continuum_face_velocities(c.0, 4, ux.as_mut_ptr(), uz.as_mut_ptr(), &mut faces)
     });

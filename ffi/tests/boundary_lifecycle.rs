@@ -718,6 +718,26 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
                 "shearcell_cell_shape_vertices",
                 shearcell_cell_shape_vertices(cell, 1, buf.as_mut_ptr(), &mut count),
             ),
+            (
+                "shearcell_cell_contacts",
+                shearcell_cell_contacts(cell, null_mut(), &mut count),
+            ),
+            (
+                "shearcell_cell_set_particle_position",
+                shearcell_cell_set_particle_position(cell, 0, v3),
+            ),
+            (
+                "shearcell_cell_set_particle_orientation",
+                shearcell_cell_set_particle_orientation(cell, 0, buf.as_ptr()),
+            ),
+            (
+                "shearcell_cell_remove_particle",
+                shearcell_cell_remove_particle(cell, 0),
+            ),
+            (
+                "shearcell_cell_set_automatic_time_step",
+                shearcell_cell_set_automatic_time_step(cell),
+            ),
         ]
     }
 }
@@ -749,8 +769,9 @@ fn every_handle_function_refuses_a_null_or_misaligned_handle() {
 }
 
 /// The boundary tests, read as text.
-const BOUNDARY_FILES: [&str; 10] = [
+const BOUNDARY_FILES: [&str; 11] = [
     include_str!("boundary_lifecycle.rs"),
+    include_str!("boundary_host.rs"),
     include_str!("boundary_stepping.rs"),
     include_str!("boundary_controls.rs"),
     include_str!("boundary_queries.rs"),

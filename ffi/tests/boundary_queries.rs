@@ -279,11 +279,21 @@ fn particle_buffers_report_the_needed_count_and_stay_untouched_when_too_small() 
     for (name, get, width) in getters {
         let mut buf = vec![-7.0; width * n];
         let mut count = n;
-        refused(&h, S::NullPointer, name, "out is NULL", || unsafe {
-            get(h.ptr(), null_mut(), &mut count)
-        });
+        // A NULL buffer is the size query: the count, OK, nothing else changes.
+        let before = hash(&h);
+        let mut asked = 0;
+        assert_eq!(
+            unsafe { get(h.ptr(), null_mut(), &mut asked) },
+            S::Ok,
+            "{name}"
+        );
+        assert_eq!(asked, n, "{name}");
+        assert_eq!(hash(&h), before, "{name}");
         refused(&h, S::NullPointer, name, "count is NULL", || unsafe {
             get(h.ptr(), buf.as_mut_ptr(), null_mut())
+        });
+        refused(&h, S::NullPointer, name, "count is NULL", || unsafe {
+            get(h.ptr(), null_mut(), null_mut())
         });
         for small in [0, n - 1] {
             let mut count = small;
@@ -324,13 +334,12 @@ fn particle_buffers_report_the_needed_count_and_stay_untouched_when_too_small() 
         S::Ok
     );
     assert_eq!(ids, [SHEARCELL_SHAPE_SPHERE; N]);
-    refused(
-        &h,
-        S::NullPointer,
-        "shearcell_cell_shape_ids",
-        "out is NULL",
-        || unsafe { shearcell_cell_shape_ids(h.ptr(), null_mut(), &mut count) },
+    let mut asked = 0;
+    assert_eq!(
+        unsafe { shearcell_cell_shape_ids(h.ptr(), null_mut(), &mut asked) },
+        S::Ok
     );
+    assert_eq!(asked, N, "the size query");
     // Values: wrapped positions inside the cell, unit quaternions, the lattice radii.
     let mut pos = vec![0.0; 3 * n];
     let mut q = vec![0.0; 4 * n];

@@ -370,8 +370,15 @@ fn shape_info_and_vertices_report_the_kernel_shape_and_refuse_bad_ids_and_buffer
     refused(&h, S::NullPointer, f, "count is NULL", || unsafe {
         shearcell_cell_shape_vertices(h.ptr(), id, v.as_mut_ptr(), null_mut())
     });
-    refused(&h, S::NullPointer, f, "out is NULL", || unsafe {
-        shearcell_cell_shape_vertices(h.ptr(), id, null_mut(), &mut n)
+    // The size query.
+    let mut asked = 0;
+    assert_eq!(
+        unsafe { shearcell_cell_shape_vertices(h.ptr(), id, null_mut(), &mut asked) },
+        S::Ok
+    );
+    assert!(asked >= 4, "{asked}");
+    refused(&h, S::NoSuchObject, f, "shape_id", || unsafe {
+        shearcell_cell_shape_vertices(h.ptr(), 0, null_mut(), &mut asked)
     });
     refused(&h, S::NoSuchObject, f, "shape_id", || unsafe {
         shearcell_cell_shape_vertices(h.ptr(), 0, v.as_mut_ptr(), &mut n)

@@ -494,7 +494,20 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 10] = [
+const NULLABLE: [(&str, &str); 23] = [
+    ("shearcell_cell_positions", "out"),
+    ("shearcell_cell_velocities", "out"),
+    ("shearcell_cell_angular_velocities", "out"),
+    ("shearcell_cell_orientations", "out"),
+    ("shearcell_cell_radii", "out"),
+    ("shearcell_cell_masses", "out"),
+    ("shearcell_cell_principal_inertias", "out"),
+    ("shearcell_cell_shape_ids", "out"),
+    ("shearcell_cell_shape_vertices", "out"),
+    ("shearcell_cell_contacts", "out"),
+    ("shearcell_continuum_profile", "out"),
+    ("shearcell_continuum_face_velocities", "u_x"),
+    ("shearcell_continuum_face_velocities", "u_z"),
     ("shearcell_continuum_create", "message"),
     ("shearcell_continuum_step", "steps_done"),
     ("shearcell_cell_step_parallel", "steps_done"),
@@ -724,6 +737,7 @@ fn rust_size(name: &str) -> usize {
         "ShearcellContinuumMeasurement" => size_of::<ShearcellContinuumMeasurement>(),
         "ShearcellContinuumRow" => size_of::<ShearcellContinuumRow>(),
         "ShearcellContinuumInfo" => size_of::<ShearcellContinuumInfo>(),
+        "ShearcellContact" => size_of::<ShearcellContact>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }
