@@ -246,7 +246,7 @@ pub unsafe extern "C" fn shearcell_cell_set_particle_position(
 
 /// Turn particle `index` to `orientation`, a quaternion `{x, y, z, w}` (body to world).
 ///
-/// Normalised here (zero: `NOT_FINITE`); a polyhedron's contacts start afresh as for
+/// Normalised here (zero: `OUT_OF_RANGE`); a polyhedron's contacts start afresh as for
 /// `shearcell_cell_set_particle_position`, a sphere's keep their histories.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_set_particle_orientation(

@@ -75,7 +75,7 @@ fn the_contact_query_sizes_copies_and_refuses_small_buffers() {
     );
     assert!(pair.overlap > 0.0);
     let wall = all.iter().find(|c| c.wall != SHEARCELL_NO_WALL).unwrap();
-    assert_eq!(wall.wall, SHEARCELL_WALL_BOTTOM);
+    assert_eq!(wall.wall, ShearcellWall::Bottom as u32);
     assert_eq!(wall.other, SHEARCELL_MAX_PARTICLES);
     assert!(
         wall.normal[2] > 0.999 && wall.normal_force > 0.0,
@@ -125,7 +125,7 @@ fn particle_edits_refuse_bad_arguments_unchanged_and_apply_good_ones() {
     refused(&h, S::NotFinite, f, "orientation[3]", || unsafe {
         shearcell_cell_set_particle_orientation(h.ptr(), 0, [0.0, 0.0, 0.0, f64::NAN].as_ptr())
     });
-    refused(&h, S::NotFinite, f, "orientation", || unsafe {
+    refused(&h, S::OutOfRange, f, "zero quaternion", || unsafe {
         shearcell_cell_set_particle_orientation(h.ptr(), 0, [0.0; 4].as_ptr())
     });
     refused(&h, S::NoSuchObject, f, "particle index", || unsafe {
@@ -141,7 +141,7 @@ fn particle_edits_refuse_bad_arguments_unchanged_and_apply_good_ones() {
     assert_eq!(hash(&h), before, "every refusal left the cell unchanged");
     // Applied: the upper sphere lifted off, then removed.
     unsafe {
-        let up = vec3([SPACING, SPACING, 4.0 * SPACING]);
+        let up = vec3([3.0 * SPACING, SPACING, 1.5 * SPACING]);
         assert_eq!(shearcell_cell_set_particle_position(h.ptr(), 1, up), S::Ok);
         let q = [0.0, 0.0, 2.0, 2.0];
         assert_eq!(

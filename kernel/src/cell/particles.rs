@@ -393,12 +393,16 @@ impl<S: Storage> ShearCell<S> {
     }
 
     /// Turn particle `i` to `orientation` (body to world; normalised here). Refused (cell
-    /// unchanged) for an unknown index or a quaternion that is not finite or is zero. The
+    /// unchanged) for an unknown index or a quaternion that is not finite or is zero
+    /// (`OutOfRange`). The
     /// contacts of a polyhedron start afresh as for [`ShearCell::set_position`]; a sphere's
     /// contacts do not depend on its orientation and keep their histories.
     pub fn set_orientation(&mut self, i: usize, orientation: DQuat) -> Result<()> {
-        if !orientation.is_finite() || orientation.length_squared() == 0.0 {
+        if !orientation.is_finite() {
             return Err(Error::NotFinite("particle orientation"));
+        }
+        if orientation.length_squared() == 0.0 {
+            return Err(Error::OutOfRange("particle orientation (a zero quaternion)"));
         }
         self.body(i)?;
         self.buf.orientations[i] = orientation.normalize();
