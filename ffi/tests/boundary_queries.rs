@@ -278,7 +278,6 @@ fn particle_buffers_report_the_needed_count_and_stay_untouched_when_too_small() 
     ];
     for (name, get, width) in getters {
         let mut buf = vec![-7.0; width * n];
-        let mut count = n;
         // A NULL buffer is the size query: the count, OK, nothing else changes.
         let before = hash(&h);
         let mut asked = 0;

@@ -402,7 +402,9 @@ impl<S: Storage> ShearCell<S> {
             return Err(Error::NotFinite("particle orientation"));
         }
         if orientation.length_squared() == 0.0 {
-            return Err(Error::OutOfRange("particle orientation (a zero quaternion)"));
+            return Err(Error::OutOfRange(
+                "particle orientation (a zero quaternion)",
+            ));
         }
         self.body(i)?;
         self.buf.orientations[i] = orientation.normalize();
