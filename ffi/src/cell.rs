@@ -9,13 +9,14 @@
 use crate::defs::ShearcellSphereDef;
 use crate::defs::{ShearcellCapacity, ShearcellCellDef, ShearcellProtocol, ShearcellSampleDef};
 use crate::guard::{
-    Guarded, Handle, check_ptr, destroy, last_error, read, with_handle, with_message, write,
+    Guarded, Handle, check_ptr, destroy, last_error, read, read_finite, with_handle, with_message,
+    write,
 };
 use crate::status::{Failure, FfiResult, ShearcellStatus};
 use crate::types::{ShearcellMessage, ShearcellVec3};
 use core::ffi::c_char;
 use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ProtocolRun, ShearCell};
-use shearcell_pool::SpinPool;
+use shearcell_pool::{SpinPool, memory};
 
 /// An opaque shear-cell handle, used by one thread at a time (a concurrent call gets BUSY).
 ///
@@ -81,27 +82,20 @@ fn buffer_bytes(c: &Capacity) -> Option<usize> {
     Buffers::<Heap>::bytes_needed(c)
 }
 
-/// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort) when the memory is
-/// clearly not there: the whole amount is reserved once, and released, before the kernel
-/// allocates.
+/// A kernel cell of capacity `c`; `OUT_OF_MEMORY` (rather than an abort or the operating
+/// system's out-of-memory killer) when the memory is not there: the need is compared with
+/// what the machine has available (`shearcell_pool::memory`, Linux), then the whole amount
+/// is reserved once, and released, before the kernel allocates.
 fn new_cell(def: &CellDef, c: &Capacity) -> FfiResult<ShearCell<Heap>> {
-    let oom = |bytes: Option<usize>| {
-        Failure::new(
-            ShearcellStatus::OutOfMemory,
-            match bytes {
-                Some(b) => format!("cannot allocate {b} bytes for the requested capacity"),
-                None => "the requested capacity overflows the address space".to_string(),
-            },
-        )
-    };
-    let bytes = buffer_bytes(c).filter(|b| *b <= isize::MAX as usize);
-    let Some(bytes) = bytes else {
-        return Err(oom(None));
-    };
+    let oom = |text: String| Failure::new(ShearcellStatus::OutOfMemory, text);
+    let bytes = buffer_bytes(c);
+    let what = format!("a cell of capacity {} particles", c.particles);
+    memory::check_fits(bytes, &what).map_err(oom)?;
+    let bytes = bytes.unwrap_or(usize::MAX);
     let mut probe: Vec<u8> = Vec::new();
     probe
         .try_reserve_exact(bytes)
-        .map_err(|_| oom(Some(bytes)))?;
+        .map_err(|_| oom(format!("cannot allocate {bytes} bytes for {what}")))?;
     drop(probe);
     Ok(ShearCell::new(def, Buffers::allocate(c))?)
 }
@@ -229,6 +223,57 @@ pub unsafe extern "C" fn shearcell_cell_set_particle_velocity(
         let v = velocity.to_kernel("velocity")?;
         let w = angular_velocity.to_kernel("angular_velocity")?;
         c.cell.set_velocity(index, v, w)?;
+        Ok(())
+    })
+}
+
+/// Move particle `index` to `position`, m, keeping its velocities (x wraps into [0, L_x)).
+///
+/// Its contacts start afresh (their histories are erased) and the neighbour lists are rebuilt
+/// at the next step. `NO_SUCH_OBJECT` for an unknown index, `OUT_OF_RANGE` outside the walls.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_particle_position(
+    cell: *mut ShearcellCell,
+    index: usize,
+    position: ShearcellVec3,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_particle_position", |c| {
+        let p = position.to_kernel("position")?;
+        c.cell.set_position(index, p)?;
+        Ok(())
+    })
+}
+
+/// Turn particle `index` to `orientation`, a quaternion `{x, y, z, w}` (body to world).
+///
+/// Normalised here (zero: `OUT_OF_RANGE`); a polyhedron's contacts start afresh as for
+/// `shearcell_cell_set_particle_position`, a sphere's keep their histories.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_set_particle_orientation(
+    cell: *mut ShearcellCell,
+    index: usize,
+    orientation: *const f64,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_set_particle_orientation", |c| {
+        // SAFETY: the caller's contract: 4 readable doubles.
+        let [x, y, z, w] = unsafe { read_finite::<4>(orientation, "orientation") }?;
+        c.cell
+            .set_orientation(index, shearcell_kernel::DQuat::from_xyzw(x, y, z, w))?;
+        Ok(())
+    })
+}
+
+/// Remove particle `index`; the particles after it move down one index, in order.
+///
+/// Its contacts go, the others keep their histories; the neighbour lists are rebuilt at the
+/// next step, and an automatic time step follows the remaining particles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_remove_particle(
+    cell: *mut ShearcellCell,
+    index: usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_remove_particle", |c| {
+        c.cell.remove_particle(index)?;
         Ok(())
     })
 }

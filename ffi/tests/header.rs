@@ -494,7 +494,20 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 14] = [
+const NULLABLE: [(&str, &str); 27] = [
+    ("shearcell_cell_positions", "out"),
+    ("shearcell_cell_velocities", "out"),
+    ("shearcell_cell_angular_velocities", "out"),
+    ("shearcell_cell_orientations", "out"),
+    ("shearcell_cell_radii", "out"),
+    ("shearcell_cell_masses", "out"),
+    ("shearcell_cell_principal_inertias", "out"),
+    ("shearcell_cell_shape_ids", "out"),
+    ("shearcell_cell_shape_vertices", "out"),
+    ("shearcell_cell_contacts", "out"),
+    ("shearcell_continuum_profile", "out"),
+    ("shearcell_continuum_face_velocities", "u_x"),
+    ("shearcell_continuum_face_velocities", "u_z"),
     ("shearcell_pair_params_create", "message"),
     ("shearcell_pair_shape_create_regular", "message"),
     ("shearcell_pair_shape_create_convex", "frame"),
@@ -736,6 +749,7 @@ fn rust_size(name: &str) -> usize {
         "ShearcellSphereHistory" => size_of::<ShearcellSphereHistory>(),
         "ShearcellShapeHistory" => size_of::<ShearcellShapeHistory>(),
         "ShearcellPairForce" => size_of::<ShearcellPairForce>(),
+        "ShearcellContact" => size_of::<ShearcellContact>(),
         other => panic!("add {other} to rust_size in ffi/tests/header.rs"),
     }
 }
