@@ -124,21 +124,36 @@ fn certificates_survive_a_snapshot_and_stay_exact() {
 #[test]
 #[ignore]
 fn report_certificate_share() {
-    let (mut cell, mut run) = loaded(Scenario::MixDense, 600);
-    while cell.time() < 0.2 {
-        run.step(&mut cell).unwrap();
-    }
-    for _ in 0..5 {
-        for _ in 0..200 {
+    // The bench's quick protocol (`shearcell bench`): compression to 0.3 s, friction from
+    // 0.3 s, shear at the paper's rate from 0.35 s.
+    let def = SampleDef::scaled(Scenario::MixDense, 600);
+    let mut cell = shearcell_tests::cell(&def.cell_def(), def.capacity());
+    def.populate(&mut cell).unwrap();
+    let protocol = ShearProtocol {
+        approach_velocity: 0.5,
+        load_change_time: 0.3,
+        friction_start_time: 0.3,
+        shear_start_time: 0.35,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
+    for t_report in [0.2, 0.29, 0.4] {
+        while cell.time() < t_report {
             run.step(&mut cell).unwrap();
         }
-        let ((pp, ppt), (sp, spt)) = cell.shape_pair_counts();
-        let live = cell.gap_certificates().filter(|c| c.3 > 0.0).count();
-        let total = cell.gap_certificates().count();
-        eprintln!(
-            "t {:.3} pp {pp} ({ppt} touching) sp {sp} ({spt}) certificates {total}, still proven {live}",
-            cell.time()
-        );
+        for _ in 0..3 {
+            for _ in 0..200 {
+                run.step(&mut cell).unwrap();
+            }
+            let ((pp, ppt), (sp, spt)) = cell.shape_pair_counts();
+            let live = cell.gap_certificates().filter(|c| c.3 > 0.0).count();
+            let total = cell.gap_certificates().count();
+            eprintln!(
+                "t {:.3} pp {pp} ({ppt} touching) sp {sp} ({spt}) certificates {total}, \
+                 still proven {live}",
+                cell.time()
+            );
+        }
     }
 }
 
