@@ -198,7 +198,7 @@ fn try_gap_certificate(u: &mut Unstructured) -> Result<bool> {
         certificate <= gap + tol,
         "certificate {certificate:e} above the true gap {gap:e}"
     );
-    if !(certificate > 0.0) {
+    if certificate.is_nan() || certificate <= 0.0 {
         // Nothing proven: the pair would be evaluated every step (the bound was checked).
         return Ok(true);
     }
@@ -212,7 +212,7 @@ fn try_gap_certificate(u: &mut Unstructured) -> Result<bool> {
     };
     for _ in 0..16 {
         travel += a.moving().step(u, reach, angle)? + bb.moving().step(u, reach, angle)?;
-        if !(travel < certificate) {
+        if travel.is_nan() || travel >= certificate {
             break;
         }
         let Some(gap) = cold_gap(&a, &bb) else {

@@ -165,7 +165,7 @@ fn write_gap_certificate_seeds() {
     let dir =
         std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fuzz/seeds/gap_certificate");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut rng = shearcell_kernel::math::Rng::new(0x5eed_9a9);
+    let mut rng = shearcell_kernel::math::Rng::new(0x05ee_d9a9);
     let mut written = 0;
     while written < 48 {
         let len = rng.below(160) + 40;

@@ -1026,7 +1026,7 @@ impl<S: Storage> ShearCell<S> {
                 let xj = bj.position + DVec3::X * (p.image * state.lx);
                 let d = (bi.position - xj).length();
                 let left = p.gap_threshold - travel_of(p.i as usize)? - travel_of(p.j as usize)?;
-                if p.points != 0 || !(left <= d * (1.0 + 1e-9)) {
+                if p.points != 0 || left.is_nan() || left > d * (1.0 + 1e-9) {
                     return Err(Error::BadSnapshot(
                         "a gap certificate on a touching pair or beyond its centre distance",
                     ));

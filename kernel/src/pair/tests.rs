@@ -195,6 +195,10 @@ fn replay_one_step(cell: &mut ShearCell<Heap>) -> Option<(usize, usize)> {
             &mut orientations,
             &old.wrenches,
             &reference,
+            integrate::Travel {
+                sums: &mut std::vec![0.0; old.bodies.len()],
+                stretch: 0.0,
+            },
             dt,
             gravity,
         );
