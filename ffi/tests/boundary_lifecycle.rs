@@ -769,7 +769,7 @@ fn every_handle_function_refuses_a_null_or_misaligned_handle() {
 }
 
 /// The boundary tests, read as text.
-const BOUNDARY_FILES: [&str; 11] = [
+const BOUNDARY_FILES: [&str; 12] = [
     include_str!("boundary_lifecycle.rs"),
     include_str!("boundary_host.rs"),
     include_str!("boundary_stepping.rs"),
@@ -780,6 +780,7 @@ const BOUNDARY_FILES: [&str; 11] = [
     include_str!("boundary_shapes.rs"),
     include_str!("boundary_threads.rs"),
     include_str!("boundary_continuum.rs"),
+    include_str!("boundary_pair.rs"),
     include_str!("common/boundary.rs"),
 ];
 

@@ -105,6 +105,85 @@ fn sphere_pairs_through_the_c_abi_are_the_kernels_bits() {
 }
 
 #[test]
+fn bad_regular_shapes_are_refused_with_nothing_written() {
+    let mut shape = null_mut();
+    for (kind, size, rounding, status) in [
+        (7, 1.0e-3, 0.2e-3, ShearcellStatus::OutOfRange),
+        (1, f64::NAN, 0.2e-3, ShearcellStatus::NotFinite),
+        (1, 1.0e-3, f64::INFINITY, ShearcellStatus::NotFinite),
+    ] {
+        let got = unsafe {
+            shearcell_pair_shape_create_regular(kind, size, rounding, &mut shape, null_mut())
+        };
+        assert_eq!(got, status, "kind {kind}, size {size}, rounding {rounding}");
+        assert!(shape.is_null(), "a refused shape wrote its handle");
+    }
+    let got =
+        unsafe { shearcell_pair_shape_create_regular(1, 1.0e-3, 0.2e-3, null_mut(), null_mut()) };
+    assert_eq!(got, ShearcellStatus::NullPointer);
+}
+
+#[test]
+fn convex_shapes_match_the_kernels_hull_and_bad_points_are_refused() {
+    // A cube of side 2 mm offset from the origin: its frame is the centroid.
+    let mut vertices = Vec::new();
+    for k in 0..8 {
+        let c = |b: usize| if k & b != 0 { 1.0e-3 } else { -1.0e-3 };
+        vertices.extend([c(1) + 5.0e-3, c(2), c(4)]);
+    }
+    let mut shape = null_mut();
+    let mut frame = std::mem::MaybeUninit::<ShearcellBodyFrame>::uninit();
+    let status = unsafe {
+        shearcell_pair_shape_create_convex(
+            vertices.as_ptr(),
+            8,
+            0.1e-3,
+            &mut shape,
+            frame.as_mut_ptr(),
+            null_mut(),
+        )
+    };
+    assert_eq!(status, ShearcellStatus::Ok);
+    let frame = unsafe { frame.assume_init() };
+    assert!(
+        (frame.translation[0] - 5.0e-3).abs() < 1e-15,
+        "{:?}",
+        frame.translation
+    );
+    let mut info = std::mem::MaybeUninit::<ShearcellShapeInfo>::uninit();
+    assert_eq!(
+        unsafe { shearcell_pair_shape_info(shape, info.as_mut_ptr()) },
+        ShearcellStatus::Ok
+    );
+    let info = unsafe { info.assume_init() };
+    let cube = ConvexPolyhedron::cube(1.0e-3, 0.1e-3).unwrap();
+    assert!((info.volume - cube.volume()).abs() < 1e-12 * cube.volume());
+    unsafe { shearcell_pair_shape_destroy(shape) };
+
+    let mut bad = vertices.clone();
+    bad[4] = f64::NAN;
+    let mut refused = null_mut();
+    for (points, count, status) in [
+        (bad.as_ptr(), 8, ShearcellStatus::NotFinite),
+        (vertices.as_ptr(), 0, ShearcellStatus::OutOfRange),
+        (null(), 8, ShearcellStatus::NullPointer),
+    ] {
+        let got = unsafe {
+            shearcell_pair_shape_create_convex(
+                points,
+                count,
+                0.1e-3,
+                &mut refused,
+                null_mut(),
+                null_mut(),
+            )
+        };
+        assert_eq!(got, status);
+        assert!(refused.is_null(), "a refused shape wrote its handle");
+    }
+}
+
+#[test]
 fn polyhedron_pairs_through_the_c_abi_are_the_kernels_bits() {
     let p = params(1);
     let kp = PairParams::new(&ContactLaw::PAPER, DT, ManifoldMode::MultiPoint, true).unwrap();
@@ -267,6 +346,15 @@ fn bad_input_gets_its_status_and_changes_nothing() {
     wall.normal = [0.0, 0.0, 1.0];
     let st = unsafe { shearcell_pair_shape_wall(p, &ca, null(), &wall, &mut sh, 1, &mut out) };
     assert_eq!(st, ShearcellStatus::NullPointer);
+    let st = unsafe { shearcell_pair_shape_wall(null(), &ca, null(), &wall, &mut sh, 1, &mut out) };
+    assert_eq!(st, ShearcellStatus::NullPointer);
+    // No parameters.
+    let st = unsafe {
+        shearcell_pair_shape_pair(null(), &ca, null(), &cb, null(), &mut sh, 1, &mut out)
+    };
+    assert_eq!(st, ShearcellStatus::NullPointer);
+    assert_eq!(sh.words, [0.0; SHEARCELL_SHAPE_HISTORY_DOUBLES]);
+    assert_eq!(out, sentinel);
     // A bad law and a bad time step are named.
     let mut bad = law();
     bad.friction = -1.0;

@@ -174,11 +174,12 @@ pub(crate) fn kick_drift_mixed(
                 *q = DQuat::from_axis_angle(b.half_angular_velocity / rate, turn) * *q;
             }
             *q = q.normalize();
-            step += turn * b.radius;
+            // |ρ θ|: the sum never falls, even for a state a host or a failed step left bad.
+            step += libm::fabs(turn * b.radius);
         } else {
             let l_half = world_momentum(*q, p.inertia, b.angular_velocity) + w.torque * half;
             *q = free_rotation(*q, l_half, p, dt);
-            step += rotation_bound(l_half, p, dt) * b.radius;
+            step += libm::fabs(rotation_bound(l_half, p, dt) * b.radius);
             b.half_angular_velocity = world_angular_velocity(*q, p.inv_inertia, l_half);
             b.angular_velocity =
                 world_angular_velocity(*q, p.inv_inertia, l_half + w.torque * half);

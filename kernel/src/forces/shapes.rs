@@ -367,8 +367,11 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
             wrenches.add_torque(i, c.torque_a);
             wrenches.add_torque(j, c.torque_b);
         }
-        pair.gap_threshold = if manifold.is_empty() {
-            moved + shape_pair_gap(pair, scene, p.lx)
+        // A certificate is kept only when finite: a non-finite state (a failed step) must
+        // not leave a pair skipped for ever.
+        let certified = moved + shape_pair_gap(pair, scene, p.lx);
+        pair.gap_threshold = if manifold.is_empty() && certified.is_finite() {
+            certified
         } else {
             0.0
         };
@@ -395,7 +398,8 @@ fn shape_pair_gap(pair: &ShapePair, scene: &ShapeScene<'_>, lx: f64) -> f64 {
         bj.position.z,
     );
     let bounding = bi.radius + bj.radius;
-    let spheres = (bi.position - xj).length() - bounding;
+    let centres = (bi.position - xj).length();
+    let spheres = centres - bounding;
     let poly = |s: u32| scene.shapes.get(s as usize - 1).and_then(Option::as_ref);
     let pose = |x: DVec3, q: DQuat| Pose {
         position: x,
@@ -418,7 +422,9 @@ fn shape_pair_gap(pair: &ShapePair, scene: &ShapeScene<'_>, lx: f64) -> f64 {
         }),
     };
     let gap = projected.map_or(spheres, |g| g.max(spheres));
-    gap - GAP_MARGIN * bounding
+    // Never more than the centre distance (what a restore checks): equal for any state with
+    // non-negative radii, a bound even for one a host edited badly.
+    (gap - GAP_MARGIN * bounding).min(centres)
 }
 
 /// Manifold of a polyhedron with a wall.

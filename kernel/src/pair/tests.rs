@@ -266,6 +266,23 @@ fn replay_one_step(cell: &mut ShearCell<Heap>) -> Option<(usize, usize)> {
                 true,
             );
             let after = &buf.shape_pairs[k];
+            if buf.travel[i] + buf.travel[j] < e.gap_threshold {
+                // The cell skipped the pair (its gap certificate held): the per-pair contact
+                // must find it apart, and the cell's entry must be as it was.
+                assert!(
+                    f.is_none() && h.points == 0,
+                    "polyhedron pair ({i}, {j}): skipped by the cell as certified apart, \
+                     but the per-pair contact touches: {h:?}"
+                );
+                assert!(
+                    after.cache == e.cache
+                        && after.sphere_cache == e.sphere_cache
+                        && after.points == e.points
+                        && after.history == e.history,
+                    "polyhedron pair ({i}, {j}): a skipped entry changed"
+                );
+                continue;
+            }
             assert!(
                 h.cache == after.cache
                     && h.sphere_cache == after.sphere_cache

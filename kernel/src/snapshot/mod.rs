@@ -31,11 +31,13 @@
 //! A restore checks, before it changes anything: the length, magic, version and layout tag,
 //! the checksum (which covers the header), the counts against the payload length with
 //! checked arithmetic, the cell's capacity and shape table, and then every record — enum
-//! tags, flags, particle and wall indices, list order, manifold point counts, pairs whose
-//! kind contradicts their particles' shapes, motion sums (finite, not negative) and gap
-//! certificates (none on a touching pair, none larger than the pair's centre distance), the
-//! protocol's parameters. Any failure is an
-//! [`Error::BadSnapshot`] naming what is wrong (or [`Error::CapacityExceeded`] for a valid
+//! tags, flags, particle radii and mass properties (finite, positive), particle and wall
+//! indices, list order, manifold point counts, pairs whose kind contradicts their
+//! particles' shapes, motion sums (not negative; NaN or +inf, left by a step that failed on
+//! a non-finite state, only disable their particle's certificates) and gap certificates
+//! (finite, none on a touching pair, none larger than the pair's centre distance), the
+//! protocol's parameters. Any failure is an [`Error::BadSnapshot`] naming what is wrong (or
+//! [`Error::CapacityExceeded`] for a valid
 //! snapshot that does not fit), and the cell is left as it was.
 
 use crate::blocks::BlockLayout;
@@ -517,8 +519,26 @@ impl<S: Storage> ShearCell<S> {
         };
         let mut polyhedra = 0usize;
         for _ in 0..n {
-            Body::load(&mut r)?;
+            let body = Body::load(&mut r)?;
             let props = BodyProps::load(&mut r)?;
+            // What no step changes and every step divides by or scales with.
+            let positive = |x: f64| x.is_finite() && x > 0.0;
+            let positive3 = |v: DVec3| positive(v.x) && positive(v.y) && positive(v.z);
+            if !positive(body.radius) {
+                return Err(Error::BadSnapshot(
+                    "a particle radius not finite and positive",
+                ));
+            }
+            if !(positive(props.mass)
+                && positive(props.inv_mass)
+                && positive(props.volume)
+                && positive3(props.inertia)
+                && positive3(props.inv_inertia))
+            {
+                return Err(Error::BadSnapshot(
+                    "a particle's mass properties not finite and positive",
+                ));
+            }
             if props.shape != SPHERE {
                 let known = self
                     .buf
@@ -577,8 +597,10 @@ impl<S: Storage> ShearCell<S> {
         let position_of = |i: usize| Body::load(&mut at(sizes.state + i * sizes.particle));
         for k in 0..n * usize::from(counts.travel) {
             let t = travel_of(k)?;
-            if !(t.is_finite() && t >= 0.0) {
-                return Err(Error::BadSnapshot("a motion sum not finite and >= 0"));
+            // NaN or +inf (after a step that failed on a non-finite state) only keeps its
+            // particle's pairs from being skipped; a negative sum could skip a touching pair.
+            if t < 0.0 {
+                return Err(Error::BadSnapshot("a negative motion sum"));
             }
         }
         for _ in 0..counts.shape_pairs {
@@ -595,7 +617,8 @@ impl<S: Storage> ShearCell<S> {
                 let xj = bj.position + DVec3::X * (p.image * state.lx);
                 let d = (bi.position - xj).length();
                 let left = p.gap_threshold - travel_of(p.i as usize)? - travel_of(p.j as usize)?;
-                if p.points != 0 || left.is_nan() || left > d * (1.0 + 1e-9) {
+                // (NaN: a non-finite motion sum, which never lets the pair be skipped.)
+                if p.points != 0 || left > d * (1.0 + 1e-9) {
                     return Err(Error::BadSnapshot(
                         "a gap certificate on a touching pair or beyond its centre distance",
                     ));
