@@ -4,7 +4,7 @@
 //! advance the history. The history is a fixed-size block of plain old data that the host
 //! stores with its neighbour list, sends between MPI ranks and writes to restart files.
 //!
-//! These functions call the cell's own force code (`forces.rs`: the sphere pair, the
+//! These functions call the cell's own force code (`forces/`: the sphere pair, the
 //! sphere–wall contact and the manifold law) and its public geometry
 //! ([`crate::contact::polyhedron::polyhedron_polyhedron`],
 //! [`crate::contact::polyhedron::sphere_polyhedron_cached`],
