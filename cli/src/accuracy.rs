@@ -230,7 +230,7 @@ pub fn run(args: &AccuracyArgs) -> Result<(), String> {
     let pool = StepPool::new(PoolKind::Builtin, args.threads)?;
     let default_dt = SampleDef::paper(scenario).time_step_fraction;
     let mut settings = vec![Setting::base("default", "default", default_dt)];
-    for f in [0.5, 2.0, 3.0] {
+    for f in [0.5, 1.5, 2.0, 3.0] {
         let mut s = Setting::base(&format!("dt x{f}"), "time step", default_dt);
         s.dt_fraction = default_dt * f;
         if s.dt_fraction <= shearcell_kernel::cell::STABLE_FRACTION_OF_CONTACT_TIME {

@@ -7,6 +7,7 @@ mod output;
 mod peer;
 mod reproduce;
 
+mod checkpoint;
 mod run;
 
 use clap::{Parser, Subcommand};

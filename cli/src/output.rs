@@ -14,6 +14,7 @@ pub struct Snapshots {
     dir: PathBuf,
     pvd: Option<PvdWriter>,
     count: usize,
+    times: Vec<f64>,
 }
 
 impl Snapshots {
@@ -23,7 +24,28 @@ impl Snapshots {
             dir: dir.join("vtk"),
             pvd: None,
             count: 0,
+            times: Vec::new(),
         }
+    }
+
+    /// Snapshots under `dir/vtk/` continuing a run that had written them at `times` (s; the
+    /// collection file lists them again, the files are kept).
+    pub fn resume(dir: &Path, times: &[f64], polyhedra: bool) -> Self {
+        let mut s = Snapshots::new(dir);
+        if !times.is_empty() {
+            let mut pvd = PvdWriter::in_dir(&s.dir);
+            for (k, &t) in times.iter().enumerate() {
+                pvd.add_part(t, 0, &s.dir.join(format!("spheres_{k:04}.vtp")));
+                if polyhedra {
+                    pvd.add_part(t, 2, &s.dir.join(format!("polyhedra_{k:04}.vtp")));
+                }
+                pvd.add_part(t, 1, &s.dir.join(format!("walls_{k:04}.vtp")));
+            }
+            s.pvd = Some(pvd);
+            s.count = times.len();
+            s.times = times.to_vec();
+        }
+        s
     }
 
     /// Write a snapshot of `cell`.
@@ -92,7 +114,13 @@ impl Snapshots {
         pvd.add_part(t, 1, &walls);
         pvd.write().map_err(err)?;
         self.count += 1;
+        self.times.push(t);
         Ok(())
+    }
+
+    /// Times of the snapshots written (with those of the run this one resumed), s.
+    pub fn times(&self) -> &[f64] {
+        &self.times
     }
 
     /// Finish the collection file.

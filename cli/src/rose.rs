@@ -34,6 +34,17 @@ impl RoseWriter {
         Ok(RoseWriter { inner })
     }
 
+    /// Append to an existing `path` (a run resumed from its checkpoint): no header.
+    pub fn append(path: &Path) -> Result<Self, String> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| format!("cannot append to {}: {e}", path.display()))?;
+        Ok(RoseWriter {
+            inner: csv::Writer::from_writer(file),
+        })
+    }
+
     /// Append the distribution of `fabric` at time `t` (s) and shear strain `strain`.
     pub fn write(&mut self, t: f64, strain: f64, fabric: &Fabric) -> Result<(), String> {
         let counted = fabric.rose_xz.iter().any(|s| *s > 0.0);

@@ -73,6 +73,24 @@ pub struct RunArgs {
     /// Thread pool of the parallel step (same bits either way).
     #[arg(long, value_enum, default_value_t = crate::pool::PoolKind::Builtin)]
     pub pool: crate::pool::PoolKind,
+    /// Wall-clock minutes between checkpoints (`checkpoint.snap`, `checkpoint.txt` in the
+    /// output directory; 0: none). Running the same command again continues an interrupted
+    /// run from its last checkpoint, with the same results bit for bit.
+    #[arg(long, default_value_t = 10.0)]
+    pub checkpoint_minutes: f64,
+    /// Stop with a checkpoint once the run has taken this many wall-clock minutes in this
+    /// invocation (at the next output row); run the same command again to continue.
+    #[arg(long)]
+    pub wall_limit_minutes: Option<f64>,
+}
+
+/// How a run ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Completion {
+    /// It reached its end time: summary and figures written, checkpoint removed.
+    Finished,
+    /// It stopped at its wall-clock limit with a checkpoint.
+    Stopped,
 }
 
 /// What the frictionless stage of the dense preparation switches off.
@@ -173,6 +191,19 @@ fn check_args(args: &RunArgs) -> Result<(), String> {
     if let Some(t) = args.vtk_times.iter().find(|t| !t.is_finite() || **t < 0.0) {
         return Err(format!("--vtk-times: {t} is not a valid time"));
     }
+    if !(args.checkpoint_minutes.is_finite() && args.checkpoint_minutes >= 0.0) {
+        return Err(format!(
+            "--checkpoint-minutes {} must be a non-negative number of minutes",
+            args.checkpoint_minutes
+        ));
+    }
+    if let Some(w) = args.wall_limit_minutes
+        && !(w.is_finite() && w >= 0.0)
+    {
+        return Err(format!(
+            "--wall-limit-minutes {w} must be a non-negative number of minutes"
+        ));
+    }
     Ok(())
 }
 
@@ -203,7 +234,7 @@ fn run_in(args: &RunArgs, pool: &crate::pool::StepPool) -> Result<(), String> {
     std::fs::create_dir_all(&out)
         .map_err(|e| format!("cannot create output directory {}: {e}", out.display()))?;
     let mut cell = build_cell(&def)?;
-    run_cell(args, pool, &def, &mut cell, &out, None)
+    run_cell(args, pool, &def, &mut cell, &out, None).map(|_| ())
 }
 
 /// Where a run reports its progress: an outside progress bar (one over several runs) and
@@ -228,37 +259,69 @@ pub fn run_cell(
     cell: &mut ShearCell<Heap>,
     out: &std::path::Path,
     progress: Option<&Progress<'_>>,
-) -> Result<(), String> {
+) -> Result<Completion, String> {
     let started = Instant::now();
     if args.manifold == ManifoldChoice::Single {
         cell.set_manifold_mode(shearcell_kernel::contact::ManifoldMode::SinglePoint);
     }
     let cell = &mut *cell;
-    let mut protocol = ProtocolRun::start(def.protocol(), cell).map_err(|e| e.to_string())?;
-    if args.frictionless_stage == FrictionlessStage::Particle
-        && def.protocol().friction_start_time > 0.0
-    {
-        // Before friction starts the protocol switches everything off; keep the walls' and
-        // the rolling resistance, switching off particle friction only.
-        cell.set_law(shearcell_kernel::ContactLaw {
-            friction: 0.0,
-            ..def.law
-        })
-        .map_err(|e| e.to_string())?;
-    }
+    let identity = run_identity(args, def);
+    let resumed = if args.checkpoint_minutes > 0.0 || args.wall_limit_minutes.is_some() {
+        crate::checkpoint::load(out, &identity, cell)?
+    } else {
+        None
+    };
+    let series_path = out.join(SERIES_FILE);
+    let rose_path = out.join(ROSE_FILE);
+    let (mut protocol, mut series, mut rose, mut snapshots, mut x_at_shear_start, prior) =
+        match resumed {
+            Some(r) => {
+                let rows = r.state.rows;
+                crate::checkpoint::truncate_csv(&series_path, rows)?;
+                crate::checkpoint::truncate_csv(&rose_path, rows)?;
+                let snapshots =
+                    crate::output::Snapshots::resume(out, &r.state.vtk_times, cell.polyhedra() > 0);
+                if progress.is_none() && !args.quiet {
+                    eprintln!(
+                        "resuming {} from its checkpoint at t = {:.4} s",
+                        out.display(),
+                        cell.time()
+                    );
+                }
+                (
+                    r.protocol,
+                    SeriesWriter::append(&series_path)?,
+                    RoseWriter::append(&rose_path)?,
+                    snapshots,
+                    r.state.x_at_shear_start,
+                    (rows, r.state.wall_seconds),
+                )
+            }
+            None => {
+                let protocol = start_protocol(args, def, cell)?;
+                (
+                    protocol,
+                    SeriesWriter::create(&series_path)?,
+                    RoseWriter::create(&rose_path)?,
+                    crate::output::Snapshots::new(out),
+                    None,
+                    (0, 0.0),
+                )
+            }
+        };
+    let (mut rows, prior_seconds) = prior;
     let dt = cell.time_step();
     let steps_per_row = ((args.output_interval / dt).round() as usize).max(1);
     let total_steps = (args.t_end / dt).ceil() as u64;
-    let mut series = SeriesWriter::create(&out.join(SERIES_FILE))?;
-    let mut rose = RoseWriter::create(&out.join(ROSE_FILE))?;
+    // VTK times already written (by the run this one resumes) are not written again.
     let mut vtk_pending: Vec<f64> = args
         .vtk_times
         .iter()
         .copied()
-        .filter(|t| *t <= args.t_end)
+        .filter(|t| *t <= args.t_end && !snapshots.times().iter().any(|w| w >= &(t - 0.5 * dt)))
         .collect();
     vtk_pending.sort_by(f64::total_cmp);
-    let mut snapshots = crate::output::Snapshots::new(out);
+    let mut last_checkpoint = Instant::now();
 
     let own_bar = if args.quiet || progress.is_some() {
         ProgressBar::hidden()
@@ -279,8 +342,13 @@ pub fn run_cell(
         None => (&own_bar, 0, 1, ""),
     };
     let shear_start = def.protocol().shear_start_time;
-    let mut x_at_shear_start = None;
-    let mut previous: Option<(f64, Vec<glam::DVec3>)> = None;
+    // A checkpoint is taken right after a row: the positions of that row are the state's.
+    let mut previous: Option<(f64, Vec<glam::DVec3>)> = (rows > 0).then(|| {
+        (
+            cell.time(),
+            cell.bodies().iter().map(|b| b.position).collect(),
+        )
+    });
     while cell.steps() < total_steps {
         if vtk_pending
             .first()
@@ -324,6 +392,39 @@ pub fn run_cell(
             k0: protocol.k0(),
         })?;
         rose.write(m.time, strain, &m.fabric)?;
+        rows += 1;
+        let stop = args
+            .wall_limit_minutes
+            .is_some_and(|w| started.elapsed().as_secs_f64() >= 60.0 * w)
+            && cell.steps() < total_steps;
+        let due = args.checkpoint_minutes > 0.0
+            && last_checkpoint.elapsed().as_secs_f64() >= 60.0 * args.checkpoint_minutes;
+        if stop || due {
+            series.flush()?;
+            rose.flush()?;
+            let state = crate::checkpoint::LoopState {
+                rows,
+                x_at_shear_start,
+                vtk_times: snapshots.times().to_vec(),
+                wall_seconds: prior_seconds + started.elapsed().as_secs_f64(),
+            };
+            crate::checkpoint::save(out, &identity, cell, &protocol, &state)?;
+            last_checkpoint = Instant::now();
+        }
+        if stop {
+            snapshots.finish()?;
+            own_bar.finish_and_clear();
+            if progress.is_none() {
+                println!(
+                    "stopped at t = {:.4} s of {} s (wall-clock limit) with a checkpoint in {}; \
+                     run the same command again to continue",
+                    cell.time(),
+                    args.t_end,
+                    out.display()
+                );
+            }
+            return Ok(Completion::Stopped);
+        }
         bar.set_position(start + cell.steps() * weight);
         bar.set_message(format!(
             "{label}t={:.3}/{:.2} s  {:?}  σzz={:.2} kPa  η={:.3}",
@@ -341,7 +442,7 @@ pub fn run_cell(
     rose.flush()?;
     own_bar.finish_and_clear();
     snapshots.finish()?;
-    let elapsed = started.elapsed().as_secs_f64();
+    let elapsed = prior_seconds + started.elapsed().as_secs_f64();
     let summary = RunSummary {
         name: RunName::of(def),
         t_end: args.t_end,
@@ -358,9 +459,46 @@ pub fn run_cell(
     };
     summary.write(out)?;
     crate::output::write_figure(out, def)?;
+    crate::checkpoint::remove(out);
     if progress.is_none() {
         print!("{}", summary.text());
         println!("wrote {}", out.display());
     }
-    Ok(())
+    Ok(Completion::Finished)
+}
+
+/// The protocol of a fresh run, started on `cell`.
+fn start_protocol(
+    args: &RunArgs,
+    def: &SampleDef,
+    cell: &mut ShearCell<Heap>,
+) -> Result<ProtocolRun, String> {
+    let protocol = ProtocolRun::start(def.protocol(), cell).map_err(|e| e.to_string())?;
+    if args.frictionless_stage == FrictionlessStage::Particle
+        && def.protocol().friction_start_time > 0.0
+    {
+        // Before friction starts the protocol switches everything off; keep the walls' and
+        // the rolling resistance, switching off particle friction only.
+        cell.set_law(shearcell_kernel::ContactLaw {
+            friction: 0.0,
+            ..def.law
+        })
+        .map_err(|e| e.to_string())?;
+    }
+    Ok(protocol)
+}
+
+/// What a checkpoint must match to be resumed: the run's name, end time and every setting
+/// that changes its results (threads and pool do not).
+fn run_identity(args: &RunArgs, def: &SampleDef) -> String {
+    format!(
+        "{}; t_end={}; output_interval={}; size_spread={}; skin_fraction={}; vtk_times={:?}; {}",
+        RunName::of(def).label(),
+        args.t_end,
+        args.output_interval,
+        args.size_spread,
+        args.skin_fraction,
+        args.vtk_times,
+        args.reading()
+    )
 }

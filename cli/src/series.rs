@@ -294,6 +294,17 @@ impl SeriesWriter {
         Ok(SeriesWriter { inner })
     }
 
+    /// Append to an existing `path` (a run resumed from its checkpoint): no header.
+    pub fn append(path: &Path) -> Result<Self, String> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(path)
+            .map_err(|e| format!("cannot append to {}: {e}", path.display()))?;
+        Ok(SeriesWriter {
+            inner: csv::Writer::from_writer(file),
+        })
+    }
+
     /// Append the row of `source`.
     pub fn write(&mut self, source: &RowSource<'_>) -> Result<(), String> {
         self.inner

@@ -12,7 +12,7 @@
 
 mod checks;
 
-use crate::run::{Progress, RunArgs, build_cell, run_cell, sample_def};
+use crate::run::{Completion, Progress, RunArgs, build_cell, run_cell, sample_def};
 use clap::{Args, Parser};
 use indicatif::{ProgressBar, ProgressStyle};
 use shearcell_cli::continuum_cmd::ContinuumArgs;
@@ -59,6 +59,14 @@ pub struct ReproduceArgs {
     /// Do not draw the progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Wall-clock minutes between checkpoints of each DEM run (0: none); an interrupted job
+    /// run again continues its unfinished run from its last checkpoint.
+    #[arg(long, default_value_t = 10.0)]
+    pub checkpoint_minutes: f64,
+    /// Stop with a checkpoint once the job has taken this many wall-clock minutes (checked
+    /// at the DEM runs' output rows); run the same command again to continue.
+    #[arg(long)]
+    pub wall_limit_minutes: Option<f64>,
 }
 
 /// Whether `dir` holds a finished run of `name` to `t_end` (a complete summary and a series).
@@ -92,6 +100,8 @@ fn run_args(args: &ReproduceArgs, scenario: &str, out: PathBuf) -> RunArgs {
         quiet: true,
         threads: args.threads,
         pool: crate::pool::PoolKind::Builtin,
+        checkpoint_minutes: args.checkpoint_minutes,
+        wall_limit_minutes: None,
     }
 }
 
@@ -227,6 +237,7 @@ fn run_in(args: &ReproduceArgs, pool: &crate::pool::StepPool) -> Result<(), Stri
         note(line);
     }
     let mut position = 0;
+    let job_started = std::time::Instant::now();
     for mut p in pending {
         let progress = Progress {
             bar: &bar,
@@ -234,7 +245,19 @@ fn run_in(args: &ReproduceArgs, pool: &crate::pool::StepPool) -> Result<(), Stri
             weight: p.weight,
             label: format!("{}: ", p.args.scenario),
         };
-        run_cell(&p.args, pool, &p.def, &mut p.cell, &p.dir, Some(&progress))?;
+        p.args.wall_limit_minutes = args
+            .wall_limit_minutes
+            .map(|w| (w - job_started.elapsed().as_secs_f64() / 60.0).max(0.0));
+        let done = run_cell(&p.args, pool, &p.def, &mut p.cell, &p.dir, Some(&progress))?;
+        if done == Completion::Stopped {
+            bar.finish_and_clear();
+            println!(
+                "stopped at the wall-clock limit with a checkpoint in {}; run the same \
+                 command again to continue",
+                p.dir.display()
+            );
+            return Ok(());
+        }
         position += p.units;
         bar.set_position(position);
         note(&format!("{}: done ({})", p.args.scenario, p.dir.display()));
