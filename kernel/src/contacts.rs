@@ -4,8 +4,8 @@
 //! measurements of [`crate::measure`] do), so it costs nothing unless called.
 
 use crate::cell::ShearCell;
-use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode};
-use crate::forces::{self, LoopParams, Side};
+use crate::contact::{MAX_MANIFOLD_POINTS, Manifold};
+use crate::forces::{self, LoopParams};
 use crate::storage::Storage;
 use crate::wall::WallId;
 use glam::DVec3;
@@ -76,8 +76,6 @@ impl<S: Storage> ShearCell<S> {
     /// measurements use). Nothing changes; nothing is allocated.
     pub fn for_each_contact(&self, mut visit: impl FnMut(&Contact)) {
         let bodies = self.bodies();
-        let props = self.props();
-        let q = self.orientations();
         let law = self.law();
         let p = LoopParams::new(law, self.time_step(), self.length_x());
         let (friction, wall_friction, rolling) = (
@@ -120,53 +118,15 @@ impl<S: Storage> ShearCell<S> {
         if self.polyhedra() == 0 {
             return;
         }
-        let mode = self.manifold_mode();
-        let single = mode == ManifoldMode::SinglePoint;
+        let scene = self.shape_scene();
         let mut manifold = Manifold::new();
         let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
         for pair in self.shape_pair_list() {
-            let mut copy = *pair;
             let (i, j) = (pair.i as usize, pair.j as usize);
-            forces::shape_pair_manifold(
-                &mut copy,
-                &bodies[i],
-                &bodies[j],
-                props[i].shape,
-                props[j].shape,
-                q[i],
-                q[j],
-                self.shapes(),
-                mode,
-                p.lx,
-                &mut manifold,
-            );
-            let bj = &bodies[j];
-            let xj = DVec3::new(
-                bj.position.x + pair.image * p.lx,
-                bj.position.y,
-                bj.position.z,
-            );
-            let (a, b) = (
-                Side::body(&bodies[i], bodies[i].position),
-                Side::body(bj, xj),
-            );
-            let touching = forces::with_features!(friction, rolling, |F, R| {
-                forces::manifold_contact::<F, R, false>(
-                    &manifold,
-                    &mut copy.history,
-                    &mut copy.points,
-                    single,
-                    &mut copy.rolling,
-                    &a,
-                    &b,
-                    pair.damping,
-                    pair.effective_mass,
-                    p.friction,
-                    &p,
-                    &mut point_forces,
-                )
+            let now = forces::with_features!(friction, rolling, |F, R| {
+                forces::shape_pair_now::<F, R>(pair, &scene, &p, &mut manifold, &mut point_forces)
             });
-            if touching.is_none() {
+            if now.is_none() {
                 continue;
             }
             for (cp, f) in manifold.iter().zip(&point_forces) {
@@ -176,38 +136,20 @@ impl<S: Storage> ShearCell<S> {
         }
         for contact in self.shape_wall_list() {
             let i = contact.particle as usize;
-            let mut copy = *contact;
-            let wall = &walls[contact.wall as usize];
             let Some(id) = WallId::from_index(contact.wall as usize) else {
                 continue;
             };
-            forces::shape_wall_manifold(
-                &bodies[i],
-                props[i].shape,
-                q[i],
-                self.shapes(),
-                wall,
-                mode,
-                &mut manifold,
-            );
-            let (a, b) = (Side::body(&bodies[i], bodies[i].position), Side::wall(wall));
-            let touching = forces::with_features!(wall_friction, rolling, |F, R| {
-                forces::manifold_contact::<F, R, false>(
-                    &manifold,
-                    &mut copy.history,
-                    &mut copy.points,
-                    single,
-                    &mut copy.rolling,
-                    &a,
-                    &b,
-                    contact.damping,
-                    contact.effective_mass,
-                    p.wall_friction[contact.wall as usize],
+            let now = forces::with_features!(wall_friction, rolling, |F, R| {
+                forces::shape_wall_now::<F, R>(
+                    contact,
+                    &scene,
+                    walls,
                     &p,
+                    &mut manifold,
                     &mut point_forces,
                 )
             });
-            if touching.is_none() {
+            if now.is_none() {
                 continue;
             }
             for (cp, f) in manifold.iter().zip(&point_forces) {

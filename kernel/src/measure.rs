@@ -5,10 +5,10 @@
 //! Principal directions are angles in the `x–z` plane, in degrees from `+x` towards `+z`.
 
 use crate::cell::ShearCell;
-use crate::contact::{MAX_MANIFOLD_POINTS, Manifold, ManifoldMode};
+use crate::contact::{MAX_MANIFOLD_POINTS, Manifold};
 use crate::error::{Error, Result, positive};
 use crate::fabric::{Fabric, FabricSum};
-use crate::forces::{self, LoopParams, Side};
+use crate::forces::{self, LoopParams};
 use crate::math::{self, entry, outer};
 use crate::neighbour::{self, RollingState};
 use crate::storage::Storage;
@@ -440,57 +440,19 @@ impl<S: Storage> ShearCell<S> {
         acc: &mut ShapeAccumulator,
     ) {
         let bodies = self.bodies();
-        let props = self.props();
-        let q = self.orientations();
-        let mode = self.manifold_mode();
-        let single = mode == ManifoldMode::SinglePoint;
+        let scene = self.shape_scene();
         let mut manifold = Manifold::new();
         let mut point_forces = [DVec3::ZERO; MAX_MANIFOLD_POINTS];
         for pair in self.shape_pair_list() {
-            let mut copy = *pair;
             let (i, j) = (pair.i as usize, pair.j as usize);
-            forces::shape_pair_manifold(
-                &mut copy,
-                &bodies[i],
-                &bodies[j],
-                props[i].shape,
-                props[j].shape,
-                q[i],
-                q[j],
-                self.shapes(),
-                mode,
-                p.lx,
-                &mut manifold,
-            );
-            let bj = &bodies[j];
-            let xj = DVec3::new(
-                bj.position.x + pair.image * p.lx,
-                bj.position.y,
-                bj.position.z,
-            );
-            let (a, b) = (
-                Side::body(&bodies[i], bodies[i].position),
-                Side::body(bj, xj),
-            );
-            let Some(_) = forces::manifold_contact::<F, R, false>(
-                &manifold,
-                &mut copy.history,
-                &mut copy.points,
-                single,
-                &mut copy.rolling,
-                &a,
-                &b,
-                pair.damping,
-                pair.effective_mass,
-                p.friction,
-                p,
-                &mut point_forces,
-            ) else {
+            let Some(now) =
+                forces::shape_pair_now::<F, R>(pair, &scene, p, &mut manifold, &mut point_forces)
+            else {
                 continue;
             };
             acc.contacts += 1;
             let total: f64 = manifold.iter().map(|c| c.overlap).sum();
-            let ratio = total / (bodies[i].radius + bj.radius);
+            let ratio = total / (bodies[i].radius + bodies[j].radius);
             acc.overlap_sum += ratio;
             acc.overlap_max = acc.overlap_max.max(ratio);
             let (in_i, in_j) = (inside(i), inside(j));
@@ -506,10 +468,10 @@ impl<S: Storage> ShearCell<S> {
             }
             for (cp, f) in manifold.iter().zip(&point_forces) {
                 if in_i {
-                    acc.moment += outer(cp.position - a.center, *f);
+                    acc.moment += outer(cp.position - now.a.center, *f);
                 }
                 if in_j {
-                    acc.moment += outer(cp.position - b.center, -*f);
+                    acc.moment += outer(cp.position - now.b.center, -*f);
                 }
             }
         }
@@ -519,36 +481,16 @@ impl<S: Storage> ShearCell<S> {
             if !inside(i) {
                 continue;
             }
-            let mut copy = *c;
-            let wall = &walls[c.wall as usize];
-            forces::shape_wall_manifold(
-                &bodies[i],
-                props[i].shape,
-                q[i],
-                self.shapes(),
-                wall,
-                mode,
-                &mut manifold,
-            );
-            let (a, b) = (Side::body(&bodies[i], bodies[i].position), Side::wall(wall));
-            if forces::manifold_contact::<WF, R, false>(
-                &manifold,
-                &mut copy.history,
-                &mut copy.points,
-                single,
-                &mut copy.rolling,
-                &a,
-                &b,
-                c.damping,
-                c.effective_mass,
-                p.wall_friction[c.wall as usize],
+            if let Some(now) = forces::shape_wall_now::<WF, R>(
+                c,
+                &scene,
+                walls,
                 p,
+                &mut manifold,
                 &mut point_forces,
-            )
-            .is_some()
-            {
+            ) {
                 for (cp, f) in manifold.iter().zip(&point_forces) {
-                    acc.moment += outer(cp.position - a.center, *f);
+                    acc.moment += outer(cp.position - now.a.center, *f);
                 }
             }
         }

@@ -297,4 +297,17 @@ impl<S: Storage> ShearCell<S> {
     pub(crate) fn walls(&self) -> &[Wall; WALL_COUNT] {
         &self.state.walls
     }
+
+    /// What the polyhedral loops read (for the evaluations between steps).
+    pub(crate) fn shape_scene(&self) -> crate::forces::ShapeScene<'_> {
+        let n = self.state.n;
+        crate::forces::ShapeScene {
+            bodies: &self.buf.bodies[..n],
+            props: &self.buf.props[..n],
+            orientations: &self.buf.orientations[..n],
+            shapes: &self.buf.shapes,
+            mode: self.state.manifold,
+            travel: &self.buf.travel[..n],
+        }
+    }
 }

@@ -44,7 +44,9 @@ macro_rules! with_features {
 }
 pub(crate) use with_features;
 
+mod evaluate;
 mod walls;
+pub(crate) use evaluate::*;
 pub(crate) use walls::*;
 
 /// Scalars the force loops need.
