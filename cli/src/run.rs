@@ -488,16 +488,14 @@ fn start_protocol(
     Ok(protocol)
 }
 
-/// What a checkpoint must match to be resumed: the run's name, end time and every setting
-/// that changes its results (threads and pool do not).
+/// What a checkpoint must match to be resumed: the sample definition (scenario, size, seed,
+/// law, time-step fraction, ...), the end time and every loop setting that changes the files
+/// (threads and pool do not).
 fn run_identity(args: &RunArgs, def: &SampleDef) -> String {
     format!(
-        "{}; t_end={}; output_interval={}; size_spread={}; skin_fraction={}; vtk_times={:?}; {}",
-        RunName::of(def).label(),
+        "{def:?}; t_end={}; output_interval={}; vtk_times={:?}; {}",
         args.t_end,
         args.output_interval,
-        args.size_spread,
-        args.skin_fraction,
         args.vtk_times,
         args.reading()
     )

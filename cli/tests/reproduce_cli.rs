@@ -8,7 +8,11 @@ mod common;
 use common::{shearcell, temp_dir};
 
 fn reproduce(out: &std::path::Path) -> common::Output {
-    shearcell(&[
+    reproduce_with(out, &[])
+}
+
+fn reproduce_with(out: &std::path::Path, extra: &[&str]) -> common::Output {
+    let mut args = vec![
         "reproduce",
         "--out",
         out.to_str().unwrap(),
@@ -23,7 +27,9 @@ fn reproduce(out: &std::path::Path) -> common::Output {
         "--fit-time-limit",
         "1",
         "--quiet",
-    ])
+    ];
+    args.extend_from_slice(extra);
+    shearcell(&args)
 }
 
 #[test]
@@ -71,7 +77,37 @@ fn a_tiny_reproduction_writes_its_report_and_resumes_without_rerunning() {
     assert_eq!(stdout.matches("not rerun").count(), 2, "{stdout}");
     // The summary records the wall time of the run: unchanged, so not run again.
     assert_eq!(std::fs::read_to_string(&summary).unwrap(), before);
+
+    // Stopped at once by the wall-clock limit, then continued: the same runs, bit for bit.
+    let pieces = temp_dir("reproduce-pieces");
+    let stopped = reproduce_with(&pieces, &["--wall-limit-minutes", "0"]);
+    assert!(stopped.success, "{}", stopped.stderr);
+    assert!(
+        stopped.stdout.contains("run the same command again"),
+        "{}",
+        stopped.stdout
+    );
+    assert!(pieces.join("spheres-dense/checkpoint.snap").exists());
+    assert!(!pieces.join("report.md").exists());
+    let resumed = reproduce(&pieces);
+    assert!(resumed.success, "{}", resumed.stderr);
+    let hash = |dir: &std::path::Path| {
+        let text = std::fs::read_to_string(dir.join("spheres-dense/summary.txt")).unwrap();
+        text.lines()
+            .find(|l| l.starts_with("state_hash="))
+            .unwrap()
+            .to_owned()
+    };
+    assert_eq!(hash(&out), hash(&pieces));
+    for f in ["spheres-dense/series.csv", "spheres-loose/series.csv"] {
+        assert!(
+            std::fs::read(out.join(f)).unwrap() == std::fs::read(pieces.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    assert!(!pieces.join("spheres-dense/checkpoint.snap").exists());
     std::fs::remove_dir_all(&out).unwrap();
+    std::fs::remove_dir_all(&pieces).unwrap();
 }
 
 #[test]
@@ -84,6 +120,8 @@ fn bad_reproduce_options_give_one_clear_error() {
         ),
         (vec!["--particles", "0"], "--particles 0"),
         (vec!["--t-end=-1"], "--t-end"),
+        (vec!["--checkpoint-minutes=-2"], "--checkpoint-minutes"),
+        (vec!["--wall-limit-minutes=nan"], "--wall-limit-minutes"),
     ] {
         let mut all = vec!["reproduce", "--out", out.to_str().unwrap(), "--quiet"];
         all.extend(args);
