@@ -8,16 +8,10 @@
 //! two step counts divided by their difference and the particle count.
 //!
 //! `… -- stability mix-dense 2000 F 0` restores the sample and prints how far its time step
-//! is from the stability limit of its contact network as it is: the highest angular frequency
-//! of the linearised, undamped assembly (every contact point a normal spring `k_n w` and two
-//! tangential springs `k_t w` on the six degrees of freedom of each body, `w` the point's
-//! share of its pair's overlap), by power iteration on `M^-1/2 K M^-1/2`; velocity Verlet is
-//! stable for `dt ω_max / 2 < 1`. Also the shortest per-contact oscillation time with the
-//! actual lever arms (`π √(m_eff / k)`, `1/m_eff = Σ 1/m + |r × d|² / I`).
+//! is from the stability limit of its contact network as it is
+//! ([`shearcell_cli::stability`]).
 
-use glam::DVec3;
-use shearcell_kernel::{Contact, ContactPartner, Heap, SampleDef, Scenario, ShearCell};
-use std::collections::HashMap;
+use shearcell_kernel::{Heap, SampleDef, Scenario, ShearCell};
 
 fn scenario(name: &str) -> Result<Scenario, String> {
     Scenario::from_name(name).ok_or_else(|| format!("unknown scenario {name}"))
@@ -69,112 +63,27 @@ fn main() -> Result<(), String> {
     Ok(())
 }
 
-/// One spring of the linearised assembly: stiffness (N/m) and its mass-scaled Jacobian rows
-/// on body `a` and, for a particle pair, body `b`.
-struct Spring {
-    k: f64,
-    a: (usize, [f64; 6]),
-    b: Option<(usize, [f64; 6])>,
-}
-
 /// See the module documentation (`stability`).
 fn stability(cell: &ShearCell<Heap>) {
-    let law = *cell.law();
-    let (kn, kt) = (law.normal_stiffness, law.tangential_stiffness());
-    let (bodies, props, lx) = (cell.bodies(), cell.props(), cell.length_x());
-    let mut contacts: Vec<Contact> = Vec::new();
-    cell.for_each_contact(|c| contacts.push(*c));
-    let key = |c: &Contact| (c.particle, format!("{:?}", c.partner));
-    let mut totals: HashMap<(usize, String), f64> = HashMap::new();
-    for c in &contacts {
-        *totals.entry(key(c)).or_insert(0.0) += c.overlap.max(0.0);
-    }
-    // Lever arm from body i's centre to p (nearest periodic image).
-    let arm = |i: usize, p: DVec3| {
-        let mut r = p - bodies[i].position;
-        r.x -= lx * (r.x / lx).round();
-        r
-    };
-    let jacobian = |i: usize, d: DVec3, p: DVec3, sign: f64| {
-        let rot = arm(i, p).cross(d);
-        let sm = sign / props[i].mass.sqrt();
-        let si = sign / props[i].inertia.min_element().sqrt();
-        [
-            d.x * sm,
-            d.y * sm,
-            d.z * sm,
-            rot.x * si,
-            rot.y * si,
-            rot.z * si,
-        ]
-    };
-    let inv_mass = |i: usize, d: DVec3, p: DVec3| {
-        props[i].inv_mass + arm(i, p).cross(d).length_squared() / props[i].inertia.min_element()
-    };
-    let mut springs = Vec::new();
-    let mut shortest = f64::INFINITY;
-    for c in &contacts {
-        let total = totals[&key(c)];
-        let w = if total > 0.0 {
-            c.overlap.max(0.0) / total
-        } else {
-            0.0
-        };
-        let t1 = c.normal.any_orthonormal_vector();
-        let t2 = c.normal.cross(t1);
-        for (d, k) in [(c.normal, kn), (t1, kt), (t2, kt)] {
-            let partner = match c.partner {
-                ContactPartner::Particle(j) => Some(j),
-                ContactPartner::Wall(_) => None,
-            };
-            let im =
-                inv_mass(c.particle, d, c.point) + partner.map_or(0.0, |j| inv_mass(j, d, c.point));
-            shortest = shortest.min(std::f64::consts::PI * (1.0 / (im * k)).sqrt());
-            springs.push(Spring {
-                k: k * w,
-                a: (c.particle, jacobian(c.particle, d, c.point, 1.0)),
-                b: partner.map(|j| (j, jacobian(j, d, c.point, -1.0))),
-            });
-        }
-    }
-    let dofs = 6 * bodies.len();
-    let mut y: Vec<f64> = (0..dofs)
-        .map(|k| ((k * 7919) % 1013) as f64 / 1013.0 - 0.5)
-        .collect();
-    let mut lambda = 0.0;
-    for _ in 0..2000 {
-        let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
-        y.iter_mut().for_each(|v| *v /= norm);
-        let mut z = vec![0.0f64; dofs];
-        for s in &springs {
-            let dot = |(i, j): &(usize, [f64; 6])| (0..6).map(|q| j[q] * y[6 * i + q]).sum::<f64>();
-            let stretch = dot(&s.a) + s.b.as_ref().map_or(0.0, dot);
-            for (i, j) in std::iter::once(&s.a).chain(s.b.as_ref()) {
-                for q in 0..6 {
-                    z[6 * i + q] += s.k * stretch * j[q];
-                }
-            }
-        }
-        lambda = z.iter().zip(&y).map(|(a, b)| a * b).sum::<f64>();
-        y = z;
-    }
-    let omega = lambda.sqrt();
+    let s = shearcell_cli::stability::network_stability(cell, 2000);
     let dt = cell.time_step();
     println!(
         "{} contact points; dt {dt:.4e} s = {:.4} of the default contact time {:.4e} s",
-        contacts.len(),
+        s.contact_points,
         dt / cell.contact_time(),
         cell.contact_time()
     );
     println!(
-        "highest frequency of the contact network {omega:.4e} rad/s: stability limit 2/ω = \
+        "highest frequency of the contact network {:.4e} rad/s: stability limit 2/ω = \
          {:.4e} s, dt ω/2 = {:.4}",
-        2.0 / omega,
-        dt * omega / 2.0
+        s.omega_max,
+        2.0 / s.omega_max,
+        s.limit_fraction
     );
     println!(
-        "shortest per-contact oscillation π √(m_eff/k) with the actual lever arms: {shortest:.4e} s \
+        "shortest per-contact oscillation π √(m_eff/k) with the actual lever arms: {:.4e} s \
          (dt = {:.4} of it)",
-        dt / shortest
+        s.shortest_contact_time,
+        dt / s.shortest_contact_time
     );
 }

@@ -27,6 +27,7 @@ pub mod pool;
 pub mod rose;
 pub mod sample;
 pub mod series;
+pub mod stability;
 pub mod stats;
 pub mod summary;
 pub mod vtk;
