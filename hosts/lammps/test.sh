@@ -6,7 +6,9 @@
 #      of each frame's largest magnitude (the laws coincide; rounding differs);
 #   2. the same run on 2 MPI ranks against 1 rank: within RANKS_TOL (LAMMPS itself is not
 #      bitwise across rank counts: gran/hooke/history differs by ~2e-12 there too);
-#   3. 1000 steps: contacts per particle and wall stresses at step 1000 against the peers'
+#   3. a restart file written at step 100, read back on 1 and on 2 ranks and run to step 200,
+#      against the same process continuing: bitwise on 1 rank, within RANKS_TOL on 2;
+#   4. 1000 steps: contacts per particle and wall stresses at step 1000 against the peers'
 #      LAMMPS figures (SCENE.md: 5.347, sigma_top 4321.6 Pa, sigma_bot 3402.2 Pa).
 # Environment: SHARED (../shared), PACKING (the packing CSV), LMP (the binary), FORCE_TOL,
 # RANKS_TOL.
@@ -49,6 +51,29 @@ check "per-atom forces and torques vs gran/hooke/history, 100 steps, 1 rank" \
   python3 "$HERE/compare.py" "$WORK/hooke1.dump" "$WORK/shearcell1.dump" "$FORCE_TOL"
 check "pair_style shearcell on 2 ranks vs 1 rank, 100 steps" \
   python3 "$HERE/compare.py" "$WORK/shearcell1.dump" "$WORK/shearcell2.dump" "$RANKS_TOL"
+
+# Restart files: 100 steps, then a restart file and, in the same process, 100 more steps;
+# the file read back (on 1 and on 2 ranks) and run for 100 steps gives the same forces at
+# its setup (step 100) and at step 200: the law, every pair's shearcell history, the walls'
+# history and the atoms all come back from the file. (Against a run never interrupted the
+# setup step differs in LAMMPS itself: its dashpots see the full-step velocity there.)
+"$LMP" -in "$HERE/in.shear5000" -var data "$WORK/shear.data" -var nsteps 100 -var pair shearcell \
+  -var dump "$WORK/first.dump" -var every 100 -var restart "$WORK/r.restart" -var write_restart 1 \
+  -var continued "$WORK/continued.dump" -var continue_run 1 -var continue_steps 100 \
+  -log "$WORK/first.log" > "$WORK/first.out" 2>&1 || { tail -20 "$WORK/first.out"; exit 1; }
+restarted() {  # ranks tag
+  local ranks=$1 tag=$2 mpi=()
+  [ "$ranks" -gt 1 ] && mpi=(mpirun.openmpi -np "$ranks" --oversubscribe)
+  "${mpi[@]}" "$LMP" -in "$HERE/in.shear5000.restart" -var restart "$WORK/r.restart" \
+    -var nsteps 100 -var dump "$WORK/$tag.dump" -var every 100 -log "$WORK/$tag.log" \
+    > "$WORK/$tag.out" 2>&1 || { echo "LAMMPS failed ($tag):"; tail -20 "$WORK/$tag.out"; return 1; }
+}
+restarted 1 restarted1
+check "restart file read on 1 rank, steps 100 and 200, vs the same process continuing (bitwise)" \
+  python3 "$HERE/compare.py" "$WORK/continued.dump" "$WORK/restarted1.dump" 0
+restarted 2 restarted2
+check "restart file read on 2 ranks, steps 100 and 200, vs 1 rank continuing" \
+  python3 "$HERE/compare.py" "$WORK/continued.dump" "$WORK/restarted2.dump" "$RANKS_TOL"
 
 run 2 shearcell 1000 1000 long2
 result=$(grep '^RESULT' "$WORK/long2.out")
