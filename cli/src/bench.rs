@@ -341,15 +341,27 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             "shearcell bench: {} particles, {} steps per measurement, {} rounds (CPU time, median)",
             args.particles, args.steps, args.rounds
         );
-        println!("| variant | ns per particle-step | ratio |");
-        println!("|---|---:|---:|");
-        let mut base = f64::NAN;
+        println!(
+            "| variant | ns per particle-step | ratio | ns per particle per simulated ms | ratio |"
+        );
+        println!("|---|---:|---:|---:|---:|");
+        let (mut base, mut base_sim) = (f64::NAN, f64::NAN);
         for (k, v) in variants.iter().enumerate() {
             let m = median(times[k].iter().map(|t| t.cpu_ns));
+            // Per simulated time: the sample's own time step sets the steps per second.
+            let sim = m * 1e-3 / samples[v.sample].cell.time_step();
             if k == 0 || v.label == "spheres, full law" {
                 base = m;
+                base_sim = sim;
             }
-            println!("| {} | {:.1} | {:.3} |", v.label, m, m / base);
+            println!(
+                "| {} | {:.1} | {:.3} | {:.0} | {:.2} |",
+                v.label,
+                m,
+                m / base,
+                sim,
+                sim / base_sim
+            );
         }
     }
     for s in &samples {
