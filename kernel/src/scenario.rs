@@ -122,9 +122,12 @@ impl SampleDef {
             density: 2600.0,
             skin_fraction: 0.125,
             // The contact time of polyhedra counts the lever arm of a vertex contact (about
-            // 3x shorter than the translational one): 0.1 of it is about 0.035 of the latter.
+            // 3x shorter than the translational one). 0.15 of it puts the mix at 0.30 of the
+            // stability limit of its contact network, the spheres' 0.12 puts them at 0.34
+            // (docs/performance.md); the 1000-particle sweep (docs/accuracy.md) finds its
+            // errors no larger than at 0.1.
             time_step_fraction: if scenario.is_mix() {
-                0.1
+                0.15
             } else {
                 // The accuracy sweep (docs/accuracy.md): with k_n = 4e4 N/m, 0.12 t_c is
                 // within the sample-to-sample scatter of a run at 0.02 t_c.
