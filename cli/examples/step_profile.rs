@@ -37,30 +37,28 @@ fn main() -> Result<(), String> {
         }
         "step" => {
             let steps: usize = args[5].parse().map_err(|_| usage)?;
-            let bytes = std::fs::read(&args[4]).map_err(|e| e.to_string())?;
-            let def = SampleDef::scaled(sc, n);
-            let buffers = shearcell_cli::memory::buffers_for(&def.capacity(), "sample")?;
-            let mut cell = ShearCell::new(&def.cell_def(), buffers).map_err(|e| e.to_string())?;
-            // The sample's shapes first (the snapshot checks the shape table), then its state.
-            def.populate(&mut cell).map_err(|e| e.to_string())?;
-            cell.restore_snapshot(&bytes).map_err(|e| e.to_string())?;
+            let mut cell = restored(sc, n, &args[4])?;
             for _ in 0..steps {
                 cell.step().map_err(|e| e.to_string())?;
             }
             println!("{} steps, hash {:016x}", steps, cell.state_hash());
         }
-        "stability" => {
-            let bytes = std::fs::read(&args[4]).map_err(|e| e.to_string())?;
-            let def = SampleDef::scaled(sc, n);
-            let buffers = shearcell_cli::memory::buffers_for(&def.capacity(), "sample")?;
-            let mut cell = ShearCell::new(&def.cell_def(), buffers).map_err(|e| e.to_string())?;
-            def.populate(&mut cell).map_err(|e| e.to_string())?;
-            cell.restore_snapshot(&bytes).map_err(|e| e.to_string())?;
-            stability(&cell);
-        }
+        "stability" => stability(&restored(sc, n, &args[4])?),
         _ => return Err(usage.into()),
     }
     Ok(())
+}
+
+/// The sample of `scenario` with `n` particles, restored from the snapshot in `path`.
+fn restored(scenario: Scenario, n: usize, path: &str) -> Result<ShearCell<Heap>, String> {
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    let def = SampleDef::scaled(scenario, n);
+    let buffers = shearcell_cli::memory::buffers_for(&def.capacity(), "sample")?;
+    let mut cell = ShearCell::new(&def.cell_def(), buffers).map_err(|e| e.to_string())?;
+    // The sample's shapes first (the snapshot checks the shape table), then its state.
+    def.populate(&mut cell).map_err(|e| e.to_string())?;
+    cell.restore_snapshot(&bytes).map_err(|e| e.to_string())?;
+    Ok(cell)
 }
 
 /// See the module documentation (`stability`).

@@ -191,13 +191,20 @@ fn check_args(args: &RunArgs) -> Result<(), String> {
     if let Some(t) = args.vtk_times.iter().find(|t| !t.is_finite() || **t < 0.0) {
         return Err(format!("--vtk-times: {t} is not a valid time"));
     }
-    if !(args.checkpoint_minutes.is_finite() && args.checkpoint_minutes >= 0.0) {
+    check_checkpoint_options(args.checkpoint_minutes, args.wall_limit_minutes)
+}
+
+/// `--checkpoint-minutes` and `--wall-limit-minutes` (of `run` and `reproduce`).
+pub fn check_checkpoint_options(
+    checkpoint_minutes: f64,
+    wall_limit_minutes: Option<f64>,
+) -> Result<(), String> {
+    if !(checkpoint_minutes.is_finite() && checkpoint_minutes >= 0.0) {
         return Err(format!(
-            "--checkpoint-minutes {} must be a non-negative number of minutes",
-            args.checkpoint_minutes
+            "--checkpoint-minutes {checkpoint_minutes} must be a non-negative number of minutes"
         ));
     }
-    if let Some(w) = args.wall_limit_minutes
+    if let Some(w) = wall_limit_minutes
         && !(w.is_finite() && w >= 0.0)
     {
         return Err(format!(

@@ -3,30 +3,19 @@
 //! never interrupted; a damaged checkpoint is refused with a message naming it; bad values of
 //! the options give one error line.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn shearcell(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_shearcell"))
-        .args(args)
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("shearcell-ckpt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{shearcell, temp_dir};
+use std::path::Path;
 
 /// A 150-particle mix-dense run to 0.06 s (rows every 0.01 s, VTK at 0.02 and 0.05 s) into
 /// `out`, with `extra` options.
 fn mix_run(out: &Path, extra: &[&str]) -> (i32, String, String) {
+    mix_run_to(out, "0.06", extra)
+}
+
+/// The same run to `t_end` s.
+fn mix_run_to(out: &Path, t_end: &str, extra: &[&str]) -> (i32, String, String) {
     let mut args = vec![
         "run",
         "--scenario",
@@ -34,7 +23,7 @@ fn mix_run(out: &Path, extra: &[&str]) -> (i32, String, String) {
         "--particles",
         "150",
         "--t-end",
-        "0.06",
+        t_end,
         "--quiet",
         "--threads",
         "1",
@@ -44,7 +33,8 @@ fn mix_run(out: &Path, extra: &[&str]) -> (i32, String, String) {
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    shearcell(&args)
+    let o = shearcell(&args);
+    (o.code.unwrap_or(-1), o.stdout, o.stderr)
 }
 
 fn summary_hash(dir: &Path) -> String {
@@ -130,40 +120,10 @@ fn a_checkpoint_of_other_settings_is_not_resumed() {
     let (code, _, err) = mix_run(&dir, &["--wall-limit-minutes", "0"]);
     assert_eq!(code, 0, "{err}");
     // Another end time is another run: it starts over and ends like a fresh run.
-    let (code, _, err) = shearcell(&[
-        "run",
-        "--scenario",
-        "mix-dense",
-        "--particles",
-        "150",
-        "--t-end",
-        "0.03",
-        "--quiet",
-        "--threads",
-        "1",
-        "--vtk-times",
-        "0.02,0.05",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let (code, _, err) = mix_run_to(&dir, "0.03", &[]);
     assert_eq!(code, 0, "{err}");
     let fresh = temp_dir("fresh");
-    let (code, _, err) = shearcell(&[
-        "run",
-        "--scenario",
-        "mix-dense",
-        "--particles",
-        "150",
-        "--t-end",
-        "0.03",
-        "--quiet",
-        "--threads",
-        "1",
-        "--vtk-times",
-        "0.02,0.05",
-        "--out",
-        fresh.to_str().unwrap(),
-    ]);
+    let (code, _, err) = mix_run_to(&fresh, "0.03", &[]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(summary_hash(&dir), summary_hash(&fresh));
     assert!(read(&dir, "series.csv") == read(&fresh, "series.csv"));

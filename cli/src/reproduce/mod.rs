@@ -137,19 +137,7 @@ pub fn run(args: &ReproduceArgs) -> Result<(), String> {
     if !(args.t_end.is_finite() && args.t_end > 0.0) {
         return Err(format!("--t-end {} must be a positive time", args.t_end));
     }
-    if !(args.checkpoint_minutes.is_finite() && args.checkpoint_minutes >= 0.0) {
-        return Err(format!(
-            "--checkpoint-minutes {} must be a non-negative number of minutes",
-            args.checkpoint_minutes
-        ));
-    }
-    if let Some(w) = args.wall_limit_minutes
-        && !(w.is_finite() && w >= 0.0)
-    {
-        return Err(format!(
-            "--wall-limit-minutes {w} must be a non-negative number of minutes"
-        ));
-    }
+    crate::run::check_checkpoint_options(args.checkpoint_minutes, args.wall_limit_minutes)?;
     if !(args.fit_time_limit.is_finite() && args.fit_time_limit > 0.0) {
         return Err(format!(
             "--fit-time-limit {} must be a positive time",

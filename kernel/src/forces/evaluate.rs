@@ -4,7 +4,7 @@
 //! contact query.
 
 use super::{
-    LoopParams, ShapeScene, Side, manifold_contact, shape_pair_manifold, shape_wall_manifold,
+    LoopParams, ShapeScene, Side, manifold_contact, shape_pair_contact, shape_wall_manifold,
 };
 use crate::contact::{MAX_MANIFOLD_POINTS, Manifold};
 use crate::neighbour::{ShapePair, ShapeWallContact};
@@ -30,43 +30,22 @@ pub(crate) fn shape_pair_now<const FRICTION: bool, const ROLLING: bool>(
     manifold: &mut Manifold,
     point_forces: &mut [DVec3; MAX_MANIFOLD_POINTS],
 ) -> Option<Evaluated> {
+    // The pair's warm-start cache moves on when the manifold is computed: work on a copy.
     let mut copy = *pair;
-    let (i, j) = (pair.i as usize, pair.j as usize);
-    let (bi, bj) = (&scene.bodies[i], &scene.bodies[j]);
-    shape_pair_manifold(
-        &mut copy,
-        bi,
-        bj,
-        scene.props[i].shape,
-        scene.props[j].shape,
-        scene.orientations[i],
-        scene.orientations[j],
-        scene.shapes,
-        scene.mode,
-        p.lx,
-        manifold,
+    shape_pair_contact::<FRICTION, ROLLING, false>(&mut copy, scene, p, manifold, point_forces)?;
+    let (bi, bj) = (
+        &scene.bodies[pair.i as usize],
+        &scene.bodies[pair.j as usize],
     );
     let xj = DVec3::new(
         bj.position.x + pair.image * p.lx,
         bj.position.y,
         bj.position.z,
     );
-    let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
-    manifold_contact::<FRICTION, ROLLING, false>(
-        manifold,
-        &mut copy.history,
-        &mut copy.points,
-        scene.mode == crate::contact::ManifoldMode::SinglePoint,
-        &mut copy.rolling,
-        &a,
-        &b,
-        pair.damping,
-        pair.effective_mass,
-        p.friction,
-        p,
-        point_forces,
-    )?;
-    Some(Evaluated { a, b })
+    Some(Evaluated {
+        a: Side::body(bi, bi.position),
+        b: Side::body(bj, xj),
+    })
 }
 
 /// The same for the polyhedron–wall contact `contact` (`FRICTION`: wall friction).

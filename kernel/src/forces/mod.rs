@@ -653,9 +653,9 @@ pub(crate) struct ShapeScene<'a> {
 }
 
 /// One polyhedron pair's contact this step: its manifold, then the law over its points
-/// (shared by every force loop).
+/// (shared by every force loop and, without `COMMIT`, by the evaluations between steps).
 #[inline(always)]
-fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool>(
+pub(crate) fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool, const COMMIT: bool>(
     pair: &mut ShapePair,
     scene: &ShapeScene<'_>,
     p: &LoopParams,
@@ -684,7 +684,7 @@ fn shape_pair_contact<const FRICTION: bool, const ROLLING: bool>(
         bj.position.z,
     );
     let (a, b) = (Side::body(bi, bi.position), Side::body(bj, xj));
-    manifold_contact::<FRICTION, ROLLING, true>(
+    manifold_contact::<FRICTION, ROLLING, COMMIT>(
         manifold,
         &mut pair.history,
         &mut pair.points,
@@ -717,7 +717,7 @@ pub(crate) fn shape_pairs<const FRICTION: bool, const ROLLING: bool>(
         if moved < pair.gap_threshold {
             continue;
         }
-        if let Some(c) = shape_pair_contact::<FRICTION, ROLLING>(
+        if let Some(c) = shape_pair_contact::<FRICTION, ROLLING, true>(
             pair,
             scene,
             p,
