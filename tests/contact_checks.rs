@@ -200,9 +200,13 @@ fn try_polyhedron_polyhedron(u: &mut Unstructured) -> Result<bool> {
         );
         assert!(
             (total(&cold) - (reach - d_ref)).abs() <= tol,
-            "overlap {} vs oracle {}",
+            "overlap {} vs oracle {}\na {:?} r {}\nb {:?} r {}\npa {pa:?}\npb {pb:?}\nmode {mode:?}\ncold {cold:?}",
             total(&cold),
-            reach - d_ref
+            reach - d_ref,
+            a.vertices(),
+            a.rounding(),
+            b.vertices(),
+            b.rounding(),
         );
         if d_ref > tol {
             // Separated cores: the normal separates the centroids.

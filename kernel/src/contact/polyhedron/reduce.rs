@@ -222,7 +222,18 @@ impl Candidates {
         if aat.determinant().abs() > 1e-12 * 4.0 * spread * spread {
             let lam = aat.inverse() * res;
             let corrected = [0, 1, 2, 3].map(|s| nw[s] + rows(s).dot(lam));
-            if corrected.iter().all(|&x| x >= 0.0 && x.is_finite()) {
+            // The solve is checked, not trusted: a nearly collinear kept set makes the system
+            // ill-conditioned, and a correction that misses the total or the moment by more
+            // than rounding would break the summed force it exists to keep.
+            let (mut t2, mut m2) = (0.0, DVec2::ZERO);
+            for (s, &x) in corrected.iter().enumerate() {
+                t2 += x;
+                m2 += ky[s] * x;
+            }
+            let extent = libm::sqrt(spread);
+            let tol = 1e-12 * tot;
+            let exact = libm::fabs(t2 - tot) <= tol && (m2 - mom).length() <= tol * extent;
+            if exact && corrected.iter().all(|&x| x >= 0.0 && x.is_finite()) {
                 nw = corrected;
             }
         }
