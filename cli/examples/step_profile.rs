@@ -4,13 +4,14 @@
 //! `cargo run --release -p shearcell-cli --example step_profile -- save mix-dense 2000 1 F`
 //! prepares the bench's sample (`sample::loaded`: a quick protocol into shear) and writes its
 //! snapshot to `F`; `… -- step mix-dense 2000 F STEPS` restores it and takes `STEPS` serial
-//! steps, then prints the state hash. Instructions per particle-step are the difference of
+//! steps, then prints the state hash (`… STEPS single`: with the single-point manifold). Instructions per particle-step are the difference of
 //! two step counts divided by their difference and the particle count.
 //!
 //! `… -- stability mix-dense 2000 F 0` restores the sample and prints how far its time step
 //! is from the stability limit of its contact network as it is
 //! ([`shearcell_cli::stability`]).
 
+use shearcell_kernel::contact::ManifoldMode;
 use shearcell_kernel::{Heap, SampleDef, Scenario, ShearCell};
 
 fn scenario(name: &str) -> Result<Scenario, String> {
@@ -19,7 +20,7 @@ fn scenario(name: &str) -> Result<Scenario, String> {
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().collect();
-    let usage = "usage: step_profile save SCENARIO N SEED FILE | step SCENARIO N FILE STEPS \
+    let usage = "usage: step_profile save SCENARIO N SEED FILE | step SCENARIO N FILE STEPS [single] \
                  | stability SCENARIO N FILE 0";
     if args.len() < 6 {
         return Err(usage.into());
@@ -38,6 +39,9 @@ fn main() -> Result<(), String> {
         "step" => {
             let steps: usize = args[5].parse().map_err(|_| usage)?;
             let mut cell = restored(sc, n, &args[4])?;
+            if args.get(6).map(String::as_str) == Some("single") {
+                cell.set_manifold_mode(ManifoldMode::SinglePoint);
+            }
             for _ in 0..steps {
                 cell.step().map_err(|e| e.to_string())?;
             }

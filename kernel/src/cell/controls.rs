@@ -322,6 +322,16 @@ impl<S: Storage> ShearCell<S> {
             })
     }
 
+    /// Every polyhedral pair entry that touched at its last evaluation: (i, j, image of j
+    /// along x). For diagnostics (outside the supported API).
+    #[cfg(feature = "internals")]
+    pub fn touching_shape_pairs(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        self.buf.shape_pairs[..self.state.n_shape_pairs]
+            .iter()
+            .filter(|p| p.points > 0)
+            .map(|p| (p.i as usize, p.j as usize, p.image))
+    }
+
     /// Entries in the sphere-pair neighbour list.
     #[inline]
     pub fn sphere_pair_count(&self) -> usize {
