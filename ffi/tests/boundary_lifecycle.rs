@@ -13,6 +13,7 @@
 mod common;
 
 use common::boundary::*;
+use common::header::header_functions;
 use shearcell::*;
 use std::ffi::CStr;
 use std::ptr::{null, null_mut};
@@ -754,13 +755,18 @@ fn every_handle_function_refuses_a_null_or_misaligned_handle() {
     }
     // Every function of the header that takes a handle is in the list above.
     let listed: Vec<&str> = results.iter().map(|(n, _)| *n).collect();
-    for name in header_functions() {
-        if !name.starts_with("shearcell_cell_")
-            || name.starts_with("shearcell_cell_create")
-            || name == "shearcell_cell_def_default"
-        {
-            continue;
-        }
+    let functions = header_functions();
+    let with_handle: Vec<&String> = functions
+        .iter()
+        .filter(|(_, f)| f.takes_cell_handle())
+        .map(|(name, _)| name)
+        .collect();
+    assert!(
+        with_handle.len() >= 50,
+        "{} handle functions",
+        with_handle.len()
+    );
+    for name in with_handle {
         assert!(
             listed.contains(&name.as_str()),
             "{name} is not checked with a NULL handle"
@@ -789,10 +795,10 @@ fn every_exported_function_is_exercised_by_the_boundary_tests() {
     let functions = header_functions();
     assert!(functions.len() >= 75, "{} functions", functions.len());
     let all = BOUNDARY_FILES.concat();
-    for name in functions {
+    for name in functions.keys() {
         // Uses of the name as a whole word (a call, or a function pointer in a table).
         let uses = all
-            .match_indices(&name)
+            .match_indices(name.as_str())
             .filter(|(i, _)| {
                 let next = all[i + name.len()..].chars().next();
                 !next.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_')

@@ -11,6 +11,7 @@
 
 mod common;
 
+use common::header::{CParam, Returns, c_functions, code_lines};
 use common::*;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -156,89 +157,11 @@ fn header_reads_one_doc_line_per_call_and_exports_every_function() {
 
 // ----- parsing the header ------------------------------------------------------------------
 
-/// Header lines without comments and preprocessor lines.
-fn code_lines(text: &str) -> Vec<String> {
-    let mut out = String::new();
-    let mut rest = text;
-    while let Some(start) = rest.find("/*") {
-        out.push_str(&rest[..start]);
-        let end = rest[start..].find("*/").expect("closed comment") + start + 2;
-        rest = &rest[end..];
-    }
-    out.push_str(rest);
-    out.lines()
-        .map(|l| l.split("//").next().unwrap().trim().to_string())
-        .filter(|l| !l.is_empty() && !l.starts_with('#') && l != "extern \"C\" {")
-        .collect()
-}
-
-#[derive(Debug, Clone)]
-struct CParam {
-    ty: String,
-    name: String,
-}
-
-#[derive(Debug)]
-struct CFunction {
-    ret: String,
-    params: Vec<CParam>,
-    /// Declared with the export macro `SHEARCELL_API`.
-    exported: bool,
-}
-
 #[derive(Debug, Clone, PartialEq)]
 struct CField {
     ty: String,
     name: String,
     len: Option<String>,
-}
-
-fn c_functions(h: &str) -> BTreeMap<String, CFunction> {
-    let code = code_lines(h).join(" ");
-    let mut out = BTreeMap::new();
-    for stmt in code.split(';') {
-        let stmt = stmt.trim();
-        let stmt = stmt.rsplit('}').next().unwrap().trim();
-        if stmt.starts_with("typedef") || !stmt.contains('(') || stmt.starts_with("enum") {
-            continue;
-        }
-        let open = stmt.find('(').unwrap();
-        let head = stmt[..open].trim();
-        let name = head.rsplit([' ', '*']).next().unwrap().to_string();
-        if !name.starts_with("shearcell_") {
-            continue;
-        }
-        let ret = head[..head.len() - name.len()].trim();
-        let (exported, ret) = match ret.strip_prefix("SHEARCELL_API ") {
-            Some(r) => (true, r.trim().to_string()),
-            None => (false, ret.to_string()),
-        };
-        let inner = &stmt[open + 1..stmt.rfind(')').unwrap()];
-        let params = inner
-            .split(',')
-            .map(|p| p.trim())
-            .filter(|p| !p.is_empty() && *p != "void")
-            .map(|p| {
-                let pname = p.rsplit([' ', '*']).next().unwrap().to_string();
-                CParam {
-                    ty: p[..p.len() - pname.len()]
-                        .split_whitespace()
-                        .collect::<Vec<_>>()
-                        .join(" "),
-                    name: pname,
-                }
-            })
-            .collect();
-        out.insert(
-            name,
-            CFunction {
-                ret,
-                params,
-                exported,
-            },
-        );
-    }
-    out
 }
 
 fn c_structs(h: &str) -> BTreeMap<String, Vec<CField>> {
@@ -608,10 +531,14 @@ fn fortran_module_covers_every_function_with_matching_arguments() {
             continue;
         }
         let ret = i.decls.get(&i.result);
-        let ret_ok = match f.ret.as_str() {
-            "ShearcellStatus" => ret.is_some_and(|d| d.spec == "integer(c_int32_t)"),
-            "const char *" | "const char*" => ret.is_some_and(|d| d.spec == "type(c_ptr)"),
-            other => {
+        let ret_ok = match f.returns() {
+            Returns::Status => ret.is_some_and(|d| d.spec == "integer(c_int32_t)"),
+            Returns::StaticText => ret.is_some_and(|d| d.spec == "type(c_ptr)"),
+            // A struct by value: the bind(c) derived type as the function result.
+            Returns::Value(ty) => ret.is_some_and(|d| {
+                d.spec == format!("type({})", ty.to_lowercase()) && d.attrs.is_empty()
+            }),
+            Returns::Other(other) => {
                 problems.push(format!("{name}: unexpected return type {other}"));
                 false
             }

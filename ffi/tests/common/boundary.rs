@@ -373,23 +373,3 @@ pub fn polyhedron_scene() -> (Handle, u32) {
     );
     (h, id)
 }
-
-// ----- the header --------------------------------------------------------------------------
-
-/// The names of the functions the header declares (`SHEARCELL_API` may stand on the line
-/// before the declaration or in front of it).
-pub fn header_functions() -> Vec<String> {
-    let header = include_str!("../../../include/shearcell.h");
-    let mut out = Vec::new();
-    for line in header.lines() {
-        let line = line.strip_prefix("SHEARCELL_API ").unwrap_or(line);
-        if !(line.starts_with("ShearcellStatus ") || line.starts_with("const char *")) {
-            continue;
-        }
-        let (Some(start), Some(open)) = (line.find("shearcell_"), line.find('(')) else {
-            continue;
-        };
-        out.push(line[start..open].to_string());
-    }
-    out
-}

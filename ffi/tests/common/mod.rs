@@ -189,3 +189,4 @@ pub fn assert_bits_eq(what: &str, got: &[f64], want: &[f64]) {
 }
 
 pub mod boundary;
+pub mod header;
