@@ -3,6 +3,8 @@
 // - shearcell::Cell owns one handle: move-only, destroyed in its destructor.
 // - Every failed call throws shearcell::Error, which carries the ShearcellStatus and the
 //   handle's last-error message (or the creation message).
+// - The getters that cannot fail (the cell, sphere and polyhedron defaults) return the C
+//   function's struct as it is and are noexcept.
 // - A moved-from Cell holds no handle; calling it throws Error with
 //   SHEARCELL_STATUS_NULL_POINTER (the C ABI refuses the NULL handle).
 //
@@ -46,17 +48,10 @@ inline void check(ShearcellStatus status, const char *what) {
 }
 } // namespace detail
 
-inline ShearcellCellDef cell_def_default() {
-    ShearcellCellDef def;
-    detail::check(shearcell_cell_def_default(&def), "shearcell_cell_def_default");
-    return def;
-}
+// The getters that cannot fail return their struct (no status, nothing to throw).
+inline ShearcellCellDef cell_def_default() noexcept { return shearcell_cell_def_default(); }
 
-inline ShearcellSphereDef sphere_def_default() {
-    ShearcellSphereDef def;
-    detail::check(shearcell_sphere_def_default(&def), "shearcell_sphere_def_default");
-    return def;
-}
+inline ShearcellSphereDef sphere_def_default() noexcept { return shearcell_sphere_def_default(); }
 
 inline ShearcellCapacity capacity_spheres(std::size_t particles) {
     ShearcellCapacity capacity;
@@ -349,10 +344,8 @@ inline ShearcellCapacity capacity_mixed(std::size_t particles) {
     return capacity;
 }
 
-inline ShearcellPolyhedronDef polyhedron_def_default() {
-    ShearcellPolyhedronDef def;
-    detail::check(shearcell_polyhedron_def_default(&def), "shearcell_polyhedron_def_default");
-    return def;
+inline ShearcellPolyhedronDef polyhedron_def_default() noexcept {
+    return shearcell_polyhedron_def_default();
 }
 
 inline ShearcellContinuumParams continuum_params_default(ShearcellContinuumCase paper_case) {

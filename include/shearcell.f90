@@ -7,7 +7,11 @@
 ! - Every C function has an interface with the same name. Handles are type(c_ptr) passed by
 !   value; scalars and ShearcellVec3 vectors are passed by value; other structs and arrays by
 !   reference. Arguments that the C ABI accepts as NULL are `optional` (absent = NULL).
-! - Every function returns an integer(c_int32_t) status, SHEARCELL_STATUS_OK (0) on success.
+! - Every function that can fail returns an integer(c_int32_t) status, SHEARCELL_STATUS_OK (0)
+!   on success. The getters that cannot fail return their value, as in C: shearcell_version,
+!   shearcell_contact_law_paper, shearcell_contact_law_peer_scene, shearcell_cell_def_default,
+!   shearcell_sphere_def_default and shearcell_polyhedron_def_default a bind(c) derived type
+!   (def = shearcell_cell_def_default()), shearcell_status_string a type(c_ptr).
 ! - Matrices are 9 doubles in row-major order, as in C: sigma_ij is stress(3*(i-1) + j) with
 !   1-based i, j (equivalently transpose(reshape(stress, [3, 3]))).
 ! - Units are SI; stresses and strain rates compression positive; imposed gradients
@@ -448,10 +452,9 @@ module shearcell
       type(c_ptr) :: text
     end function
 
-    function shearcell_version(out) bind(c, name="shearcell_version") result(status)
-      import :: c_int32_t, ShearcellVersion
-      type(ShearcellVersion), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_version() bind(c, name="shearcell_version") result(version)
+      import :: ShearcellVersion
+      type(ShearcellVersion) :: version
     end function
 
     function shearcell_set_quiet_panics(quiet) bind(c, name="shearcell_set_quiet_panics") result(status)
@@ -460,29 +463,25 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
-    function shearcell_contact_law_paper(out) bind(c, name="shearcell_contact_law_paper") result(status)
-      import :: c_int32_t, ShearcellContactLaw
-      type(ShearcellContactLaw), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_contact_law_paper() bind(c, name="shearcell_contact_law_paper") result(law)
+      import :: ShearcellContactLaw
+      type(ShearcellContactLaw) :: law
     end function
 
-    function shearcell_contact_law_peer_scene(out) bind(c, name="shearcell_contact_law_peer_scene") &
-        result(status)
-      import :: c_int32_t, ShearcellContactLaw
-      type(ShearcellContactLaw), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_contact_law_peer_scene() bind(c, name="shearcell_contact_law_peer_scene") &
+        result(law)
+      import :: ShearcellContactLaw
+      type(ShearcellContactLaw) :: law
     end function
 
-    function shearcell_cell_def_default(out) bind(c, name="shearcell_cell_def_default") result(status)
-      import :: c_int32_t, ShearcellCellDef
-      type(ShearcellCellDef), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_cell_def_default() bind(c, name="shearcell_cell_def_default") result(def)
+      import :: ShearcellCellDef
+      type(ShearcellCellDef) :: def
     end function
 
-    function shearcell_sphere_def_default(out) bind(c, name="shearcell_sphere_def_default") result(status)
-      import :: c_int32_t, ShearcellSphereDef
-      type(ShearcellSphereDef), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_sphere_def_default() bind(c, name="shearcell_sphere_def_default") result(def)
+      import :: ShearcellSphereDef
+      type(ShearcellSphereDef) :: def
     end function
 
     function shearcell_capacity_spheres(particles, out) bind(c, name="shearcell_capacity_spheres") &
@@ -975,11 +974,10 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
-    function shearcell_polyhedron_def_default(out) bind(c, name="shearcell_polyhedron_def_default") &
-        result(status)
-      import :: c_int32_t, ShearcellPolyhedronDef
-      type(ShearcellPolyhedronDef), intent(out) :: out
-      integer(c_int32_t) :: status
+    function shearcell_polyhedron_def_default() bind(c, name="shearcell_polyhedron_def_default") &
+        result(def)
+      import :: ShearcellPolyhedronDef
+      type(ShearcellPolyhedronDef) :: def
     end function
 
     function shearcell_cell_add_regular_shape(cell, kind, core_size, rounding, shape_id) &

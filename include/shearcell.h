@@ -26,10 +26,14 @@
 
 /*
  * Rules for every call (docs/c-api.md has them in full):
- * - Every function returns a ShearcellStatus (SHEARCELL_STATUS_OK is 0), except
- *   shearcell_status_string. Outputs go through pointers and are written only on success;
- *   exceptions: the `count`/`written` size of BUFFER_TOO_SMALL, `steps_done` of the stepping
- *   calls, the truncated text of *_last_error.
+ * - Every function that can fail returns a ShearcellStatus (SHEARCELL_STATUS_OK is 0).
+ *   Outputs go through pointers and are written only on success; exceptions: the
+ *   `count`/`written` size of BUFFER_TOO_SMALL, `steps_done` of the stepping calls, the
+ *   truncated text of *_last_error.
+ * - The getters that cannot fail return their value (as in Box2D): shearcell_version,
+ *   shearcell_contact_law_paper, shearcell_contact_law_peer_scene, shearcell_cell_def_default,
+ *   shearcell_sphere_def_default and shearcell_polyhedron_def_default a struct by value,
+ *   shearcell_status_string static text.
  * - A handle argument is NULL (refused) or a live handle of its type, used by one thread at a
  *   time (a concurrent call gets BUSY) and destroyed exactly once.
  * - Every other pointer is NULL or points to memory of the documented size: readable when
@@ -43,8 +47,11 @@
  *   the handle's *_last_error names the call and the argument.
  *
  * Families:
- * - Defaults and library (shearcell_*_default, shearcell_version, ...): no handle; they fail
- *   only on a NULL output or a bad argument, through the status alone.
+ * - Defaults and library (shearcell_*_default, shearcell_version, ...): no handle. The ones
+ *   without an argument cannot fail and return their struct; the ones with an argument
+ *   (shearcell_sample_def_default, shearcell_sample_scaled, shearcell_protocol_default,
+ *   shearcell_capacity_*, shearcell_continuum_params_default, shearcell_set_quiet_panics)
+ *   fail only on a NULL or misaligned output or a bad argument, through the status alone.
  * - Lifecycle (shearcell_cell_create*, shearcell_continuum_create): `message` is optional and
  *   receives the reason of a failure; the caller owns the new handle.
  * - Buffers (particle data, shape vertices, continuum columns): `*count` is in/out: the room
@@ -961,22 +968,22 @@ extern "C" {
 SHEARCELL_API const char *shearcell_status_string(int32_t status);
 
 /// The library version and the snapshot format versions.
-SHEARCELL_API ShearcellStatus shearcell_version(struct ShearcellVersion *out);
+SHEARCELL_API struct ShearcellVersion shearcell_version(void);
 
 /// Print nothing on a panic inside the library (`quiet` = 1) or print as usual (0, default).
 SHEARCELL_API ShearcellStatus shearcell_set_quiet_panics(uint32_t quiet);
 
 /// The contact law of the paper's Table 1: k_n = 4e4 N/m, restitution 0.5, friction 0.6 / 0.9.
-SHEARCELL_API ShearcellStatus shearcell_contact_law_paper(struct ShearcellContactLaw *out);
+SHEARCELL_API struct ShearcellContactLaw shearcell_contact_law_paper(void);
 
 /// The contact law of the shear5000 peer benchmark (LAMMPS gran/hooke/history, k_n = 2000 N/m).
-SHEARCELL_API ShearcellStatus shearcell_contact_law_peer_scene(struct ShearcellContactLaw *out);
+SHEARCELL_API struct ShearcellContactLaw shearcell_contact_law_peer_scene(void);
 
 /// The default cell: the paper's spheres cell, 0.08 m x 0.08 m, walls at z = 0 and 0.08 m.
-SHEARCELL_API ShearcellStatus shearcell_cell_def_default(struct ShearcellCellDef *out);
+SHEARCELL_API struct ShearcellCellDef shearcell_cell_def_default(void);
 
 /// The default sphere: at the origin, radius 2.415 mm, density 2600 kg/m^3, at rest.
-SHEARCELL_API ShearcellStatus shearcell_sphere_def_default(struct ShearcellSphereDef *out);
+SHEARCELL_API struct ShearcellSphereDef shearcell_sphere_def_default(void);
 
 /// A capacity for `particles` spheres (8 pairs and 2 wall contacts per particle, at least 64).
 SHEARCELL_API
@@ -989,7 +996,7 @@ ShearcellStatus shearcell_capacity_mixed(size_t particles,
                                          struct ShearcellCapacity *out);
 
 /// The default polyhedron: shape id 1, at the origin, orientation {0, 0, 0, 1}, 2600 kg/m^3.
-SHEARCELL_API ShearcellStatus shearcell_polyhedron_def_default(struct ShearcellPolyhedronDef *out);
+SHEARCELL_API struct ShearcellPolyhedronDef shearcell_polyhedron_def_default(void);
 
 /// The paper's sample of `scenario_id` (a ShearcellScenario): 5000 particles, side 0.08/0.085 m.
 SHEARCELL_API

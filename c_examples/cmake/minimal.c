@@ -5,12 +5,11 @@
 #include <stdio.h>
 
 int main(void) {
-    ShearcellVersion v;
+    ShearcellVersion v = shearcell_version(); /* cannot fail: returned by value */
     ShearcellSampleDef sample;
     ShearcellCell *cell = NULL;
     ShearcellMessage msg;
     size_t particles = 0, contacts = 0;
-    if (shearcell_version(&v) != SHEARCELL_STATUS_OK) return 1;
     shearcell_sample_scaled(SHEARCELL_SCENARIO_SPHERES_DENSE, 60, &sample);
     if (shearcell_cell_create_scenario(&sample, NULL, &cell, &msg) != SHEARCELL_STATUS_OK) {
         fprintf(stderr, "%s\n", msg.text);

@@ -1,5 +1,12 @@
-//! Version and the `*_default` functions that fill definition structs (Box2D style: start
+//! Version and the `*_default` functions that give definition structs (Box2D style: start
 //! from the default, change what you need, pass it to a create call).
+//!
+//! The getters that cannot fail (the version, the two contact laws, the cell, sphere and
+//! polyhedron defaults) return their struct by value, as Box2D's `b2DefaultWorldDef` does:
+//! no argument, no status, nothing to check. Their bodies copy constants and plain fields
+//! (no allocation, no indexing, no arithmetic that can overflow), so they cannot panic and
+//! need no guard. The calls with an argument that can be bad (a scenario id, a particle
+//! count, a sample) keep a status and an output pointer.
 
 use crate::defs::{
     ShearcellCapacity, ShearcellCellDef, ShearcellContactLaw, ShearcellPolyhedronDef,
@@ -14,22 +21,35 @@ use shearcell_kernel::{Capacity, CellDef, ContactLaw, SampleDef, SphereDef};
 /// Version of the snapshot framing of the C ABI.
 pub(crate) const FFI_SNAPSHOT_FORMAT: u32 = shearcell_kernel::snapshot::FORMAT_VERSION;
 
-fn number(s: &str) -> u32 {
-    s.parse().unwrap_or(0)
+/// A decimal version component, at compile time (a non-digit fails the build).
+const fn number(s: &str) -> u32 {
+    let bytes = s.as_bytes();
+    let mut value: u32 = 0;
+    let mut i = 0;
+    while i < bytes.len() {
+        let digit = bytes[i].wrapping_sub(b'0');
+        assert!(digit < 10, "a version component is a decimal number");
+        value = value * 10 + digit as u32;
+        i += 1;
+    }
+    value
 }
+
+// Evaluated by the compiler: `shearcell_version` only copies them.
+const VERSION_MAJOR: u32 = number(env!("CARGO_PKG_VERSION_MAJOR"));
+const VERSION_MINOR: u32 = number(env!("CARGO_PKG_VERSION_MINOR"));
+const VERSION_PATCH: u32 = number(env!("CARGO_PKG_VERSION_PATCH"));
 
 /// The library version and the snapshot format versions.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_version(out: *mut ShearcellVersion) -> ShearcellStatus {
-    fill("shearcell_version", out, || {
-        Ok(ShearcellVersion {
-            major: number(env!("CARGO_PKG_VERSION_MAJOR")),
-            minor: number(env!("CARGO_PKG_VERSION_MINOR")),
-            patch: number(env!("CARGO_PKG_VERSION_PATCH")),
-            kernel_snapshot_format: shearcell_kernel::snapshot::FORMAT_VERSION,
-            snapshot_format: FFI_SNAPSHOT_FORMAT,
-        })
-    })
+pub extern "C" fn shearcell_version() -> ShearcellVersion {
+    ShearcellVersion {
+        major: VERSION_MAJOR,
+        minor: VERSION_MINOR,
+        patch: VERSION_PATCH,
+        kernel_snapshot_format: shearcell_kernel::snapshot::FORMAT_VERSION,
+        snapshot_format: FFI_SNAPSHOT_FORMAT,
+    }
 }
 
 /// Print nothing on a panic inside the library (`quiet` = 1) or print as usual (0, default).
@@ -51,12 +71,8 @@ pub unsafe extern "C" fn shearcell_set_quiet_panics(quiet: u32) -> ShearcellStat
 /// 0.5 for pairs and walls, friction 0.6 (particles) and 0.9 (walls), rolling friction
 /// 0.005 with damping ratio 0.3, normal force floored at zero.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_contact_law_paper(
-    out: *mut ShearcellContactLaw,
-) -> ShearcellStatus {
-    fill("shearcell_contact_law_paper", out, || {
-        Ok(ShearcellContactLaw::from_kernel(&ContactLaw::PAPER))
-    })
+pub extern "C" fn shearcell_contact_law_paper() -> ShearcellContactLaw {
+    ShearcellContactLaw::from_kernel(&ContactLaw::PAPER)
 }
 
 /// The contact law of the shear5000 peer benchmark (LAMMPS gran/hooke/history, k_n = 2000 N/m).
@@ -64,32 +80,22 @@ pub unsafe extern "C" fn shearcell_contact_law_paper(
 /// Dashpot rates 1032.2695 1/s (pairs) and 729.9248 1/s (walls), friction 0.6 / 0.9, no
 /// rolling resistance, normal force not floored.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_contact_law_peer_scene(
-    out: *mut ShearcellContactLaw,
-) -> ShearcellStatus {
-    fill("shearcell_contact_law_peer_scene", out, || {
-        Ok(ShearcellContactLaw::from_kernel(&ContactLaw::PEER_SCENE))
-    })
+pub extern "C" fn shearcell_contact_law_peer_scene() -> ShearcellContactLaw {
+    ShearcellContactLaw::from_kernel(&ContactLaw::PEER_SCENE)
 }
 
 /// The default cell: the paper's spheres cell, 0.08 m x 0.08 m, walls at z = 0 and 0.08 m.
 ///
 /// The paper's law, skin 0.6 mm, time step chosen automatically (0), no gravity, side walls.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_cell_def_default(out: *mut ShearcellCellDef) -> ShearcellStatus {
-    fill("shearcell_cell_def_default", out, || {
-        Ok(ShearcellCellDef::from_kernel(&CellDef::default()))
-    })
+pub extern "C" fn shearcell_cell_def_default() -> ShearcellCellDef {
+    ShearcellCellDef::from_kernel(&CellDef::default())
 }
 
 /// The default sphere: at the origin, radius 2.415 mm, density 2600 kg/m^3, at rest.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_sphere_def_default(
-    out: *mut ShearcellSphereDef,
-) -> ShearcellStatus {
-    fill("shearcell_sphere_def_default", out, || {
-        Ok(ShearcellSphereDef::from_kernel(&SphereDef::default()))
-    })
+pub extern "C" fn shearcell_sphere_def_default() -> ShearcellSphereDef {
+    ShearcellSphereDef::from_kernel(&SphereDef::default())
 }
 
 /// A capacity for `particles` spheres (8 pairs and 2 wall contacts per particle, at least 64).
@@ -129,14 +135,8 @@ pub unsafe extern "C" fn shearcell_capacity_mixed(
 ///
 /// Shape 1 is the first registered shape; the particle is at rest.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn shearcell_polyhedron_def_default(
-    out: *mut ShearcellPolyhedronDef,
-) -> ShearcellStatus {
-    fill("shearcell_polyhedron_def_default", out, || {
-        Ok(ShearcellPolyhedronDef::from_kernel(
-            &PolyhedronDef::default(),
-        ))
-    })
+pub extern "C" fn shearcell_polyhedron_def_default() -> ShearcellPolyhedronDef {
+    ShearcellPolyhedronDef::from_kernel(&PolyhedronDef::default())
 }
 
 /// The paper's sample of `scenario_id` (a ShearcellScenario): 5000 particles, side 0.08/0.085 m.

@@ -1,6 +1,8 @@
 //! The boundary discipline: the inside of every opaque handle, the guard that every
-//! exported body runs in (NULL and alignment checks, one thread at a time per handle,
-//! `catch_unwind`, last-error text, poisoning), and checked access to caller memory.
+//! exported body that can fail runs in (NULL and alignment checks, one thread at a time per
+//! handle, `catch_unwind`, last-error text, poisoning), and checked access to caller memory.
+//! The value getters (`shearcell_version`, `shearcell_*_def_default`, the contact laws) need
+//! none of it: no argument, no pointer, and a body that only copies constants.
 //!
 //! The rules every call relies on (`docs/c-api.md`, "Rules for every call"): a handle
 //! argument is NULL or a live handle of its type; every other pointer is NULL (refused with
@@ -228,8 +230,9 @@ where
     .unwrap_or(ShearcellStatus::Panic)
 }
 
-/// A body with an output and no handle (the `*_default` calls): they fail only on a bad
-/// pointer or argument, and report through the status alone.
+/// A body with an output and no handle (the `*_default` calls with an argument, the
+/// capacities): they fail only on a bad pointer or argument, and report through the status
+/// alone.
 pub(crate) fn fill<T>(
     func: &'static str,
     out: *mut T,

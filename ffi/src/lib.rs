@@ -4,10 +4,15 @@
 //! filled by `*_default` functions, opaque handles, one step call, small vectors by value)
 //! with rustls-ffi's boundary discipline:
 //!
-//! - every function returns a [`ShearcellStatus`] (except `shearcell_status_string`, which
-//!   returns static text); outputs go through pointer arguments;
-//! - every body runs inside `catch_unwind`: no panic crosses the boundary (it comes out as
-//!   `SHEARCELL_STATUS_PANIC` and poisons the handle);
+//! - every function that can fail returns a [`ShearcellStatus`] and gives its outputs
+//!   through pointer arguments; the getters that cannot fail return their value, as in
+//!   Box2D (`shearcell_version`, `shearcell_contact_law_paper`,
+//!   `shearcell_contact_law_peer_scene`, `shearcell_cell_def_default`,
+//!   `shearcell_sphere_def_default`, `shearcell_polyhedron_def_default` return a struct by
+//!   value, `shearcell_status_string` static text);
+//! - every body that can fail runs inside `catch_unwind`: no panic crosses the boundary (it
+//!   comes out as `SHEARCELL_STATUS_PANIC` and poisons the handle); the value getters only
+//!   copy constants and cannot panic;
 //! - NULL and misaligned pointers, NaN/±Inf, out-of-range values, zero/negative/oversize
 //!   counts, full stores, unstable time steps and wrong buffer sizes each have a named
 //!   status, and a failed call leaves the state unchanged (except the documented mid-run

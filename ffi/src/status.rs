@@ -204,8 +204,7 @@ pub(crate) type FfiResult<T = ()> = Result<T, Failure>;
 ///
 /// Returns a pointer to a static, NUL-terminated ASCII string that starts with the
 /// status's name (e.g. `"SHEARCELL_STATUS_NULL_POINTER: ..."`), or `"unknown shearcell
-/// status"` for a value that is not a status. Never NULL; the caller must not free it. This
-/// is the only function that returns something other than a status.
+/// status"` for a value that is not a status. Never NULL; the caller must not free it.
 #[unsafe(no_mangle)]
 pub extern "C" fn shearcell_status_string(status: i32) -> *const c_char {
     ShearcellStatus::from_i32(status)

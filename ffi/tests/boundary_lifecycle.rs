@@ -13,8 +13,9 @@
 mod common;
 
 use common::boundary::*;
-use common::header::header_functions;
+use common::header::{Returns, header_functions};
 use shearcell::*;
+use shearcell_kernel::{ContactLaw, NormalDamping};
 use std::ffi::CStr;
 use std::ptr::{null, null_mut};
 
@@ -45,21 +46,16 @@ fn status_strings_are_static_and_total() {
 
 #[test]
 fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
-    let misaligned_f64 = std::ptr::without_provenance_mut::<ShearcellCellDef>(4); // 8-byte aligned type
+    // The defaults that take an argument keep a status; the ones without cannot fail and
+    // return their value (value_getters_return_the_kernels_values).
+    let misaligned_f64 = std::ptr::without_provenance_mut::<ShearcellCapacity>(4); // 8-byte aligned type
     unsafe {
-        assert_eq!(shearcell_version(null_mut()), S::NullPointer);
+        assert_eq!(shearcell_capacity_spheres(10, null_mut()), S::NullPointer);
         assert_eq!(
-            shearcell_version(std::ptr::without_provenance_mut::<ShearcellVersion>(2)),
+            shearcell_capacity_spheres(10, misaligned_f64),
             S::Misaligned
         );
-        assert_eq!(shearcell_contact_law_paper(null_mut()), S::NullPointer);
-        assert_eq!(shearcell_contact_law_peer_scene(null_mut()), S::NullPointer);
-        assert_eq!(shearcell_cell_def_default(null_mut()), S::NullPointer);
-        assert_eq!(shearcell_cell_def_default(misaligned_f64), S::Misaligned);
-        assert_eq!(shearcell_sphere_def_default(null_mut()), S::NullPointer);
-        assert_eq!(shearcell_capacity_spheres(10, null_mut()), S::NullPointer);
         assert_eq!(shearcell_capacity_mixed(10, null_mut()), S::NullPointer);
-        assert_eq!(shearcell_polyhedron_def_default(null_mut()), S::NullPointer);
         assert_eq!(shearcell_sample_def_default(0, null_mut()), S::NullPointer);
         let s = sample(10);
         let mut p = protocol(&s);
@@ -148,12 +144,8 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
         S::OutOfRange
     );
     // The two laws: the paper's and the peer benchmark's (a dashpot rate, no floor).
-    let mut paper = unsafe { std::mem::zeroed::<ShearcellContactLaw>() };
-    let mut peer = paper;
-    unsafe {
-        assert_eq!(shearcell_contact_law_paper(&mut paper), S::Ok);
-        assert_eq!(shearcell_contact_law_peer_scene(&mut peer), S::Ok);
-    }
+    let paper = shearcell_contact_law_paper();
+    let peer = shearcell_contact_law_peer_scene();
     assert_eq!(
         (
             paper.normal_stiffness,
@@ -173,8 +165,7 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
     let mut def = cell_def(DIMS);
     def.law = peer;
     assert_eq!(create_status(&def, &capacity(N)).0, S::Ok);
-    let mut v = ShearcellVersion::default();
-    assert_eq!(unsafe { shearcell_version(&mut v) }, S::Ok);
+    let v = shearcell_version();
     assert_eq!(
         format!("{}.{}.{}", v.major, v.minor, v.patch),
         env!("CARGO_PKG_VERSION")
@@ -182,6 +173,216 @@ fn defaults_refuse_null_and_misaligned_outputs_and_bad_arguments() {
     // The C ABI's snapshots are the kernel's (no framing of their own since format 4).
     assert_eq!(v.snapshot_format, v.kernel_snapshot_format);
     assert_eq!(v.snapshot_format, 4);
+}
+
+// ----- the value getters -------------------------------------------------------------------
+
+/// The C law against the kernel's, field by field (a new field does not compile until it is
+/// compared here).
+fn assert_law(c: &ShearcellContactLaw, k: &ContactLaw, what: &str) {
+    let ShearcellContactLaw {
+        normal_stiffness,
+        tangential_stiffness_ratio,
+        damping_kind,
+        damping_value,
+        wall_damping_kind,
+        wall_damping_value,
+        tangential_damping,
+        friction,
+        wall_friction,
+        side_wall_friction,
+        rolling_friction,
+        rolling_damping_ratio,
+        clip_normal_force,
+    } = *c;
+    let parts = |d: NormalDamping| match d {
+        NormalDamping::Restitution(e) => (ShearcellDamping::Restitution as u32, e),
+        NormalDamping::Rate(g) => (ShearcellDamping::Rate as u32, g),
+    };
+    let got = [
+        normal_stiffness,
+        tangential_stiffness_ratio,
+        tangential_damping,
+        friction,
+        wall_friction,
+        side_wall_friction,
+        rolling_friction,
+        rolling_damping_ratio,
+    ];
+    let want = [
+        k.normal_stiffness,
+        k.tangential_stiffness_ratio,
+        k.tangential_damping,
+        k.friction,
+        k.wall_friction,
+        k.side_wall_friction,
+        k.rolling_friction,
+        k.rolling_damping_ratio,
+    ];
+    assert_eq!(
+        got.map(f64::to_bits),
+        want.map(f64::to_bits),
+        "{what}: {c:?}"
+    );
+    assert_eq!(
+        (damping_kind, damping_value),
+        parts(k.damping),
+        "{what}.damping"
+    );
+    assert_eq!(
+        (wall_damping_kind, wall_damping_value),
+        parts(k.wall_damping),
+        "{what}.wall_damping"
+    );
+    assert_eq!(clip_normal_force, k.clip_normal_force as u32, "{what}.clip");
+}
+
+#[test]
+fn value_getters_return_the_kernels_values() {
+    use shearcell_kernel::contact::ManifoldMode;
+    use shearcell_kernel::particle::PolyhedronDef;
+    use shearcell_kernel::{CellDef, SphereDef};
+
+    assert_law(&shearcell_contact_law_paper(), &ContactLaw::PAPER, "paper");
+    assert_law(
+        &shearcell_contact_law_peer_scene(),
+        &ContactLaw::PEER_SCENE,
+        "peer scene",
+    );
+
+    let k = CellDef::default();
+    let ShearcellCellDef {
+        length_x,
+        length_y,
+        bottom_z,
+        top_z,
+        law,
+        skin,
+        time_step,
+        gravity,
+        side_walls,
+        manifold,
+    } = shearcell_cell_def_default();
+    assert_eq!(
+        [length_x, length_y, bottom_z, top_z, skin, time_step],
+        [
+            k.length_x,
+            k.length_y,
+            k.bottom_z,
+            k.top_z,
+            k.skin,
+            k.time_step
+        ]
+    );
+    assert_law(&law, &k.law, "cell_def.law");
+    assert_eq!(gravity, k.gravity.to_array());
+    assert_eq!(side_walls, k.side_walls as u32);
+    let want_manifold = match k.manifold {
+        ManifoldMode::SinglePoint => ShearcellManifold::SinglePoint,
+        ManifoldMode::MultiPoint => ShearcellManifold::MultiPoint,
+    };
+    assert_eq!(manifold, want_manifold as u32);
+
+    let k = SphereDef::default();
+    let ShearcellSphereDef {
+        position,
+        radius,
+        density,
+        velocity,
+        angular_velocity,
+    } = shearcell_sphere_def_default();
+    assert_eq!(
+        (position, radius, density, velocity, angular_velocity),
+        (
+            k.position.to_array(),
+            k.radius,
+            k.density,
+            k.velocity.to_array(),
+            k.angular_velocity.to_array()
+        )
+    );
+
+    let k = PolyhedronDef::default();
+    let ShearcellPolyhedronDef {
+        shape,
+        position,
+        orientation,
+        density,
+        velocity,
+        angular_velocity,
+    } = shearcell_polyhedron_def_default();
+    assert_eq!(
+        (
+            shape,
+            position,
+            orientation,
+            density,
+            velocity,
+            angular_velocity
+        ),
+        (
+            k.shape,
+            k.position.to_array(),
+            k.orientation.to_array(),
+            k.density,
+            k.velocity.to_array(),
+            k.angular_velocity.to_array()
+        )
+    );
+
+    let ShearcellVersion {
+        major,
+        minor,
+        patch,
+        kernel_snapshot_format,
+        snapshot_format,
+    } = shearcell_version();
+    let cargo = |s: &str| s.parse::<u32>().unwrap();
+    assert_eq!(
+        (major, minor, patch),
+        (
+            cargo(env!("CARGO_PKG_VERSION_MAJOR")),
+            cargo(env!("CARGO_PKG_VERSION_MINOR")),
+            cargo(env!("CARGO_PKG_VERSION_PATCH"))
+        )
+    );
+    assert_eq!(
+        (kernel_snapshot_format, snapshot_format),
+        (
+            shearcell_kernel::snapshot::FORMAT_VERSION,
+            shearcell_kernel::snapshot::FORMAT_VERSION
+        )
+    );
+
+    // Every call of the header that returns a struct is one of the above, takes no argument
+    // and is declared to return exactly the struct checked here.
+    let values: Vec<(String, String, usize)> = header_functions()
+        .into_iter()
+        .filter_map(|(name, f)| match f.returns() {
+            Returns::Value(ty) => Some((name, ty, f.params.len())),
+            _ => None,
+        })
+        .collect();
+    let want: Vec<(String, String, usize)> = [
+        ("shearcell_cell_def_default", "ShearcellCellDef"),
+        ("shearcell_contact_law_paper", "ShearcellContactLaw"),
+        ("shearcell_contact_law_peer_scene", "ShearcellContactLaw"),
+        ("shearcell_polyhedron_def_default", "ShearcellPolyhedronDef"),
+        ("shearcell_sphere_def_default", "ShearcellSphereDef"),
+        ("shearcell_version", "ShearcellVersion"),
+    ]
+    .iter()
+    .map(|(n, t)| (n.to_string(), t.to_string(), 0))
+    .collect();
+    assert_eq!(values, want, "the value getters of the header");
+    // And nothing else returns something other than a status or static text.
+    for (name, f) in header_functions() {
+        assert!(
+            !matches!(f.returns(), Returns::Other(_)),
+            "{name} returns {}",
+            f.ret
+        );
+    }
 }
 
 // ----- creation ----------------------------------------------------------------------------
@@ -472,8 +673,7 @@ fn scenario_creation_refuses_bad_samples_and_protocols() {
 
 /// Call every function that takes a handle with `cell` (and valid other arguments).
 fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
-    let mut law = unsafe { std::mem::zeroed::<ShearcellContactLaw>() };
-    unsafe { shearcell_contact_law_paper(&mut law) };
+    let mut law = shearcell_contact_law_paper();
     let sphere = sphere_def();
     let s = sample(8);
     let p = protocol(&s);

@@ -13,12 +13,7 @@ use std::ptr::{null, null_mut};
 const DT: f64 = 1e-6;
 
 fn law() -> ShearcellContactLaw {
-    let mut law = std::mem::MaybeUninit::<ShearcellContactLaw>::uninit();
-    assert_eq!(
-        unsafe { shearcell_contact_law_paper(law.as_mut_ptr()) },
-        ShearcellStatus::Ok
-    );
-    unsafe { law.assume_init() }
+    shearcell_contact_law_paper()
 }
 
 fn params(corrections: u32) -> *mut ShearcellPairParams {

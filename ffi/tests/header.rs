@@ -806,7 +806,7 @@ fn pkg_config_links_a_program_with_one_line() {
     std::fs::write(
         &src,
         "#include <shearcell.h>\n#include <stdio.h>\n\
-         int main(void) { ShearcellVersion v; if (shearcell_version(&v) != SHEARCELL_STATUS_OK) return 1;\n\
+         int main(void) { ShearcellVersion v = shearcell_version();\n\
          printf(\"%u.%u.%u\\n\", v.major, v.minor, v.patch); return 0; }\n",
     )
     .unwrap();

@@ -118,11 +118,10 @@ impl Drop for Handle {
 }
 
 fn ffi_scene(manifold: ShearcellManifold) -> Handle {
-    let mut def = unsafe { std::mem::zeroed::<ShearcellCellDef>() };
+    let mut def = shearcell_cell_def_default();
     let mut cap = unsafe { std::mem::zeroed::<ShearcellCapacity>() };
     let mut h = null_mut();
     unsafe {
-        assert_eq!(shearcell_cell_def_default(&mut def), S::Ok);
         def.length_x = SIDE;
         def.length_y = SIDE;
         def.bottom_z = 0.0;
@@ -151,10 +150,8 @@ fn ffi_scene(manifold: ShearcellManifold) -> Handle {
             shearcell_cell_add_convex_shape(c, flat.as_ptr(), 6, ROUNDING, &mut ids[3], null_mut()),
             S::Ok
         );
-        let mut sphere = std::mem::zeroed::<ShearcellSphereDef>();
-        let mut poly = std::mem::zeroed::<ShearcellPolyhedronDef>();
-        assert_eq!(shearcell_sphere_def_default(&mut sphere), S::Ok);
-        assert_eq!(shearcell_polyhedron_def_default(&mut poly), S::Ok);
+        let mut sphere = shearcell_sphere_def_default();
+        let mut poly = shearcell_polyhedron_def_default();
         let mut index = 0;
         for (slot, p, v, q) in particles() {
             if slot == 4 {

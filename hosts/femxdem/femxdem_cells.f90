@@ -229,7 +229,7 @@ contains
     rve%capacity = capacity
     rve%trials = 0
     rve%dem_steps = 0
-    s = shearcell_cell_def_default(def)
+    def = shearcell_cell_def_default()
     s = shearcell_cell_create(def, capacity, rve%cell, message)
     if (s /= SHEARCELL_STATUS_OK) then
       rve%cell = c_null_ptr

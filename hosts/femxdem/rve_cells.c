@@ -74,13 +74,12 @@ int fx_rve_keep(FxRve *rve, FxError *error) {
 
 int fx_rve_from_bytes(FxRve *rve, int element, const ShearcellCapacity *capacity,
                       const unsigned char *bytes, size_t length, FxError *error) {
-    ShearcellCellDef def;
+    ShearcellCellDef def = shearcell_cell_def_default();
     ShearcellMessage message;
     ShearcellStatus s;
     memset(rve, 0, sizeof *rve);
     rve->element = element;
     rve->capacity = *capacity;
-    shearcell_cell_def_default(&def);
     s = shearcell_cell_create(&def, capacity, &rve->cell, &message);
     if (s != SHEARCELL_STATUS_OK) {
         rve->cell = NULL;

@@ -32,8 +32,7 @@ pub const SPACING: f64 = 2.0 * RADIUS + 0.3e-3;
 
 /// A cell for a lattice of `dims` spheres (x needs at least 3 neighbour cut-offs).
 pub fn cell_def(dims: [usize; 3]) -> ShearcellCellDef {
-    let mut def = unsafe { std::mem::zeroed::<ShearcellCellDef>() };
-    assert_eq!(unsafe { shearcell_cell_def_default(&mut def) }, S::Ok);
+    let mut def = shearcell_cell_def_default();
     def.length_x = dims[0].max(3) as f64 * SPACING;
     def.length_y = dims[1] as f64 * SPACING;
     def.bottom_z = 0.0;
@@ -65,15 +64,11 @@ pub fn capacity_mixed(particles: usize) -> ShearcellCapacity {
 }
 
 pub fn polyhedron_def() -> ShearcellPolyhedronDef {
-    let mut d = unsafe { std::mem::zeroed::<ShearcellPolyhedronDef>() };
-    assert_eq!(unsafe { shearcell_polyhedron_def_default(&mut d) }, S::Ok);
-    d
+    shearcell_polyhedron_def_default()
 }
 
 pub fn sphere_def() -> ShearcellSphereDef {
-    let mut d = unsafe { std::mem::zeroed::<ShearcellSphereDef>() };
-    assert_eq!(unsafe { shearcell_sphere_def_default(&mut d) }, S::Ok);
-    d
+    shearcell_sphere_def_default()
 }
 
 /// A lattice of `dims` spheres whose neighbours lie within the neighbour cut-off, built
