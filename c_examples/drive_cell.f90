@@ -12,6 +12,8 @@ program drive_cell
   use shearcell
   implicit none
 
+  type(ShearcellVersion) :: version
+  type(ShearcellCellDef) :: def
   type(ShearcellSampleDef) :: sample
   type(ShearcellProtocol) :: protocol
   type(ShearcellMessage) :: message
@@ -44,6 +46,14 @@ program drive_cell
     call get_command_argument(4, arg)
     read (arg, *) time_scale
   end if
+
+  ! The getters that cannot fail return their derived type by value (a bind(c) function
+  ! result); the calls that can fail return a status.
+  version = shearcell_version()
+  write (*, '(a, i0, ".", i0, ".", i0)') "shearcell ", version%major, version%minor, version%patch
+  def = shearcell_cell_def_default()
+  write (*, '(a, 3es25.16e3, 2(1x, i0))') "default cell: length_x top_z k_n ", def%length_x, &
+      def%top_z, def%law%normal_stiffness, def%side_walls, def%manifold
 
   ! The paper's sample at this count: the cell side scales with the cube root of the count,
   ! which keeps the paper's solid fraction.

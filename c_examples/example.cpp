@@ -36,6 +36,9 @@ int main(int argc, char **argv) {
     const double shear_rate = 1.0;     // 1/s
 
     try {
+        // The getters that cannot fail return their struct by value.
+        const ShearcellVersion version = shearcell::version();
+        std::printf("shearcell %u.%u.%u\n", version.major, version.minor, version.patch);
         ShearcellCellDef def = shearcell::cell_def_default();
         def.length_x = side * spacing;
         def.length_y = side * spacing;

@@ -3,8 +3,8 @@
 // - shearcell::Cell owns one handle: move-only, destroyed in its destructor.
 // - Every failed call throws shearcell::Error, which carries the ShearcellStatus and the
 //   handle's last-error message (or the creation message).
-// - The getters that cannot fail (the cell, sphere and polyhedron defaults) return the C
-//   function's struct as it is and are noexcept.
+// - The getters that cannot fail (version, the contact laws, the cell, sphere and polyhedron
+//   defaults) return the C function's struct as it is and are noexcept.
 // - A moved-from Cell holds no handle; calling it throws Error with
 //   SHEARCELL_STATUS_NULL_POINTER (the C ABI refuses the NULL handle).
 //
@@ -49,6 +49,14 @@ inline void check(ShearcellStatus status, const char *what) {
 } // namespace detail
 
 // The getters that cannot fail return their struct (no status, nothing to throw).
+inline ShearcellVersion version() noexcept { return shearcell_version(); }
+
+inline ShearcellContactLaw contact_law_paper() noexcept { return shearcell_contact_law_paper(); }
+
+inline ShearcellContactLaw contact_law_peer_scene() noexcept {
+    return shearcell_contact_law_peer_scene();
+}
+
 inline ShearcellCellDef cell_def_default() noexcept { return shearcell_cell_def_default(); }
 
 inline ShearcellSphereDef sphere_def_default() noexcept { return shearcell_sphere_def_default(); }

@@ -181,6 +181,10 @@ fn cpp_wrapper_example_matches_the_rust_api_bit_for_bit() {
     let (code, out, err) = run(&exe, &["4", "3000", "1000"]);
     assert_eq!(code, 0, "example failed:\n{out}\n{err}");
     assert!(
+        out.starts_with(&format!("shearcell {}\n", env!("CARGO_PKG_VERSION"))),
+        "the version by value: {out}"
+    );
+    assert!(
         out.contains("refused: SHEARCELL_STATUS_UNSTABLE_TIME_STEP"),
         "{out}"
     );
@@ -255,6 +259,31 @@ fn fortran_program_matches_the_rust_api_bit_for_bit() {
     compile_fortran(&examples_dir().join("drive_cell.f90"), &exe);
     let (code, out, err) = run(&exe, &["200", "0.25", "5", "0.05"]);
     assert_eq!(code, 0, "drive_cell failed:\n{out}\n{err}");
+    // Structs returned by value to Fortran: a small one (in registers) and a large one.
+    assert!(
+        out.starts_with(&format!("shearcell {}\n", env!("CARGO_PKG_VERSION"))),
+        "{out}"
+    );
+    let default_cell = out
+        .lines()
+        .find(|l| l.starts_with("default cell:"))
+        .unwrap_or_else(|| panic!("no default cell line in\n{out}"));
+    let d = CellDef::default();
+    assert_bits_eq(
+        "default cell",
+        &numbers(default_cell),
+        &[
+            d.length_x,
+            d.top_z,
+            d.law.normal_stiffness,
+            f64::from(u32::from(d.side_walls)),
+            f64::from(shearcell::ShearcellManifold::MultiPoint as u32),
+        ],
+    );
+    assert_eq!(
+        d.manifold,
+        shearcell_kernel::contact::ManifoldMode::MultiPoint
+    );
     assert!(
         out.contains("refused: SHEARCELL_STATUS_OUT_OF_RANGE"),
         "{out}"
