@@ -129,13 +129,7 @@ fn report_certificate_share() {
     let def = SampleDef::scaled(Scenario::MixDense, 600);
     let mut cell = shearcell_tests::cell(&def.cell_def(), def.capacity());
     def.populate(&mut cell).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
+    let protocol = def.quick_protocol();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     for t_report in [0.2, 0.29, 0.4] {
         while cell.time() < t_report {

@@ -9,7 +9,7 @@
 use shearcell_kernel::contact::polyhedron::{PairCache, polyhedron_polyhedron};
 use shearcell_kernel::contact::{Manifold, ManifoldMode, Pose};
 use shearcell_kernel::particle::SPHERE;
-use shearcell_kernel::{DVec3, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol};
+use shearcell_kernel::{DVec3, Heap, ProtocolRun, SampleDef, Scenario, ShearCell};
 use std::collections::HashMap;
 
 /// Upper bounds of the histogram's bins, in steps (the last bin is open).
@@ -87,13 +87,7 @@ fn report_touching_lifetimes() {
     let def = SampleDef::scaled(Scenario::MixDense, n);
     let mut cell: ShearCell<Heap> = shearcell_tests::cell(&def.cell_def(), def.capacity());
     def.populate(&mut cell).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
+    let protocol = def.quick_protocol();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     while cell.time() < 0.36 {
         run.step(&mut cell).unwrap();

@@ -1,7 +1,7 @@
 //! The loaded sample the benchmarks time: a paper scenario scaled to a particle count,
 //! compressed under load with friction on and shear started (a quick protocol).
 
-use shearcell_kernel::{Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage};
+use shearcell_kernel::{Heap, ProtocolRun, SampleDef, Scenario, ShearCell, Stage};
 
 /// `particles` of `scenario` (seed `seed`) in a cell scaled from the paper's by the cube root
 /// of the count ([`SampleDef::scaled`]), run through a short protocol into shear (simulated
@@ -12,13 +12,7 @@ pub fn loaded(scenario: Scenario, particles: usize, seed: u64) -> Result<ShearCe
     let buffers = crate::memory::buffers_for(&def.capacity(), &format!("{particles} particles"))?;
     let mut cell = ShearCell::new(&def.cell_def(), buffers).map_err(|e| e.to_string())?;
     def.populate(&mut cell).map_err(|e| e.to_string())?;
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
+    let protocol = def.quick_protocol();
     let mut run = ProtocolRun::start(protocol, &mut cell).map_err(|e| e.to_string())?;
     while cell.time() < 0.4 || run.stage() != Stage::Shear {
         run.step(&mut cell).map_err(|e| e.to_string())?;

@@ -2,9 +2,7 @@
 //! measurement of a cell. `cargo bench -p shearcell-kernel --features alloc --bench step`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use shearcell_kernel::{
-    Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, Stage,
-};
+use shearcell_kernel::{Buffers, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, Stage};
 use std::hint::black_box;
 
 /// A sample compressed under load with friction on and shear started.
@@ -12,13 +10,7 @@ fn loaded(scenario: Scenario, n: usize) -> ShearCell<Heap> {
     let def = SampleDef::scaled(scenario, n);
     let mut cell = ShearCell::new(&def.cell_def(), Buffers::allocate(&def.capacity())).unwrap();
     def.populate(&mut cell).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.3,
-        friction_start_time: 0.3,
-        shear_start_time: 0.35,
-        ..def.protocol()
-    };
+    let protocol = def.quick_protocol();
     let mut run = ProtocolRun::start(protocol, &mut cell).unwrap();
     while cell.time() < 0.37 || run.stage() != Stage::Shear {
         run.step(&mut cell).unwrap();

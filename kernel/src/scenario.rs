@@ -223,6 +223,20 @@ impl SampleDef {
         }
     }
 
+    /// A short version of [`Self::protocol`] for benchmarks, profiles and tests: the bottom
+    /// wall approaches at 0.5 m/s, the load change and friction come at 0.3 s and shear at
+    /// the paper's rate starts at 0.35 s (a loaded, sheared sample in about 0.4 s of
+    /// simulated time instead of 3 s).
+    pub fn quick_protocol(&self) -> ShearProtocol {
+        ShearProtocol {
+            approach_velocity: 0.5,
+            load_change_time: 0.3,
+            friction_start_time: 0.3,
+            shear_start_time: 0.35,
+            ..self.protocol()
+        }
+    }
+
     /// Height of the creation column, m.
     pub fn column_height(&self) -> f64 {
         self.particles as f64 * paper_particle_volume()
