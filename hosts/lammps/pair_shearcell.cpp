@@ -1,18 +1,28 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-// pair_style shearcell: shearcell's sphere contact law for LAMMPS (see pair_shearcell.h and
-// docs/lammps.md). The physics is all shearcell's (shearcell_pair_sphere_sphere); this file
-// moves LAMMPS's per-atom data in and the forces out, and keeps the per-pair history in
-// LAMMPS's neighbour-history fix, which carries it across neighbour rebuilds, between MPI
-// ranks and into restart files.
+// pair_style shearcell: shearcell's contact law for LAMMPS spheres and rounded polyhedra (see
+// pair_shearcell.h and docs/lammps.md). The physics is all shearcell's
+// (shearcell_pair_sphere_sphere, shearcell_pair_shape_pair); this file moves LAMMPS's
+// per-atom data in and the forces out, and keeps the per-pair history in LAMMPS's
+// neighbour-history fix, which carries it across neighbour rebuilds, between MPI ranks and
+// into restart files.
 //
 //   pair_style shearcell [corrections yes|no]
 //   pair_coeff * * kn K [kt_ratio R] (gamma_n G | restitution E) [gamma_t T] [mu M]
 //                  [mu_roll MR] [roll_damping RD] [clip yes|no]
+//                  [wall_gamma_n G | wall_restitution E] [wall_mu M] [side_wall_mu M]
 //
-// Units: SI (kn N/m, gamma_n and gamma_t 1/s). One law for every type pair.
+// Units: SI (kn N/m, gamma_n and gamma_t 1/s). One law for every type pair. The wall
+// keywords are the law of fix wall/shearcell (default: the particles' values).
+//
+// atom_style sphere: solid spheres, 7 history doubles per pair. atom_style body
+// rounded/polyhedron: every body a shearcell shape made from its body-frame vertices and
+// rounding radius (1-vertex bodies are spheres), 25 history doubles per pair
+// (SHEARCELL_SHAPE_HISTORY_DOUBLES; a sphere-sphere pair uses the first 7).
 #include "pair_shearcell.h"
 
 #include "atom.h"
+#include "atom_vec_body.h"
+#include "body_rounded_polyhedron.h"
 #include "comm.h"
 #include "error.h"
 #include "fix.h"
@@ -31,8 +41,6 @@
 using namespace LAMMPS_NS;
 
 namespace {
-
-constexpr int HISTORY = SHEARCELL_SPHERE_HISTORY_DOUBLES;
 
 // The shearcell view of LAMMPS atom i: a solid sphere (I = 0.4 m r^2, as fix nve/sphere).
 // LAMMPS's velocity Verlet has only the mid-step velocity at force time: it is both the
@@ -68,7 +76,8 @@ std::string history_id(int instance) { return "NEIGH_HISTORY_SC" + std::to_strin
 
 PairShearcell::PairShearcell(LAMMPS *lmp) :
     Pair(lmp), corrections(0), params(nullptr), fix_history(nullptr), onerad(nullptr),
-    maxrad(nullptr)
+    maxrad(nullptr), history_size(SHEARCELL_SPHERE_HISTORY_DOUBLES), body_mode(false),
+    avec(nullptr), bptr(nullptr), stamp(0)
 {
   single_enable = 0;
   no_virial_fdotr_compute = 1;
@@ -76,6 +85,10 @@ PairShearcell::PairShearcell(LAMMPS *lmp) :
   finitecutflag = 1;
   nondefault_history_transfer = 1;
   beyond_contact = 0;
+  // compute pair ID all pair shearcell: [1] touching pairs, [2] their contact points.
+  nextra = 2;
+  pvector = new double[nextra];
+  pvector[0] = pvector[1] = 0.0;
   memset(&law, 0, sizeof(law));
   // A placeholder keeps the history fix in the input's order of fixes (replaced in init_style).
   modify->add_fix(dummy_id(instance_me) + " all DUMMY");
@@ -86,6 +99,9 @@ PairShearcell::~PairShearcell()
   if (copymode) return;
   modify->delete_fix(fix_history ? history_id(instance_me) : dummy_id(instance_me));
   if (params) shearcell_pair_params_destroy(params);
+  for (auto &kv : shapes)
+    if (kv.second.shape) shearcell_pair_shape_destroy(kv.second.shape);
+  delete[] pvector;
   if (allocated) {
     memory->destroy(setflag);
     memory->destroy(cutsq);
@@ -130,7 +146,8 @@ void PairShearcell::coeff(int narg, char **arg)
   memset(&l, 0, sizeof(l));
   l.tangential_stiffness_ratio = 2.0 / 7.0;
   l.normal_stiffness = -1.0;
-  bool damping_given = false;
+  bool damping_given = false, wall_damping_given = false;
+  double wall_mu = -1.0, side_wall_mu = -1.0;
   for (int k = 2; k < narg; k += 2) {
     if (k + 1 >= narg) error->all(FLERR, fmt::format("pair shearcell: {} needs a value", arg[k]));
     const std::string key = arg[k];
@@ -146,7 +163,14 @@ void PairShearcell::coeff(int narg, char **arg)
       l.damping_kind = key == "gamma_n" ? SHEARCELL_DAMPING_RATE : SHEARCELL_DAMPING_RESTITUTION;
       l.damping_value = value;
       damping_given = true;
-    } else if (key == "gamma_t") l.tangential_damping = value;
+    } else if (key == "wall_gamma_n" || key == "wall_restitution") {
+      l.wall_damping_kind =
+          key == "wall_gamma_n" ? SHEARCELL_DAMPING_RATE : SHEARCELL_DAMPING_RESTITUTION;
+      l.wall_damping_value = value;
+      wall_damping_given = true;
+    } else if (key == "wall_mu") wall_mu = value;
+    else if (key == "side_wall_mu") side_wall_mu = value;
+    else if (key == "gamma_t") l.tangential_damping = value;
     else if (key == "mu") l.friction = value;
     else if (key == "mu_roll") l.rolling_friction = value;
     else if (key == "roll_damping") l.rolling_damping_ratio = value;
@@ -154,10 +178,13 @@ void PairShearcell::coeff(int narg, char **arg)
   }
   if (l.normal_stiffness < 0.0) error->all(FLERR, "pair shearcell: kn is required");
   if (!damping_given) error->all(FLERR, "pair shearcell: gamma_n or restitution is required");
-  // Walls are LAMMPS's (fix wall/gran): the wall fields only have to be valid.
-  l.wall_damping_kind = l.damping_kind;
-  l.wall_damping_value = l.damping_value;
-  l.wall_friction = l.side_wall_friction = l.friction;
+  // The wall fields serve fix wall/shearcell (with fix wall/gran they only have to be valid).
+  if (!wall_damping_given) {
+    l.wall_damping_kind = l.damping_kind;
+    l.wall_damping_value = l.damping_value;
+  }
+  l.wall_friction = wall_mu >= 0.0 ? wall_mu : l.friction;
+  l.side_wall_friction = side_wall_mu >= 0.0 ? side_wall_mu : l.wall_friction;
   law = l;
   for (int i = 1; i <= atom->ntypes; i++)
     for (int j = i; j <= atom->ntypes; j++) setflag[i][j] = 1;
@@ -179,8 +206,20 @@ void PairShearcell::make_params()
 
 void PairShearcell::init_style()
 {
-  if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
+  body_mode = atom->body_flag != 0;
+  if (body_mode) {
+    avec = (AtomVecBody *) atom->style_match("body");
+    if (!avec || strcmp(avec->bptr->style, "rounded/polyhedron") != 0)
+      error->all(FLERR, "pair shearcell with bodies requires atom_style body rounded/polyhedron");
+    bptr = (BodyRoundedPolyhedron *) avec->bptr;
+    if (!atom->radius_flag || !atom->rmass_flag || !atom->angmom_flag || !atom->torque_flag)
+      error->all(FLERR, "pair shearcell requires atom attributes radius, rmass, angmom, torque");
+  } else if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     error->all(FLERR, "pair shearcell requires atom attributes radius, rmass, omega, torque");
+  const int wanted = body_mode ? SHEARCELL_SHAPE_HISTORY_DOUBLES : SHEARCELL_SPHERE_HISTORY_DOUBLES;
+  if (fix_history && wanted != history_size)
+    error->all(FLERR, "pair shearcell: the atom style changed since the history fix was made");
+  history_size = wanted;
   if (comm->ghost_velocity == 0)
     error->all(FLERR, "pair shearcell requires ghost atoms store velocity (comm_modify vel yes)");
   if (atom->tag_enable == 0) error->all(FLERR, "pair shearcell requires atom IDs");
@@ -190,7 +229,8 @@ void PairShearcell::init_style()
   neighbor->requests[irequest]->history = 1;
 
   if (fix_history == nullptr) {
-    const std::string cmd = fmt::format("{} all NEIGH_HISTORY {}", history_id(instance_me), HISTORY);
+    const std::string cmd =
+        fmt::format("{} all NEIGH_HISTORY {}", history_id(instance_me), history_size);
     fix_history = (FixNeighHistory *) modify->replace_fix(dummy_id(instance_me), cmd, 1);
     fix_history->pair = this;
   }
@@ -216,12 +256,29 @@ void PairShearcell::reset_dt() { make_params(); }
 
 void PairShearcell::transfer_history(double *source, double *target)
 {
-  for (int k = 0; k < HISTORY; k++) target[k] = source[k];
+  for (int k = 0; k < history_size; k++) target[k] = source[k];
+}
+
+double PairShearcell::memory_usage()
+{
+  double bytes = Pair::memory_usage();
+  bytes += (double) atom_shape.capacity() * sizeof(void *);
+  bytes += (double) atom_body_cache.capacity() * sizeof(ShearcellPairBody);
+  bytes += (double) (atom_arm.capacity() + atom_stamp.capacity()) * sizeof(double);
+  return bytes;
 }
 
 void PairShearcell::compute(int eflag, int vflag)
 {
   ev_init(eflag, vflag);
+  pvector[0] = pvector[1] = 0.0;
+  if (body_mode) compute_bodies();
+  else compute_spheres();
+}
+
+void PairShearcell::compute_spheres()
+{
+  const int HISTORY = SHEARCELL_SPHERE_HISTORY_DOUBLES;
   // The setup force of a run evaluates the stored history without advancing it.
   const uint32_t advance = update->setupflag ? 0 : 1;
   double **x = atom->x, **v = atom->v, **f = atom->f;
@@ -268,6 +325,10 @@ void PairShearcell::compute(int eflag, int vflag)
         error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[i], tag[j],
                                       shearcell_status_string(status)));
       touch[jj] = out.touching ? 1 : 0;
+      if (out.points && (newton_pair || j < nlocal || !swap)) {
+        pvector[0] += 1.0;
+        pvector[1] += out.points;
+      }
       const double sign = swap ? -1.0 : 1.0;
       const double fx = sign * out.force[0], fy = sign * out.force[1], fz = sign * out.force[2];
       const double *ti = swap ? out.torque_b : out.torque_a;
@@ -287,6 +348,154 @@ void PairShearcell::compute(int eflag, int vflag)
         torque[j][2] += tj[2];
       }
       if (evflag) ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
+    }
+  }
+}
+
+// Every local and ghost atom's shape, from its bonus data (vertices in the LAMMPS body frame
+// and the rounding radius); a geometry seen before reuses its shape. Called at each
+// neighbour-list build, when atoms and ghosts (and so their indices) change.
+void PairShearcell::refresh_shapes()
+{
+  const int nall = atom->nlocal + atom->nghost;
+  atom_shape.assign(nall, nullptr);
+  atom_body_cache.resize(nall);
+  atom_arm.resize(3 * (size_t) nall);
+  atom_stamp.assign(nall, -1);
+  std::vector<double> key;
+  for (int i = 0; i < nall; i++) {
+    const int ib = atom->body[i];
+    if (ib < 0)
+      error->one(FLERR, fmt::format("pair shearcell: atom {} is not a body", atom->tag[i]));
+    AtomVecBody::Bonus *bonus = &avec->bonus[ib];
+    const int nsub = bptr->nsub(bonus);
+    if (nsub == 2)
+      error->one(FLERR, fmt::format("pair shearcell: atom {} is a rod (2 vertices): not supported",
+                                    atom->tag[i]));
+    const double *coords = bptr->coords(bonus);
+    const double rounding = bptr->rounded_radius(bonus);
+    key.assign(coords, coords + 3 * nsub);
+    key.push_back(rounding);
+    auto it = shapes.find(key);
+    if (it == shapes.end()) {
+      shearcell_lammps::BodyShape made;
+      ShearcellMessage message;
+      message.text[0] = '\0';
+      const ShearcellStatus s =
+          shearcell_lammps::make_body_shape(coords, nsub, rounding, made, &message);
+      if (s != SHEARCELL_STATUS_OK)
+        error->one(FLERR, fmt::format("pair shearcell: the shape of atom {}: {} {}", atom->tag[i],
+                                      shearcell_status_string(s), message.text));
+      it = shapes.emplace(key, made).first;
+    }
+    atom_shape[i] = &it->second;
+  }
+}
+
+const shearcell_lammps::BodyShape *PairShearcell::shape_of(int i)
+{
+  const shearcell_lammps::BodyShape *s = atom_shape[i];
+  if (atom_stamp[i] != stamp) {
+    AtomVecBody::Bonus *bonus = &avec->bonus[atom->body[i]];
+    shearcell_lammps::fill_body(atom_body_cache[i], *s, atom->x[i], atom->v[i], atom->angmom[i],
+                                bonus->quat, bonus->inertia, atom->rmass[i], &atom_arm[3 * i]);
+    atom_stamp[i] = stamp;
+  }
+  return s;
+}
+
+const ShearcellPairShape *PairShearcell::atom_body(int i, ShearcellPairBody &b, double *arm)
+{
+  if (!body_mode) {
+    fill_body(b, i, atom->x, atom->v, atom->omega, atom->radius, atom->rmass);
+    arm[0] = arm[1] = arm[2] = 0.0;
+    return nullptr;
+  }
+  if ((int) atom_shape.size() <= i || !atom_shape[i])
+    error->one(FLERR, "pair shearcell: fix wall/shearcell needs the pair computed first");
+  const shearcell_lammps::BodyShape *s = shape_of(i);
+  b = atom_body_cache[i];
+  for (int k = 0; k < 3; k++) arm[k] = atom_arm[3 * i + k];
+  return s->shape;
+}
+
+void PairShearcell::compute_bodies()
+{
+  const int HISTORY = SHEARCELL_SHAPE_HISTORY_DOUBLES;
+  const uint32_t advance = update->setupflag ? 0 : 1;
+  const int nlocal = atom->nlocal, nall = atom->nlocal + atom->nghost;
+  if (neighbor->ago == 0 || (int) atom_shape.size() != nall) refresh_shapes();
+  stamp++;
+  double **x = atom->x, **f = atom->f, **torque = atom->torque;
+  const double *radius = atom->radius;
+  const tagint *tag = atom->tag;
+  const int newton_pair = force->newton_pair;
+  const int inum = list->inum;
+  const int *ilist = list->ilist, *numneigh = list->numneigh;
+  int **firstneigh = list->firstneigh;
+  int **firsttouch = fix_history->firstflag;
+  double **firsthistory = fix_history->firstvalue;
+
+  ShearcellPairForce out;
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    int *touch = firsttouch[i];
+    double *histories = firsthistory[i];
+    const int *jlist = firstneigh[i];
+    for (int jj = 0; jj < numneigh[i]; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      double *h = &histories[HISTORY * jj];
+      const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radsum = radius[i] + radius[j];
+      // LAMMPS's radius of a body bounds its rounded vertices about x: beyond the sum the
+      // bodies cannot touch, and a pair without history needs no call.
+      if (rsq >= radsum * radsum && touch[jj] == 0) {
+        memset(h, 0, sizeof(double) * HISTORY);
+        continue;
+      }
+      const shearcell_lammps::BodyShape *si = shape_of(i), *sj = shape_of(j);
+      // A is the atom of smaller ID: the history is its view, whichever rank or list order.
+      const bool swap = tag[j] < tag[i];
+      const int a = swap ? j : i, b = swap ? i : j;
+      const shearcell_lammps::BodyShape *sa = swap ? sj : si, *sb = swap ? si : sj;
+      int status;
+      if (!sa->shape && !sb->shape)
+        status = shearcell_pair_sphere_sphere(params, &atom_body_cache[a], &atom_body_cache[b],
+                                              reinterpret_cast<ShearcellSphereHistory *>(h),
+                                              advance, &out);
+      else
+        status = shearcell_pair_shape_pair(params, &atom_body_cache[a], sa->shape,
+                                           &atom_body_cache[b], sb->shape,
+                                           reinterpret_cast<ShearcellShapeHistory *>(h), advance,
+                                           &out);
+      if (status != SHEARCELL_STATUS_OK)
+        error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[i], tag[j],
+                                      shearcell_status_string(status)));
+      touch[jj] = out.touching ? 1 : 0;
+      if (out.points && (newton_pair || j < nlocal || !swap)) {
+        pvector[0] += 1.0;
+        pvector[1] += out.points;
+      }
+      const double sign = swap ? -1.0 : 1.0;
+      const double fi[3] = {sign * out.force[0], sign * out.force[1], sign * out.force[2]};
+      const double fj[3] = {-fi[0], -fi[1], -fi[2]};
+      // Torques about shearcell's centres, moved to the atoms' positions.
+      double ti[3], tj[3];
+      shearcell_lammps::torque_about_atom(swap ? out.torque_b : out.torque_a, &atom_arm[3 * i], fi, ti);
+      shearcell_lammps::torque_about_atom(swap ? out.torque_a : out.torque_b, &atom_arm[3 * j], fj, tj);
+      for (int k = 0; k < 3; k++) {
+        f[i][k] += fi[k];
+        torque[i][k] += ti[k];
+      }
+      if (newton_pair || j < nlocal) {
+        for (int k = 0; k < 3; k++) {
+          f[j][k] += fj[k];
+          torque[j][k] += tj[k];
+        }
+      }
+      if (evflag)
+        ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fi[0], fi[1], fi[2], delx, dely, delz);
     }
   }
 }
