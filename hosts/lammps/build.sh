@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT OR Apache-2.0
 # Build lmp_shearcell: Debian's LAMMPS (liblammps0, 29 Sep 2021 Update 2, unchanged) with
-# pair_style shearcell registered, linked against shearcell's static C library.
+# pair_style shearcell and fix wall/shearcell registered, linked against shearcell's static C
+# library; and the two LAMMPS-free helpers of the poly1000 scene, polypack (the packing, its
+# data file and shearcell's own cell on it) and polycheck (per-atom forces of a LAMMPS run
+# against the per-pair API).
 #
 #   hosts/lammps/build.sh            -> target/lammps/lmp_shearcell (prints its path last)
 #
@@ -66,9 +69,14 @@ say "building the shearcell static library (release)"
 (cd "$ROOT" && cargo build --release -p shearcell-ffi >&2)
 LIB=$ROOT/target/release/libshearcell.a
 
-say "compiling the pair style and the driver"
+say "compiling the pair style, the wall fix and the driver"
 mpicxx.openmpi -O2 -std=c++11 -Wall -Wextra -DOMPI_SKIP_MPICXX -DLAMMPS_SMALLBIG \
-  -I"$LAMMPS_SRC" -I"$ROOT/include" -I"$HERE" \
-  "$HERE/driver.cpp" "$HERE/pair_shearcell.cpp" "$LIB" "$LAMMPS_LIB" \
+  -I"$LAMMPS_SRC" -I"$LAMMPS_SRC/BODY" -I"$ROOT/include" -I"$HERE" \
+  "$HERE/driver.cpp" "$HERE/pair_shearcell.cpp" "$HERE/fix_wall_shearcell.cpp" "$LIB" "$LAMMPS_LIB" \
   -lm -lpthread -ldl -o "$OUT/lmp_shearcell"
+say "compiling polypack and polycheck"
+for tool in polypack polycheck; do
+  g++ -O2 -std=c++11 -Wall -Wextra -I"$ROOT/include" -I"$HERE" "$HERE/$tool.cpp" "$LIB" \
+    -lm -lpthread -ldl -o "$OUT/$tool"
+done
 echo "$OUT/lmp_shearcell"
