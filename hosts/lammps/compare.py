@@ -2,15 +2,16 @@
 # SPDX-License-Identifier: MIT OR Apache-2.0
 """Compare two LAMMPS per-atom dumps (id fx fy fz tqx tqy tqz, sorted by id, same frames).
 
-usage: compare.py A.dump B.dump TOLERANCE
-For every frame and atom, the difference of the force (and of the torque) is divided by the
+usage: compare.py A.dump B.dump TOLERANCE [COLUMN_A [COLUMN_B]]
+The six compared columns start at COLUMN_A (default 1, after the id) in A and COLUMN_B
+(default COLUMN_A) in B: fx fy fz tqx tqy tqz. For every frame and atom, the difference of the force (and of the torque) is divided by the
 frame's largest force (torque) magnitude; the largest such ratio over all frames is printed
 and must not exceed TOLERANCE (exit 1 otherwise). Frames, atom ids and counts must agree."""
 import math
 import sys
 
 
-def frames(path):
+def frames(path, first):
     out, lines = [], open(path).read().split("\n")
     k = 0
     while k < len(lines):
@@ -19,7 +20,7 @@ def frames(path):
             n = int(lines[k + 3])
             start = next(i for i in range(k, len(lines)) if lines[i].startswith("ITEM: ATOMS")) + 1
             rows = [lines[i].split() for i in range(start, start + n)]
-            out.append((step, [(int(r[0]), [float(v) for v in r[1:7]]) for r in rows]))
+            out.append((step, [(int(r[0]), [float(v) for v in r[first:first + 6]]) for r in rows]))
             k = start + n
         else:
             k += 1
@@ -31,7 +32,9 @@ def norm(v):
 
 
 def main():
-    a, b, tol = frames(sys.argv[1]), frames(sys.argv[2]), float(sys.argv[3])
+    first_a = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    first_b = int(sys.argv[5]) if len(sys.argv) > 5 else first_a
+    a, b, tol = frames(sys.argv[1], first_a), frames(sys.argv[2], first_b), float(sys.argv[3])
     if [s for s, _ in a] != [s for s, _ in b] or not a:
         sys.exit(f"the dumps have different (or no) frames: {[s for s, _ in a]} vs {[s for s, _ in b]}")
     worst = (0.0, None)
