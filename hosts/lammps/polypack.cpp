@@ -10,8 +10,10 @@
 //                                        the scene's variables for in.poly1000)
 //   polypack bench PACKING STEPS         the scene in the cell: the packing at rest, walls
 //                                        fixed in z, bottom/top sliding at +-v_w; CPU time
-//   polypack forces PACKING DUMP         the cell's first force evaluation per particle
-//                                        (id fx fy fz tqx tqy tqz, a one-frame LAMMPS dump)
+//   polypack forces PACKING DUMP         the cell's forces on the packing at rest, per
+//                                        particle (id fx fy fz tqx tqy tqz, a LAMMPS dump frame)
+//   polypack perturb PACKING STEPS DX    the bench scene and the same with particle 500 moved
+//                                        by DX along x: their largest position difference
 //
 // The packing file is text: "key value" header lines, then one line per particle:
 //   kind x y z qx qy qz qw      (kind 0 tetrahedron, 1 octahedron; quaternion body to world)
@@ -556,6 +558,55 @@ int forces(const char *packing_path, const char *out_path)
   return 0;
 }
 
+// ---- perturb: the scene's own sensitivity. The bench scene twice in the cell, the second
+// with particle 500 moved by DX (m) along x; every 10 steps, the largest distance between the
+// two runs' positions.
+int perturb(const char *packing_path, size_t steps, double dx)
+{
+  const Packing p = read_packing(packing_path);
+  const double length = get(p, "length_x"), bottom = get(p, "bottom_z"), top = get(p, "top_z");
+  const size_t n = p.particles.size();
+  ShearcellCell *cells[2];
+  for (int run = 0; run < 2; run++) {
+    uint32_t ids[2];
+    cells[run] = make_cell(length, bottom, top, ids);
+    std::vector<Particle> ps = p.particles;
+    if (run == 1) ps.at(499).x[0] += dx;
+    add_particles(cells[run], ids, ps);
+    check(shearcell_cell_set_time_step(cells[run], get(p, "time_step")), cells[run], "set_time_step");
+    const double vw = 0.5 * SHEAR_RATE * (top - bottom);
+    check(shearcell_cell_set_wall_velocity(cells[run], SHEARCELL_WALL_BOTTOM, ShearcellVec3{vw, 0, 0}),
+          cells[run], "wall");
+    check(shearcell_cell_set_wall_velocity(cells[run], SHEARCELL_WALL_TOP, ShearcellVec3{-vw, 0, 0}),
+          cells[run], "wall");
+  }
+  std::vector<double> a(3 * n), b(3 * n);
+  for (size_t done = 0; done < steps; done += 10) {
+    for (int run = 0; run < 2; run++) {
+      size_t d = 0, count = n;
+      check(shearcell_cell_step(cells[run], 10, &d), cells[run], "step");
+      check(shearcell_cell_positions(cells[run], run ? b.data() : a.data(), &count), cells[run],
+            "positions");
+    }
+    double worst = 0.0;
+    size_t at = 0;
+    for (size_t i = 0; i < n; i++) {
+      double e[3];
+      for (int c = 0; c < 3; c++) e[c] = a[3 * i + c] - b[3 * i + c];
+      e[0] -= length * std::round(e[0] / length);
+      const double r = sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+      if (r > worst) {
+        worst = r;
+        at = i + 1;
+      }
+    }
+    printf("step %zu: largest position difference %.3e m (particle %zu)\n", done + 10, worst, at);
+  }
+  shearcell_cell_destroy(cells[0]);
+  shearcell_cell_destroy(cells[1]);
+  return 0;
+}
+
 }    // namespace
 
 int main(int argc, char **argv)
@@ -565,7 +616,9 @@ int main(int argc, char **argv)
   if (argc == 4 && strcmp(argv[1], "data") == 0) return data(argv[2], argv[3]);
   if (argc == 4 && strcmp(argv[1], "bench") == 0) return bench(argv[2], strtoul(argv[3], nullptr, 10));
   if (argc == 4 && strcmp(argv[1], "forces") == 0) return forces(argv[2], argv[3]);
+  if (argc == 5 && strcmp(argv[1], "perturb") == 0)
+    return perturb(argv[2], strtoul(argv[3], nullptr, 10), strtod(argv[4], nullptr));
   fprintf(stderr, "usage: polypack make PACKING [seed] | data PACKING DATAFILE | bench PACKING STEPS"
-                  " | forces PACKING DUMP\n");
+                  " | forces PACKING DUMP | perturb PACKING STEPS DX\n");
   return 2;
 }

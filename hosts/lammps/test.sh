@@ -10,8 +10,18 @@
 #      against the same process continuing: bitwise on 1 rank, within RANKS_TOL on 2;
 #   4. 1000 steps: contacts per particle and wall stresses at step 1000 against the peers'
 #      LAMMPS figures (SCENE.md: 5.347, sigma_top 4321.6 Pa, sigma_bot 3402.2 Pa).
-# Environment: SHARED (../shared), PACKING (the packing CSV), LMP (the binary), FORCE_TOL,
-# RANKS_TOL.
+# and pair_style shearcell on rounded polyhedra (atom_style body rounded/polyhedron, the
+# poly1000 scene of in.poly1000 with fix wall/shearcell walls, from poly1000.packing):
+#   5. the setup forces and torques against shearcell's own cell on the same packing at rest
+#      (polypack forces): within CELL_TOL (the same geometry, rounded differently: the data
+#      file holds the cell's vertices turned into the world frame);
+#   6. 20 steps, neighbour lists rebuilt every step, on 1 and on 2 ranks: every step's
+#      per-atom forces and torques against the per-pair C API evaluated directly by polycheck
+#      (its own histories): within POLY_TOL; and 2 ranks against 1 rank within RANKS_TOL;
+#   7. a restart file at step 20, read back on 1 rank (bitwise) and 2 ranks (RANKS_TOL)
+#      against the same process continuing, steps 20..40.
+# Environment: SHARED (../shared), PACKING (the packing CSV), LMP (the binary), TOOLS (where
+# polypack and polycheck are; default: beside LMP), FORCE_TOL, RANKS_TOL, CELL_TOL, POLY_TOL.
 # Prints "N passed, N failed" last; exits non-zero on any failure.
 set -euo pipefail
 HERE=$(cd "$(dirname "$0")" && pwd)
@@ -20,8 +30,11 @@ SHARED=${SHARED:-$ROOT/../shared}
 PACKING=${PACKING:-$SHARED/peers/packing_spheres5000.csv}
 FORCE_TOL=${FORCE_TOL:-1e-11}
 RANKS_TOL=${RANKS_TOL:-1e-10}
+CELL_TOL=${CELL_TOL:-1e-11}
+POLY_TOL=${POLY_TOL:-1e-12}
 [ -e "$PACKING" ] || { echo "no packing at $PACKING (set PACKING)" >&2; exit 1; }
 LMP=${LMP:-$("$HERE/build.sh" | tail -1)}
+TOOLS=${TOOLS:-$(dirname "$LMP")}
 WORK=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-lammps.XXXXXX")
 trap 'rm -rf "$WORK"' EXIT
 export OMP_NUM_THREADS=1 OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
@@ -85,6 +98,50 @@ within() {  # key reference relative-tolerance
 check "contacts per particle at step 1000 (2 ranks)" within contacts 5.347 0.005
 check "sigma_top at step 1000 (2 ranks)" within sigtop 4321.6 0.002
 check "sigma_bot at step 1000 (2 ranks)" within sigbot 3402.2 0.002
+
+# Rounded polyhedra (the poly1000 scene). Dumps: id x y z vx vy vz quat(4) angmom(3) f(3)
+# torque(3): the forces and torques start at column 14.
+POLY=$WORK/poly.data
+"$TOOLS/polypack" data "$HERE/poly1000.packing" "$POLY" 2> "$WORK/polypack.out"
+"$TOOLS/polypack" forces "$HERE/poly1000.packing" "$WORK/cell0.dump" 2>> "$WORK/polypack.out"
+poly() {  # ranks steps tag [-var ...]
+  local ranks=$1 steps=$2 tag=$3 mpi=()
+  shift 3
+  [ "$ranks" -gt 1 ] && mpi=(mpirun.openmpi -np "$ranks" --oversubscribe)
+  "${mpi[@]}" "$LMP" -in "$HERE/in.poly1000" -var data "$POLY" -var pair shearcell \
+    -var nsteps "$steps" -var every 1 -var dump "$WORK/$tag.dump" -log "$WORK/$tag.log" "$@" \
+    > "$WORK/$tag.out" 2>&1 || { echo "LAMMPS failed ($tag):"; tail -20 "$WORK/$tag.out"; return 1; }
+  grep -E '^Loop time|^RESULT' "$WORK/$tag.out"
+}
+poly 1 0 poly0
+check "bodies: setup forces and torques vs shearcell's cell on the packing at rest" \
+  python3 "$HERE/compare.py" "$WORK/cell0.dump" "$WORK/poly0.dump" "$CELL_TOL" 1 14
+poly 1 20 poly1 -var neigh_check no
+check "bodies: 20 steps, 1 rank, vs the per-pair API evaluated directly (polycheck)" \
+  "$TOOLS/polycheck" "$POLY" "$WORK/poly1.dump" "$POLY_TOL"
+poly 2 20 poly2 -var neigh_check no
+check "bodies: 20 steps, 2 ranks, vs the per-pair API evaluated directly (polycheck)" \
+  "$TOOLS/polycheck" "$POLY" "$WORK/poly2.dump" "$POLY_TOL"
+check "bodies: 2 ranks vs 1 rank, 20 steps" \
+  python3 "$HERE/compare.py" "$WORK/poly1.dump" "$WORK/poly2.dump" "$RANKS_TOL" 14
+"$LMP" -in "$HERE/in.poly1000" -var data "$POLY" -var pair shearcell -var nsteps 20 -var every 10 \
+  -var dump "$WORK/pfirst.dump" -var restart "$WORK/p.restart" -var write_restart 1 \
+  -var continued "$WORK/pcontinued.dump" -var continue_steps 20 -log "$WORK/pfirst.log" \
+  > "$WORK/pfirst.out" 2>&1 || { tail -20 "$WORK/pfirst.out"; exit 1; }
+prestarted() {  # ranks tag
+  local ranks=$1 tag=$2 mpi=()
+  [ "$ranks" -gt 1 ] && mpi=(mpirun.openmpi -np "$ranks" --oversubscribe)
+  "${mpi[@]}" "$LMP" -in "$HERE/in.poly1000.restart" -var restart "$WORK/p.restart" \
+    -var data "$POLY" -var nsteps 20 -var dump "$WORK/$tag.dump" -var every 10 \
+    -log "$WORK/$tag.log" > "$WORK/$tag.out" 2>&1 ||
+    { echo "LAMMPS failed ($tag):"; tail -20 "$WORK/$tag.out"; return 1; }
+}
+prestarted 1 prestarted1
+check "bodies: restart file read on 1 rank, steps 20..40, vs the same process continuing (bitwise)" \
+  python3 "$HERE/compare.py" "$WORK/pcontinued.dump" "$WORK/prestarted1.dump" 0 14
+prestarted 2 prestarted2
+check "bodies: restart file read on 2 ranks, steps 20..40, vs 1 rank continuing" \
+  python3 "$HERE/compare.py" "$WORK/pcontinued.dump" "$WORK/prestarted2.dump" "$RANKS_TOL" 14
 
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]
