@@ -253,6 +253,9 @@ int main(int argc, char **argv)
   std::vector<ShearcellShapeHistory> wall_history(4 * n);
   memset(wall_history.data(), 0, wall_history.size() * sizeof(ShearcellShapeHistory));
 
+  double offset = 0.0;    // the largest shearcell centre offset |t| in a LAMMPS body frame
+  for (const auto &kv : cache) offset = std::max(offset, norm(kv.second.t));
+
   double worst[2] = {0.0, 0.0};
   long worst_step[2] = {0, 0};
   size_t worst_atom[2] = {0, 0};
@@ -386,10 +389,10 @@ int main(int argc, char **argv)
   shearcell_pair_params_destroy(params);
   for (auto &kv : cache)
     if (kv.second.shape) shearcell_pair_shape_destroy(kv.second.shape);
-  printf("polycheck: %zu frames x %zu atoms, %zu pair evaluations, %zu shapes: largest difference "
-         "force %.3e (step %ld, atom %zu), torque %.3e (step %ld, atom %zu) of the frame's largest "
-         "magnitude; tolerance %g\n",
-         frames.size(), n, evaluations, cache.size(), worst[0], worst_step[0], worst_atom[0],
-         worst[1], worst_step[1], worst_atom[1], tolerance);
+  printf("polycheck: %zu frames x %zu atoms, %zu pair evaluations, %zu shapes (largest centre "
+         "offset %.1e m): largest difference force %.3e (step %ld, atom %zu), torque %.3e (step "
+         "%ld, atom %zu) of the frame's largest magnitude; tolerance %g\n",
+         frames.size(), n, evaluations, cache.size(), offset, worst[0], worst_step[0],
+         worst_atom[0], worst[1], worst_step[1], worst_atom[1], tolerance);
   return worst[0] <= tolerance && worst[1] <= tolerance ? 0 : 1;
 }

@@ -5,9 +5,12 @@
 //
 //   polypack make  PACKING [seed]        prepare a packing with the cell (placement, the
 //                                        paper's dense protocol on a short clock) -> PACKING
-//   polypack data  PACKING DATAFILE      the packing as a LAMMPS data file for
+//   polypack data  PACKING DATAFILE [mm] the packing as a LAMMPS data file for
 //                                        atom_style body rounded/polyhedron (+ DATAFILE.in,
-//                                        the scene's variables for in.poly1000)
+//                                        the scene's variables for in.poly1000); SI, or with
+//                                        mm in millimetres, grams and milliseconds (units lj,
+//                                        for LAMMPS's own body/rounded/polyhedron, whose
+//                                        geometry tolerances are absolute: 1e-3 length units)
 //   polypack bench PACKING STEPS         the scene in the cell: the packing at rest, walls
 //                                        fixed in z, bottom/top sliding at +-v_w; CPU time
 //   polypack forces PACKING DUMP         the cell's forces on the packing at rest, per
@@ -320,6 +323,7 @@ int make(const char *path, uint64_t seed)
     check(shearcell_cell_protocol_step(cell, 2000, &done), cell, "protocol_step");
     ShearcellMeasurement m;
     check(shearcell_cell_measure_cell(cell, &m), cell, "measure");
+    check(shearcell_cell_info(cell, &info), cell, "info");
     fprintf(stderr, "t %.4f s  gap %.5f m  solid fraction %.4f  sigma_zz %.1f Pa  KE %.3e J  cpu %.0f s\n",
             info.time, info.gap, m.solid_fraction_cell, m.stress[8], m.kinetic_energy,
             cpu_seconds() - cpu0);
@@ -356,9 +360,13 @@ int make(const char *path, uint64_t seed)
 }
 
 // ---- data: the LAMMPS data file (atom_style body rounded/polyhedron 1 6).
-int data(const char *packing_path, const char *data_path)
+// mm: the same data in millimetres, grams and milliseconds (LAMMPS units lj): lengths x1000,
+// masses x1000, inertia x1e9, time x1000; velocities (mm/ms), forces (g mm/ms^2 = N) and
+// dashpot coefficients (N ms/mm = N s/m) keep their SI numbers, stiffness is N/mm.
+int data(const char *packing_path, const char *data_path, bool mm)
 {
   const Packing p = read_packing(packing_path);
+  const double L = mm ? 1e3 : 1.0, M = mm ? 1e3 : 1.0, I = mm ? 1e9 : 1.0, T = mm ? 1e3 : 1.0;
   const double length = get(p, "length_x"), bottom = get(p, "bottom_z"), top = get(p, "top_z");
   uint32_t ids[2];
   ShearcellCell *cell = make_cell(length, bottom, top, ids);
@@ -412,14 +420,15 @@ int data(const char *packing_path, const char *data_path)
   FILE *f = fopen(data_path, "w");
   if (!f) die(std::string("cannot write ") + data_path);
   const size_t n = p.particles.size();
-  fprintf(f, "LAMMPS data file: poly1000 (hosts/lammps/polypack.cpp data), body rounded/polyhedron, SI\n\n");
+  fprintf(f, "LAMMPS data file: poly1000 (hosts/lammps/polypack.cpp data), body rounded/polyhedron, %s\n\n",
+          mm ? "mm g ms (units lj)" : "SI");
   fprintf(f, "%zu atoms\n%zu bodies\n2 atom types\n\n", n, n);
-  fprintf(f, "0 %.17g xlo xhi\n0 %.17g ylo yhi\n%.17g %.17g zlo zhi\n\nAtoms # body\n\n", length,
-          get(p, "length_y"), bottom, top);
+  fprintf(f, "0 %.17g xlo xhi\n0 %.17g ylo yhi\n%.17g %.17g zlo zhi\n\nAtoms # body\n\n",
+          L * length, L * get(p, "length_y"), L * bottom, L * top);
   for (size_t i = 0; i < n; i++) {
     const Particle &q = p.particles[i];
-    fprintf(f, "%zu %d 1 %.17g %.17g %.17g %.17g\n", i + 1, q.kind + 1, kinds[q.kind].mass, q.x[0],
-            q.x[1], q.x[2]);
+    fprintf(f, "%zu %d 1 %.17g %.17g %.17g %.17g\n", i + 1, q.kind + 1, M * kinds[q.kind].mass,
+            L * q.x[0], L * q.x[1], L * q.x[2]);
   }
   fprintf(f, "\nBodies\n\n");
   for (size_t i = 0; i < n; i++) {
@@ -427,7 +436,7 @@ int data(const char *packing_path, const char *data_path)
     const Kind &k = kinds[q.kind];
     const size_t nv = k.v.size() / 3, ne = k.edges.size(), nf = k.faces.size();
     fprintf(f, "%zu 3 %zu\n%zu %zu %zu\n", i + 1, 6 + 3 * nv + 2 * ne + 4 * nf + 1, nv, ne, nf);
-    fprintf(f, "%.17g %.17g %.17g 0 0 0\n", k.inertia, k.inertia, k.inertia);
+    fprintf(f, "%.17g %.17g %.17g 0 0 0\n", I * k.inertia, I * k.inertia, I * k.inertia);
     // The rotation body -> world of quaternion {x, y, z, w}.
     const double x = q.q[0], y = q.q[1], z = q.q[2], w = q.q[3];
     const double r[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
@@ -436,11 +445,12 @@ int data(const char *packing_path, const char *data_path)
     for (size_t a = 0; a < nv; a++) {
       const double *b = &k.v[3 * a];
       for (int c = 0; c < 3; c++)
-        fprintf(f, "%.17g%s", r[c][0] * b[0] + r[c][1] * b[1] + r[c][2] * b[2], c < 2 ? " " : "\n");
+        fprintf(f, "%.17g%s", L * (r[c][0] * b[0] + r[c][1] * b[1] + r[c][2] * b[2]),
+                c < 2 ? " " : "\n");
     }
     for (const auto &e : k.edges) fprintf(f, "%d %d\n", e.first, e.second);
     for (const auto &fc : k.faces) fprintf(f, "%d %d %d -1\n", fc[0], fc[1], fc[2]);
-    fprintf(f, "%.17g\n", 2.0 * get(p, "rounding"));    // LAMMPS reads a rounded *diameter*
+    fprintf(f, "%.17g\n", L * 2.0 * get(p, "rounding"));    // LAMMPS reads a rounded *diameter*
   }
   fclose(f);
   // The scene's numbers for the deck.
@@ -452,11 +462,13 @@ int data(const char *packing_path, const char *data_path)
   // variable would come out of ${...} with 15 digits), so the deck's walls, time step and wall
   // speed are the cell's doubles, and polycheck reads the same.
   fprintf(g, "# written by polypack data: the poly1000 scene's numbers\n");
-  fprintf(g, "variable LX string %.17g\nvariable LY string %.17g\n", length, get(p, "length_y"));
-  fprintf(g, "variable ZB string %.17g\nvariable ZT string %.17g\n", bottom, top);
-  fprintf(g, "variable DT string %.17g\nvariable VW string %.17g\n", get(p, "time_step"),
-          0.5 * SHEAR_RATE * gap);
-  fprintf(g, "variable MASS string %.17g\n", kinds[0].mass);
+  fprintf(g, "variable LENGTH_UNIT string %s\n", mm ? "mm" : "m");
+  fprintf(g, "variable LX string %.17g\nvariable LY string %.17g\n", L * length,
+          L * get(p, "length_y"));
+  fprintf(g, "variable ZB string %.17g\nvariable ZT string %.17g\n", L * bottom, L * top);
+  fprintf(g, "variable DT string %.17g\nvariable VW string %.17g\n", T * get(p, "time_step"),
+          L / T * (0.5 * SHEAR_RATE * gap));
+  fprintf(g, "variable MASS string %.17g\n", M * kinds[0].mass);
   fclose(g);
   return 0;
 }
@@ -613,12 +625,13 @@ int main(int argc, char **argv)
 {
   if (argc >= 3 && strcmp(argv[1], "make") == 0)
     return make(argv[2], argc > 3 ? strtoull(argv[3], nullptr, 10) : 1);
-  if (argc == 4 && strcmp(argv[1], "data") == 0) return data(argv[2], argv[3]);
+  if ((argc == 4 || (argc == 5 && strcmp(argv[4], "mm") == 0)) && strcmp(argv[1], "data") == 0)
+    return data(argv[2], argv[3], argc == 5);
   if (argc == 4 && strcmp(argv[1], "bench") == 0) return bench(argv[2], strtoul(argv[3], nullptr, 10));
   if (argc == 4 && strcmp(argv[1], "forces") == 0) return forces(argv[2], argv[3]);
   if (argc == 5 && strcmp(argv[1], "perturb") == 0)
     return perturb(argv[2], strtoul(argv[3], nullptr, 10), strtod(argv[4], nullptr));
-  fprintf(stderr, "usage: polypack make PACKING [seed] | data PACKING DATAFILE | bench PACKING STEPS"
+  fprintf(stderr, "usage: polypack make PACKING [seed] | data PACKING DATAFILE [mm] | bench PACKING STEPS"
                   " | forces PACKING DUMP | perturb PACKING STEPS DX\n");
   return 2;
 }

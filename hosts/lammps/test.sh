@@ -99,6 +99,8 @@ check "contacts per particle at step 1000 (2 ranks)" within contacts 5.347 0.005
 check "sigma_top at step 1000 (2 ranks)" within sigtop 4321.6 0.002
 check "sigma_bot at step 1000 (2 ranks)" within sigbot 3402.2 0.002
 
+echo "sphere checks: $SECONDS s"
+poly_start=$SECONDS
 # Rounded polyhedra (the poly1000 scene). Dumps: id x y z vx vy vz quat(4) angmom(3) f(3)
 # torque(3): the forces and torques start at column 14.
 POLY=$WORK/poly.data
@@ -143,5 +145,6 @@ prestarted 2 prestarted2
 check "bodies: restart file read on 2 ranks, steps 20..40, vs 1 rank continuing" \
   python3 "$HERE/compare.py" "$WORK/pcontinued.dump" "$WORK/prestarted2.dump" "$RANKS_TOL" 14
 
+echo "polyhedron checks: $((SECONDS - poly_start)) s"
 echo "$passed passed, $failed failed"
 [ "$failed" = 0 ]
