@@ -203,8 +203,7 @@ int main(int argc, char **argv)
   const double dtf = 0.5 * scene["DT"];
 
   // The law of in.poly1000's pair_coeff: Table 1 (ContactLaw::PAPER), the cell's corrections.
-  ShearcellContactLaw law;
-  check(shearcell_contact_law_paper(&law), "law");
+  const ShearcellContactLaw law = shearcell_contact_law_paper();
   ShearcellPairParams *params = nullptr;
   ShearcellMessage message;
   if (shearcell_pair_params_create(&law, scene["DT"], SHEARCELL_MANIFOLD_MULTI_POINT, 1, &params,

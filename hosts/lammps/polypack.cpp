@@ -161,12 +161,11 @@ double get(const Packing &p, const char *key)
 // A cell of the scene: x periodic (length L), walls y = 0, L and z = bottom, top; paper law.
 ShearcellCell *make_cell(double length, double bottom, double top, uint32_t *ids)
 {
-  ShearcellCellDef def;
-  check(shearcell_cell_def_default(&def), nullptr, "cell_def_default");
+  ShearcellCellDef def = shearcell_cell_def_default();
   def.length_x = def.length_y = length;
   def.bottom_z = bottom;
   def.top_z = top;
-  check(shearcell_contact_law_paper(&def.law), nullptr, "contact_law_paper");
+  def.law = shearcell_contact_law_paper();
   // The paper sample's skin: 0.125 of the volume-equivalent diameter.
   const double v = steiner_tetra(TETRA_CORE, ROUNDING);
   def.skin = 0.125 * 2.0 * cbrt(3.0 * v / (4.0 * M_PI));
@@ -191,8 +190,7 @@ ShearcellCell *make_cell(double length, double bottom, double top, uint32_t *ids
 void add_particles(ShearcellCell *cell, const uint32_t *ids, const std::vector<Particle> &ps)
 {
   for (const auto &q : ps) {
-    ShearcellPolyhedronDef d;
-    check(shearcell_polyhedron_def_default(&d), cell, "polyhedron_def_default");
+    ShearcellPolyhedronDef d = shearcell_polyhedron_def_default();
     d.shape = ids[q.kind];
     memcpy(d.position, q.x, sizeof d.position);
     memcpy(d.orientation, q.q, sizeof d.orientation);
@@ -227,8 +225,7 @@ int make(const char *path, uint64_t seed)
     check(shearcell_pair_shape_info(shapes[k], &info), nullptr, "shape_info");
     reach[k] = info.bounding_radius;
   }
-  ShearcellContactLaw law;
-  check(shearcell_contact_law_paper(&law), nullptr, "law");
+  const ShearcellContactLaw law = shearcell_contact_law_paper();
   ShearcellPairParams *params = nullptr;
   check(shearcell_pair_params_create(&law, 1e-6, SHEARCELL_MANIFOLD_MULTI_POINT, 1, &params,
                                      &message), nullptr, "params");
