@@ -1218,7 +1218,7 @@ ShearcellStatus shearcell_cell_set_time_step(struct ShearcellCell *cell,
 /// Switch the automatic time step back on: 1/25 of the shortest contact duration, from now on.
 SHEARCELL_API ShearcellStatus shearcell_cell_set_automatic_time_step(struct ShearcellCell *cell);
 
-/// The admissible overlap, m: its fraction times the smallest sphere radius or rounding.
+/// The admissible overlap, m: its fraction times the smallest sphere or inscribed radius.
 SHEARCELL_API
 ShearcellStatus shearcell_cell_admissible_overlap(const struct ShearcellCell *cell,
                                                   double *out);

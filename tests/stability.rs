@@ -6,9 +6,9 @@
 use glam::DVec3;
 use shearcell_kernel::law::{ContactLaw, NormalDamping};
 use shearcell_kernel::math::Rng;
-use shearcell_kernel::particle::PolyhedronDef;
+use shearcell_kernel::particle::{PolyhedronDef, SPHERE};
 use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
-use shearcell_kernel::{Capacity, CellDef, Error, Heap, ShearCell, SphereDef};
+use shearcell_kernel::{Capacity, CellDef, Error, Heap, SampleDef, Scenario, ShearCell, SphereDef};
 use shearcell_tests::cell;
 
 fn closed_box(law: ContactLaw, l: f64, n: usize, r: f64, seed: u64) -> ShearCell<Heap> {
@@ -357,4 +357,34 @@ fn a_fast_particle_is_refused_before_it_tunnels() {
     assert!(bounced, "it bounced");
     let v = c.bodies()[0].velocity.length();
     assert!((v / v0 - 1.0).abs() < 0.01, "elastic: {v} vs {v0}");
+}
+
+/// A rounded polyhedron's contact scale is its inscribed radius (the nearest core face plane
+/// from its centre plus the rounding), as a sphere's is its radius: the paper's mix under its
+/// corner loads reaches overlaps of 40 % of the 0.5 mm rounding with the cores still apart,
+/// which a limit of half the rounding refused in the middle of a 5000-particle run.
+#[test]
+fn a_polyhedron_admits_half_its_inscribed_radius() {
+    let tetra = ConvexPolyhedron::paper_tetrahedron();
+    let octa = ConvexPolyhedron::paper_octahedron();
+    // Regular solids: the inradius of the core is a third (tetrahedron) or 1/√3 (octahedron)
+    // of its circumradius.
+    for (p, ratio) in [(&tetra, 1.0 / 3.0), (&octa, 1.0 / 3f64.sqrt())] {
+        let expected = p.rounding() + ratio * p.core_radius();
+        assert!((p.inscribed_radius() - expected).abs() < 1e-12 * expected);
+        assert!(p.inscribed_radius() > 3.0 * p.rounding());
+    }
+    let def = SampleDef::scaled(Scenario::MixDense, 150);
+    let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
+    def.populate(&mut c).unwrap();
+    let spheres = c
+        .bodies()
+        .iter()
+        .zip(c.props())
+        .filter(|(_, p)| p.shape == SPHERE)
+        .map(|(b, _)| b.radius)
+        .fold(f64::INFINITY, f64::min);
+    let scale = spheres.min(tetra.inscribed_radius());
+    assert!((c.admissible_overlap() - 0.5 * scale).abs() < 1e-15);
+    assert!(c.admissible_overlap() > 0.5 * tetra.rounding());
 }

@@ -201,7 +201,10 @@ pub unsafe extern "C" fn shearcell_cell_set_automatic_time_step(
     })
 }
 
-/// The admissible overlap, m: its fraction times the smallest sphere radius or rounding.
+/// The admissible overlap, m: its fraction times the smallest sphere or inscribed radius.
+///
+/// A polyhedron's inscribed radius is its rounding plus the core's nearest face plane from
+/// its centre.
 ///
 /// A step that could take any overlap past it returns `NUMERICAL_INSTABILITY` before anything
 /// changes, so the cell stays in its last good state (+Inf when empty or switched off).
@@ -218,7 +221,7 @@ pub unsafe extern "C" fn shearcell_cell_admissible_overlap(
 
 /// Set the admissible overlap as a fraction of the contact scale (default 0.5; +Inf: off).
 ///
-/// The contact scale is the smallest sphere radius or polyhedron rounding of the cell. The
+/// The contact scale is the smallest sphere radius or polyhedron inscribed radius of the cell. The
 /// setting belongs to the handle: snapshots do not carry it.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn shearcell_cell_set_admissible_overlap(

@@ -387,7 +387,8 @@ impl<S: Storage> ShearCell<S> {
     }
 
     /// The admissible overlap, m: [`ShearCell::admissible_overlap_fraction`] of the contact
-    /// scale (the smallest sphere radius or polyhedron rounding of the cell; infinite for an
+    /// scale (the smallest sphere radius or polyhedron inscribed radius of the cell, see
+    /// [`crate::shape::polyhedron::ConvexPolyhedron::inscribed_radius`]; infinite for an
     /// empty cell). A step that could take any contact's overlap beyond it is refused with
     /// [`Error::NumericalInstability`] before anything changes: the overlap of a contact grows
     /// in one step by at most the motion of its two bodies, which the step bounds first

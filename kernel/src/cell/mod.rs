@@ -39,8 +39,8 @@ pub const STABLE_FRACTION_OF_CONTACT_TIME: f64 = 0.2;
 pub const DEFAULT_FRACTION_OF_CONTACT_TIME: f64 = 0.04;
 
 /// Default admissible overlap, as a fraction of the contact scale (the smallest sphere radius
-/// or polyhedron rounding of the cell): a step that could take any overlap beyond it is
-/// refused (see [`ShearCell::set_admissible_overlap`]).
+/// or polyhedron inscribed radius of the cell): a step that could take any overlap beyond it
+/// is refused (see [`ShearCell::set_admissible_overlap`]).
 pub const DEFAULT_ADMISSIBLE_OVERLAP: f64 = 0.5;
 
 /// Definition of a shear cell. Start from [`CellDef::default`] (the paper's spheres cell,
@@ -197,8 +197,8 @@ pub struct ShearCell<S: Storage> {
     /// The admissible overlap as a fraction of the contact scale (a setting, not in
     /// snapshots; see [`ShearCell::admissible_overlap`]).
     pub(crate) overlap_fraction: f64,
-    /// The contact scale: the smallest sphere radius or polyhedron rounding, m (derived, not
-    /// in snapshots).
+    /// The contact scale: the smallest sphere radius or polyhedron inscribed radius, m
+    /// (derived, not in snapshots).
     pub(crate) contact_scale: f64,
     /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
     #[cfg_attr(not(feature = "internals"), allow(dead_code))]

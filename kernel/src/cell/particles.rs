@@ -198,7 +198,7 @@ impl<S: Storage> ShearCell<S> {
         let mass = shape.mass(def.density);
         let mut inertia = shape.principal_inertia(def.density);
         let radius = shape.bounding_radius();
-        let rounding = shape.rounding();
+        let inscribed = shape.inscribed_radius();
         let mean = inertia.element_sum() / 3.0;
         if (inertia - DVec3::splat(mean)).abs().max_element() <= 1e-9 * mean {
             // Regular shapes are isotropic: make it exact so rotation takes the fixed-axis path.
@@ -229,7 +229,7 @@ impl<S: Storage> ShearCell<S> {
         self.state.n_polyhedra += 1;
         self.state.max_radius = self.state.max_radius.max(radius);
         self.state.min_radius = self.state.min_radius.min(radius);
-        self.contact_scale = self.contact_scale.min(rounding);
+        self.contact_scale = self.contact_scale.min(inscribed);
         self.motion_changed();
         // Contacts at a vertex act with a lever arm: the lightest "mass" a contact sees is
         // 1 / (1/m + R²/I_min).
@@ -532,15 +532,15 @@ impl<S: Storage> ShearCell<S> {
         self.motion_changed();
     }
 
-    /// The contact scale of the particles: the smallest sphere radius or polyhedron rounding
-    /// (infinite for an empty cell), m.
+    /// The contact scale of the particles: the smallest sphere radius or polyhedron inscribed
+    /// radius (infinite for an empty cell), m.
     pub(crate) fn compute_contact_scale(&self) -> f64 {
         let n = self.state.n;
         self.buf.props[..n]
             .iter()
             .zip(&self.buf.bodies[..n])
             .map(|(p, b)| match self.shape(p.shape) {
-                Some(poly) => poly.rounding(),
+                Some(poly) => poly.inscribed_radius(),
                 None => b.radius,
             })
             .fold(f64::INFINITY, f64::min)

@@ -132,6 +132,16 @@ impl ConvexPolyhedron {
     pub fn bounding_radius(&self) -> f64 {
         self.core_radius + self.rounding
     }
+    /// Radius of the largest body-origin-centred sphere inside the swept body: the nearest
+    /// face plane of the core from the origin plus the rounding (m). The contact scale of
+    /// the admissible overlap (a sphere's is its radius).
+    #[inline]
+    pub fn inscribed_radius(&self) -> f64 {
+        let core = self.offsets[..self.nf as usize]
+            .iter()
+            .fold(f64::INFINITY, |m, &o| m.min(o));
+        core.max(0.0) + self.rounding
+    }
     /// Max |vertex| (m): the core's radius about the body origin.
     #[inline]
     pub fn core_radius(&self) -> f64 {
