@@ -330,3 +330,82 @@ fn rolling_resistance_decelerates_a_rolling_sphere() {
     assert!((decel - expected).abs() < 0.005 * expected);
     assert!(max_slip < 0.05 * v0, "rolling, not sliding");
 }
+
+/// A sphere sliding off a rounded tetrahedron's face onto its rounded edge keeps its
+/// tangential spring: the surface and its normal are continuous there, so the contact is the
+/// same one although the feature pair that carries it changes (face, then edge). The
+/// tangential force must not jump at the change (a released spring spun a sphere up to
+/// 677 rad/s in the 5000-particle mix run).
+#[test]
+fn a_sphere_sliding_over_a_polyhedron_edge_keeps_its_tangential_spring() {
+    use shearcell_kernel::contact::ManifoldMode;
+    use shearcell_kernel::pair::{PairBody, PairParams, ShapeHistory, shape_pair};
+    use shearcell_kernel::shape::polyhedron::ConvexPolyhedron;
+    let tetra = ConvexPolyhedron::paper_tetrahedron();
+    let law = ContactLaw::PAPER;
+    let dt = 1e-5;
+    let params = PairParams::new(&law, dt, ManifoldMode::MultiPoint, true).unwrap();
+    // Face 0, one of its edges, and the in-face direction across that edge.
+    let nf = tetra.face_normal(0);
+    let fv = tetra.face_vertices(0);
+    let v = tetra.vertices();
+    let (e0, e1) = (v[fv[0] as usize], v[fv[1] as usize]);
+    let centroid = fv.iter().map(|&k| v[k as usize]).sum::<DVec3>() / fv.len() as f64;
+    let mid = 0.5 * (e0 + e1);
+    let mut m = (e1 - e0).cross(nf).normalize();
+    if m.dot(mid - centroid) < 0.0 {
+        m = -m;
+    }
+    let r = R;
+    let overlap = 2e-5;
+    let h = r + tetra.rounding() - overlap;
+    // 1000 steps along the face towards the edge, then 1000 around the edge, 1e-8 m a step.
+    let step = 1e-8;
+    let mut path: Vec<(DVec3, DVec3)> = Vec::new();
+    for k in 0..1000 {
+        let s = -1e-5 + step * k as f64;
+        path.push((mid + m * s + nf * h, nf));
+    }
+    for k in 1..=1000 {
+        let theta = step * k as f64 / h;
+        let n = nf * theta.cos() + m * theta.sin();
+        path.push((mid + n * h, n));
+    }
+    let b = PairBody {
+        position: DVec3::ZERO,
+        orientation: glam::DQuat::IDENTITY,
+        velocity: DVec3::ZERO,
+        angular_velocity: DVec3::ZERO,
+        half_velocity: DVec3::ZERO,
+        half_angular_velocity: DVec3::ZERO,
+        radius: tetra.bounding_radius(),
+        mass: tetra.mass(RHO),
+        inertia: tetra.principal_inertia(RHO),
+    };
+    let mut history = ShapeHistory::default();
+    let mut forces = Vec::new();
+    for w in path.windows(2) {
+        let ((x, n), (x_next, _)) = (w[0], w[1]);
+        let velocity = (x_next - x) / dt;
+        let a = PairBody {
+            velocity,
+            half_velocity: velocity,
+            ..PairBody::sphere(x, r, mass(r), 0.4 * mass(r) * r * r)
+        };
+        let f = shape_pair(&params, &a, None, &b, Some(&tetra), &mut history, true)
+            .expect("in contact");
+        assert!((f.overlap - overlap).abs() < 1e-9, "overlap {}", f.overlap);
+        forces.push((f.force - n * f.force.dot(n)).length());
+    }
+    let largest = forces.iter().copied().fold(0.0, f64::max);
+    // The spring has built up before the edge (1e-5 m of slip at k_t).
+    assert!(largest > 0.05, "tangential force {largest} N");
+    let jump = forces
+        .windows(2)
+        .map(|w| (w[1] - w[0]).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        jump < 0.01 * largest,
+        "tangential force jumps by {jump} of {largest} N"
+    );
+}

@@ -440,8 +440,8 @@ pub(crate) struct ManifoldForce {
 /// single-point overlap, see `docs/polyhedra.md`); each point takes the same share `w` of the
 /// pair's dashpot and tangential stiffness, so that a face resting on several points is as
 /// stiff and as damped as the same contact seen as one point. Each point's tangential history
-/// follows its feature pair from step to step (in single-point mode, the pair's one history
-/// is kept whatever feature carries the point). Rolling resistance acts once per pair about
+/// follows its feature pair from step to step; a contact of one point that stays one point
+/// keeps its history whatever feature carries it (always so in single-point mode). Rolling resistance acts once per pair about
 /// the mean normal.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
@@ -483,7 +483,11 @@ pub(crate) fn manifold_contact<const FRICTION: bool, const ROLLING: bool, const 
         let fn_mag = law::normal_force(p.kn, damping * w, cp.overlap, vn, p.force_floor);
         let mut f = n * fn_mag;
         if FRICTION {
-            let old = if single_point {
+            // A one-point contact that stays one point is the same contact whatever feature
+            // pair carries it (a sphere sliding from a face onto the rounded edge, a vertex
+            // passing onto an edge): the surface and its normal are continuous there, so its
+            // spring is kept, as in single-point mode.
+            let old = if single_point || (manifold.len() == 1 && *points == 1) {
                 (*points > 0).then_some(history[0].tangential)
             } else {
                 history[..*points as usize]
