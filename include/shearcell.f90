@@ -1260,6 +1260,41 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_pair_sphere_sphere_batch(params, bodies, body_count, pairs, count, &
+        histories, advance, out, bad_index) &
+        bind(c, name="shearcell_pair_sphere_sphere_batch") result(status)
+      import :: c_int32_t, c_size_t, c_ptr, ShearcellPairBody, ShearcellSphereHistory, &
+          ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: bodies(*)
+      integer(c_size_t), value :: body_count
+      integer(c_int32_t), intent(in) :: pairs(*)
+      integer(c_size_t), value :: count
+      type(ShearcellSphereHistory), intent(inout) :: histories(*)
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out(*)
+      integer(c_size_t), intent(out), optional :: bad_index
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_pair_shape_pair_batch(params, bodies, shapes, body_count, pairs, count, &
+        histories, advance, out, bad_index) &
+        bind(c, name="shearcell_pair_shape_pair_batch") result(status)
+      import :: c_int32_t, c_size_t, c_ptr, ShearcellPairBody, ShearcellShapeHistory, &
+          ShearcellPairForce
+      type(c_ptr), value :: params
+      type(ShearcellPairBody), intent(in) :: bodies(*)
+      type(c_ptr), intent(in) :: shapes(*)
+      integer(c_size_t), value :: body_count
+      integer(c_int32_t), intent(in) :: pairs(*)
+      integer(c_size_t), value :: count
+      type(ShearcellShapeHistory), intent(inout) :: histories(*)
+      integer(c_int32_t), value :: advance
+      type(ShearcellPairForce), intent(out) :: out(*)
+      integer(c_size_t), intent(out), optional :: bad_index
+      integer(c_int32_t) :: status
+    end function
+
     function shearcell_pair_shape_wall(params, a, shape, wall, history, advance, out) &
         bind(c, name="shearcell_pair_shape_wall") result(status)
       import :: c_int32_t, c_ptr, ShearcellPairBody, ShearcellPairWall, ShearcellShapeHistory, &

@@ -1452,6 +1452,31 @@ ShearcellStatus shearcell_pair_shape_wall(const struct ShearcellPairParams *para
                                           uint32_t advance,
                                           struct ShearcellPairForce *out);
 
+/// `count` sphere contacts in one call, each as `shearcell_pair_sphere_sphere`.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_sphere_sphere_batch(const struct ShearcellPairParams *params,
+                                                   const struct ShearcellPairBody *bodies,
+                                                   size_t body_count,
+                                                   const uint32_t *pairs,
+                                                   size_t count,
+                                                   struct ShearcellSphereHistory *histories,
+                                                   uint32_t advance,
+                                                   struct ShearcellPairForce *out,
+                                                   size_t *bad_index);
+
+/// `count` contacts that may involve polyhedra in one call, as `shearcell_pair_shape_pair`.
+SHEARCELL_API
+ShearcellStatus shearcell_pair_shape_pair_batch(const struct ShearcellPairParams *params,
+                                                const struct ShearcellPairBody *bodies,
+                                                const struct ShearcellPairShape *const *shapes,
+                                                size_t body_count,
+                                                const uint32_t *pairs,
+                                                size_t count,
+                                                struct ShearcellShapeHistory *histories,
+                                                uint32_t advance,
+                                                struct ShearcellPairForce *out,
+                                                size_t *bad_index);
+
 /// The parameters of one of the paper's continuum fits (`paper_case` a ShearcellContinuumCase).
 SHEARCELL_API
 ShearcellStatus shearcell_continuum_params_default(uint32_t paper_case,

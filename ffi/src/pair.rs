@@ -16,7 +16,7 @@
 
 use crate::defs::{ShearcellBodyFrame, ShearcellContactLaw};
 use crate::guard::{
-    check_optional, check_ptr, finite, finite_all, read, slice, with_message, write,
+    check_optional, check_ptr, finite, finite_all, read, slice, slice_mut, with_message, write,
 };
 use crate::results::ShearcellShapeInfo;
 use crate::status::{Failure, FfiResult, ShearcellStatus, status_of};
@@ -139,7 +139,14 @@ pub struct ShearcellPairForce {
 unsafe fn read_body(p: *const ShearcellPairBody, what: &str, sphere: bool) -> FfiResult<PairBody> {
     // SAFETY: the caller's contract.
     let b = unsafe { read(p, what) }?;
-    let body = PairBody {
+    let body = kernel_body(&b);
+    body.validate(sphere)
+        .map_err(|e| Failure::new(status_of(&e), format!("{what}: {e}")))?;
+    Ok(body)
+}
+
+fn kernel_body(b: &ShearcellPairBody) -> PairBody {
+    PairBody {
         position: vec3(b.position),
         orientation: quat(b.orientation),
         velocity: vec3(b.velocity),
@@ -149,10 +156,7 @@ unsafe fn read_body(p: *const ShearcellPairBody, what: &str, sphere: bool) -> Ff
         radius: b.radius,
         mass: b.mass,
         inertia: vec3(b.inertia),
-    };
-    body.validate(sphere)
-        .map_err(|e| Failure::new(status_of(&e), format!("{what}: {e}")))?;
-    Ok(body)
+    }
 }
 
 unsafe fn read_wall(p: *const ShearcellPairWall) -> FfiResult<PairWall> {
@@ -541,4 +545,254 @@ pub unsafe extern "C" fn shearcell_pair_shape_wall(
         }
         Ok(())
     })
+}
+
+// ----- batches -----------------------------------------------------------------------------
+
+/// Where a batch failed: `SIZE_MAX` for a failure that is no single pair's.
+const NO_PAIR: usize = usize::MAX;
+
+/// A batch failure: the status and the first bad pair (or `NO_PAIR`).
+type BatchResult<T = ()> = Result<T, (ShearcellStatus, usize)>;
+
+/// A caller array of `len` elements; `len == 0` accepts NULL.
+///
+/// # Safety
+/// `p` is NULL or points to `len` readable `T`.
+unsafe fn batch_slice<'a, T>(p: *const T, len: usize, what: &str) -> BatchResult<&'a [T]> {
+    if len == 0 {
+        return Ok(&[]);
+    }
+    // SAFETY: the caller's contract.
+    unsafe { slice(p, len, what) }.map_err(|f| (f.status, NO_PAIR))
+}
+
+/// A writable caller array of `len` elements; `len == 0` accepts NULL.
+///
+/// # Safety
+/// `p` is NULL or points to `len` writable `T`, not aliased during the call.
+unsafe fn batch_slice_mut<'a, T>(p: *mut T, len: usize, what: &str) -> BatchResult<&'a mut [T]> {
+    if len == 0 {
+        return Ok(&mut []);
+    }
+    // SAFETY: the caller's contract.
+    unsafe { slice_mut(p, len, what) }.map_err(|f| (f.status, NO_PAIR))
+}
+
+/// Every body converted and checked once: a bad body fails only the pairs that use it.
+fn batch_bodies(
+    bodies: &[ShearcellPairBody],
+    sphere: impl Fn(usize) -> bool,
+) -> Vec<Result<PairBody, ShearcellStatus>> {
+    bodies
+        .iter()
+        .enumerate()
+        .map(|(k, b)| {
+            let body = kernel_body(b);
+            body.validate(sphere(k))
+                .map(|()| body)
+                .map_err(|e| status_of(&e))
+        })
+        .collect()
+}
+
+/// Bodies `a` and `b` of pair `k` (`pairs[2k]`, `pairs[2k + 1]`).
+fn batch_pair<'a>(
+    bodies: &'a [Result<PairBody, ShearcellStatus>],
+    pairs: &[u32],
+    k: usize,
+) -> BatchResult<(usize, usize, &'a PairBody, &'a PairBody)> {
+    let (ia, ib) = (pairs[2 * k] as usize, pairs[2 * k + 1] as usize);
+    let body = |i: usize| match bodies.get(i) {
+        None => Err((ShearcellStatus::OutOfRange, k)),
+        Some(Err(s)) => Err((*s, k)),
+        Some(Ok(b)) => Ok(b),
+    };
+    Ok((ia, ib, body(ia)?, body(ib)?))
+}
+
+/// Run a batch: the status alone, `*bad_index` (optional) gets the first bad pair.
+///
+/// # Safety
+/// `bad_index` is NULL or points to a writable `size_t`.
+unsafe fn evaluate_batch(
+    count: usize,
+    bad_index: *mut usize,
+    f: impl FnOnce() -> BatchResult,
+) -> ShearcellStatus {
+    let (status, index) = match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(Ok(())) => (ShearcellStatus::Ok, count),
+        Ok(Err(failure)) => failure,
+        Err(_) => (ShearcellStatus::Panic, NO_PAIR),
+    };
+    if !bad_index.is_null() && bad_index.is_aligned() {
+        // SAFETY: the caller's contract; checked non-NULL and aligned.
+        unsafe { bad_index.write(index) };
+    }
+    status
+}
+
+/// `count` sphere contacts in one call, each as `shearcell_pair_sphere_sphere`.
+///
+/// Pair `k` is bodies `pairs[2k]` (A) and `pairs[2k + 1]` (B) of `bodies`, with history
+/// `histories[k]` and result `out[k]`. Each pair gets exactly the bits of `shearcell_pair_sphere_sphere(params,
+/// &bodies[pairs[2k]], &bodies[pairs[2k + 1]], &histories[k], advance, &out[k])`, in order
+/// (a pair of a body with itself included; the batch is for distinct pairs).
+///
+/// All or nothing: the whole batch is checked before any force is computed, and the results
+/// are written only when every pair has succeeded, so on any failure `histories` and `out`
+/// are untouched. `*bad_index` (optional) receives `count` on success, else the index of the
+/// first bad pair (an index outside `bodies`, a bad body that the pair uses, a non-finite
+/// history), or `SIZE_MAX` for a failure of the whole call (NULL or misaligned arrays, a
+/// flag other than 0/1, a panic). A bad body that no pair uses is not an error, so `bodies`
+/// may be a host's whole atom array with stale entries. With `count == 0` the arrays may be
+/// NULL. `histories` and `out` must not overlap each other or the inputs.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_pair_sphere_sphere_batch(
+    params: *const ShearcellPairParams,
+    bodies: *const ShearcellPairBody,
+    body_count: usize,
+    pairs: *const u32,
+    count: usize,
+    histories: *mut ShearcellSphereHistory,
+    advance: u32,
+    out: *mut ShearcellPairForce,
+    bad_index: *mut usize,
+) -> ShearcellStatus {
+    // SAFETY: the caller's contract.
+    unsafe {
+        evaluate_batch(count, bad_index, || {
+            let params = params_ref(params).map_err(|f| (f.status, NO_PAIR))?;
+            let advance = flag(advance, "advance").map_err(|f| (f.status, NO_PAIR))?;
+            let bodies = batch_slice(bodies, body_count, "bodies")?;
+            let pairs = batch_slice(
+                pairs,
+                count
+                    .checked_mul(2)
+                    .ok_or((ShearcellStatus::OutOfRange, NO_PAIR))?,
+                "pairs",
+            )?;
+            let histories = batch_slice_mut(histories, count, "histories")?;
+            let out = batch_slice_mut(out, count, "out")?;
+            let bodies = batch_bodies(bodies, |_| true);
+            let mut work = Vec::with_capacity(count);
+            for (k, h) in histories.iter().enumerate() {
+                let (_, _, a, b) = batch_pair(&bodies, pairs, k)?;
+                let h = sphere_history(h).map_err(|f| (f.status, k))?;
+                work.push((a, b, h));
+            }
+            let results: Vec<_> = work
+                .into_iter()
+                .map(|(a, b, mut h)| {
+                    let f = pair::sphere_sphere(params, a, b, &mut h, advance);
+                    (
+                        sphere_history_out(&h),
+                        force_out(f, h != SphereHistory::default()),
+                    )
+                })
+                .collect();
+            for ((h, o), (rh, ro)) in histories.iter_mut().zip(out.iter_mut()).zip(results) {
+                *h = rh;
+                *o = ro;
+            }
+            Ok(())
+        })
+    }
+}
+
+/// `count` contacts that may involve polyhedra in one call, as `shearcell_pair_shape_pair`.
+///
+/// Body `i` of `bodies` is the polyhedron `shapes[i]` (NULL: a sphere); otherwise as
+/// `shearcell_pair_sphere_sphere_batch`.
+/// Pair `k` gets the bits of `shearcell_pair_shape_pair(params, &bodies[a], shapes[a],
+/// &bodies[b], shapes[b], &histories[k], advance, &out[k])` with `a = pairs[2k]`,
+/// `b = pairs[2k + 1]`, except that a pair of two spheres (both shapes NULL) gets those of
+/// `shearcell_pair_sphere_sphere` on the first `SHEARCELL_SPHERE_HISTORY_DOUBLES` doubles
+/// of its history (the others are left as they are), so that a host of mixed bodies needs
+/// one history size. Failures as `shearcell_pair_sphere_sphere_batch` (all or nothing, the
+/// first bad pair in `*bad_index`); `shapes` must be a readable array of `body_count`
+/// pointers, each NULL or a live shape.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_pair_shape_pair_batch(
+    params: *const ShearcellPairParams,
+    bodies: *const ShearcellPairBody,
+    shapes: *const *const ShearcellPairShape,
+    body_count: usize,
+    pairs: *const u32,
+    count: usize,
+    histories: *mut ShearcellShapeHistory,
+    advance: u32,
+    out: *mut ShearcellPairForce,
+    bad_index: *mut usize,
+) -> ShearcellStatus {
+    // SAFETY: the caller's contract.
+    unsafe {
+        evaluate_batch(count, bad_index, || {
+            let params = params_ref(params).map_err(|f| (f.status, NO_PAIR))?;
+            let advance = flag(advance, "advance").map_err(|f| (f.status, NO_PAIR))?;
+            let bodies = batch_slice(bodies, body_count, "bodies")?;
+            let shapes = batch_slice(shapes, body_count, "shapes")?;
+            let shapes = shapes
+                .iter()
+                .map(|&s| shape_ref(s, "shapes[i]"))
+                .collect::<FfiResult<Vec<_>>>()
+                .map_err(|f| (f.status, NO_PAIR))?;
+            let pairs = batch_slice(
+                pairs,
+                count
+                    .checked_mul(2)
+                    .ok_or((ShearcellStatus::OutOfRange, NO_PAIR))?,
+                "pairs",
+            )?;
+            let histories = batch_slice_mut(histories, count, "histories")?;
+            let out = batch_slice_mut(out, count, "out")?;
+            let bodies = batch_bodies(bodies, |i| shapes[i].is_none());
+            let mut work = Vec::with_capacity(count);
+            for (k, h) in histories.iter().enumerate() {
+                let (ia, ib, a, b) = batch_pair(&bodies, pairs, k)?;
+                let (sa, sb) = (shapes[ia], shapes[ib]);
+                if sa.is_none() && sb.is_none() {
+                    let words = &h.words[..SHEARCELL_SPHERE_HISTORY_DOUBLES];
+                    let sh = ShearcellSphereHistory {
+                        tangential: [words[0], words[1], words[2]],
+                        rolling_torque: [words[3], words[4], words[5]],
+                        touching: words[6],
+                    };
+                    let sh = sphere_history(&sh).map_err(|f| (f.status, k))?;
+                    work.push((a, sa, b, sb, Err(sh)));
+                } else {
+                    work.push((a, sa, b, sb, Ok(shape_history(h))));
+                }
+            }
+            let results: Vec<_> = work
+                .into_iter()
+                .map(|(a, sa, b, sb, h)| match h {
+                    Ok(mut h) => {
+                        let f = pair::shape_pair(params, a, sa, b, sb, &mut h, advance);
+                        let stored = shape_history_out(&h);
+                        let touching = stored.words.iter().any(|w| w.to_bits() != 0);
+                        (Ok(stored), force_out(f, touching))
+                    }
+                    Err(mut h) => {
+                        let f = pair::sphere_sphere(params, a, b, &mut h, advance);
+                        let touching = h != SphereHistory::default();
+                        (Err(sphere_history_out(&h)), force_out(f, touching))
+                    }
+                })
+                .collect();
+            for ((h, o), (rh, ro)) in histories.iter_mut().zip(out.iter_mut()).zip(results) {
+                match rh {
+                    Ok(stored) => *h = stored,
+                    Err(s) => {
+                        let words = &mut h.words[..SHEARCELL_SPHERE_HISTORY_DOUBLES];
+                        words[..3].copy_from_slice(&s.tangential);
+                        words[3..6].copy_from_slice(&s.rolling_torque);
+                        words[6] = s.touching;
+                    }
+                }
+                *o = ro;
+            }
+            Ok(())
+        })
+    }
 }

@@ -417,7 +417,9 @@ fn fortran_kind(c: &str) -> Option<&'static str> {
 }
 
 /// C arguments that may be NULL (they are `optional` in Fortran).
-const NULLABLE: [(&str, &str); 27] = [
+const NULLABLE: [(&str, &str); 29] = [
+    ("shearcell_pair_sphere_sphere_batch", "bad_index"),
+    ("shearcell_pair_shape_pair_batch", "bad_index"),
     ("shearcell_cell_positions", "out"),
     ("shearcell_cell_velocities", "out"),
     ("shearcell_cell_angular_velocities", "out"),
@@ -449,7 +451,8 @@ const NULLABLE: [(&str, &str); 27] = [
 
 fn check_argument(func: &str, p: &CParam, d: &FDecl) -> Result<(), String> {
     let has = |a: &str| d.attrs.iter().any(|x| x == a);
-    let ty = p.ty.replace("struct ", "");
+    // An array of const handles (`const T *const *`) is an array of c_ptr like `T **`.
+    let ty = p.ty.replace("struct ", "").replace("*const *", "**");
     let is_const = ty.starts_with("const ");
     let base = ty.trim_start_matches("const ").trim_end_matches('*').trim();
     let stars = ty.matches('*').count();
