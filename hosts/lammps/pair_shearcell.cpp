@@ -285,69 +285,98 @@ void PairShearcell::compute_spheres()
   double **omega = atom->omega, **torque = atom->torque;
   const double *radius = atom->radius, *rmass = atom->rmass;
   const tagint *tag = atom->tag;
-  const int nlocal = atom->nlocal, newton_pair = force->newton_pair;
+  const int nlocal = atom->nlocal, nall = atom->nlocal + atom->nghost;
+  const int newton_pair = force->newton_pair;
   const int inum = list->inum;
   const int *ilist = list->ilist, *numneigh = list->numneigh;
   int **firstneigh = list->firstneigh;
   int **firsttouch = fix_history->firstflag;
   double **firsthistory = fix_history->firstvalue;
 
-  ShearcellPairBody bi, bj;
-  ShearcellPairForce out;
+  if ((int) sphere_bodies.size() < nall) {
+    sphere_bodies.resize(nall);
+    sphere_stamp.resize(nall, -1);
+  }
+  stamp++;
+  batch_pairs.clear();
+  batch_meta.clear();
+  batch_history.clear();
+  // Collect: every pair that overlaps or has a history, with its atoms' bodies.
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     int *touch = firsttouch[i];
     double *histories = firsthistory[i];
     const int *jlist = firstneigh[i];
-    bool filled = false;
     for (int jj = 0; jj < numneigh[i]; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
       double *h = &histories[HISTORY * jj];
       const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
       const double rsq = delx * delx + dely * dely + delz * delz;
       const double radsum = radius[i] + radius[j];
-      auto *history = reinterpret_cast<ShearcellSphereHistory *>(h);
-      if (rsq >= radsum * radsum && history->touching == 0.0) {
+      if (rsq >= radsum * radsum && reinterpret_cast<ShearcellSphereHistory *>(h)->touching == 0.0) {
         touch[jj] = 0;
         memset(h, 0, sizeof(double) * HISTORY);
         continue;
       }
-      if (!filled) {
-        fill_body(bi, i, x, v, omega, radius, rmass);
-        filled = true;
-      }
-      fill_body(bj, j, x, v, omega, radius, rmass);
+      for (const int k : {i, j})
+        if (sphere_stamp[k] != stamp) {
+          fill_body(sphere_bodies[k], k, x, v, omega, radius, rmass);
+          sphere_stamp[k] = stamp;
+        }
       // A is the atom of smaller ID: the history is its view, whichever rank or list order.
       const bool swap = tag[j] < tag[i];
-      const int status = shearcell_pair_sphere_sphere(params, swap ? &bj : &bi, swap ? &bi : &bj,
-                                                      history, advance, &out);
-      if (status != SHEARCELL_STATUS_OK)
-        error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[i], tag[j],
-                                      shearcell_status_string(status)));
-      touch[jj] = out.touching ? 1 : 0;
-      if (out.points && (newton_pair || j < nlocal || !swap)) {
-        pvector[0] += 1.0;
-        pvector[1] += out.points;
-      }
-      const double sign = swap ? -1.0 : 1.0;
-      const double fx = sign * out.force[0], fy = sign * out.force[1], fz = sign * out.force[2];
-      const double *ti = swap ? out.torque_b : out.torque_a;
-      const double *tj = swap ? out.torque_a : out.torque_b;
-      f[i][0] += fx;
-      f[i][1] += fy;
-      f[i][2] += fz;
-      torque[i][0] += ti[0];
-      torque[i][1] += ti[1];
-      torque[i][2] += ti[2];
-      if (newton_pair || j < nlocal) {
-        f[j][0] -= fx;
-        f[j][1] -= fy;
-        f[j][2] -= fz;
-        torque[j][0] += tj[0];
-        torque[j][1] += tj[1];
-        torque[j][2] += tj[2];
-      }
-      if (evflag) ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
+      batch_pairs.push_back((uint32_t) (swap ? j : i));
+      batch_pairs.push_back((uint32_t) (swap ? i : j));
+      batch_history.insert(batch_history.end(), h, h + HISTORY);
+      batch_meta.push_back(BatchPair{i, j, &touch[jj], h, swap});
+    }
+  }
+  const size_t count = batch_meta.size();
+  batch_out.resize(count);
+  size_t bad = 0;
+  const int status = shearcell_pair_sphere_sphere_batch(
+      params, sphere_bodies.data(), (size_t) nall, batch_pairs.data(), count,
+      reinterpret_cast<ShearcellSphereHistory *>(batch_history.data()), advance, batch_out.data(),
+      &bad);
+  if (status != SHEARCELL_STATUS_OK) {
+    if (bad < count)
+      error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[batch_meta[bad].i],
+                                    tag[batch_meta[bad].j], shearcell_status_string(status)));
+    error->one(FLERR, fmt::format("pair shearcell: {}", shearcell_status_string(status)));
+  }
+  // Scatter, in the list's order.
+  for (size_t k = 0; k < count; k++) {
+    const BatchPair &p = batch_meta[k];
+    const ShearcellPairForce &out = batch_out[k];
+    const int i = p.i, j = p.j;
+    const bool swap = p.swap;
+    memcpy(p.h, &batch_history[HISTORY * k], sizeof(double) * HISTORY);
+    *p.touch = out.touching ? 1 : 0;
+    if (out.points && (newton_pair || j < nlocal || !swap)) {
+      pvector[0] += 1.0;
+      pvector[1] += out.points;
+    }
+    const double sign = swap ? -1.0 : 1.0;
+    const double fx = sign * out.force[0], fy = sign * out.force[1], fz = sign * out.force[2];
+    const double *ti = swap ? out.torque_b : out.torque_a;
+    const double *tj = swap ? out.torque_a : out.torque_b;
+    f[i][0] += fx;
+    f[i][1] += fy;
+    f[i][2] += fz;
+    torque[i][0] += ti[0];
+    torque[i][1] += ti[1];
+    torque[i][2] += ti[2];
+    if (newton_pair || j < nlocal) {
+      f[j][0] -= fx;
+      f[j][1] -= fy;
+      f[j][2] -= fz;
+      torque[j][0] += tj[0];
+      torque[j][1] += tj[1];
+      torque[j][2] += tj[2];
+    }
+    if (evflag) {
+      const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
+      ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fx, fy, fz, delx, dely, delz);
     }
   }
 }
@@ -359,6 +388,7 @@ void PairShearcell::refresh_shapes()
 {
   const int nall = atom->nlocal + atom->nghost;
   atom_shape.assign(nall, nullptr);
+  atom_handle.assign(nall, nullptr);
   atom_body_cache.resize(nall);
   atom_arm.resize(3 * (size_t) nall);
   atom_stamp.assign(nall, -1);
@@ -389,6 +419,7 @@ void PairShearcell::refresh_shapes()
       it = shapes.emplace(key, made).first;
     }
     atom_shape[i] = &it->second;
+    atom_handle[i] = it->second.shape;
   }
 }
 
@@ -436,7 +467,10 @@ void PairShearcell::compute_bodies()
   int **firsttouch = fix_history->firstflag;
   double **firsthistory = fix_history->firstvalue;
 
-  ShearcellPairForce out;
+  batch_pairs.clear();
+  batch_meta.clear();
+  batch_history.clear();
+  // Collect: every pair that may touch or has a history, with its atoms' bodies.
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
     int *touch = firsttouch[i];
@@ -454,48 +488,63 @@ void PairShearcell::compute_bodies()
         memset(h, 0, sizeof(double) * HISTORY);
         continue;
       }
-      const shearcell_lammps::BodyShape *si = shape_of(i), *sj = shape_of(j);
+      shape_of(i);
+      shape_of(j);
       // A is the atom of smaller ID: the history is its view, whichever rank or list order.
       const bool swap = tag[j] < tag[i];
-      const int a = swap ? j : i, b = swap ? i : j;
-      const shearcell_lammps::BodyShape *sa = swap ? sj : si, *sb = swap ? si : sj;
-      int status;
-      if (!sa->shape && !sb->shape)
-        status = shearcell_pair_sphere_sphere(params, &atom_body_cache[a], &atom_body_cache[b],
-                                              reinterpret_cast<ShearcellSphereHistory *>(h),
-                                              advance, &out);
-      else
-        status = shearcell_pair_shape_pair(params, &atom_body_cache[a], sa->shape,
-                                           &atom_body_cache[b], sb->shape,
-                                           reinterpret_cast<ShearcellShapeHistory *>(h), advance,
-                                           &out);
-      if (status != SHEARCELL_STATUS_OK)
-        error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[i], tag[j],
-                                      shearcell_status_string(status)));
-      touch[jj] = out.touching ? 1 : 0;
-      if (out.points && (newton_pair || j < nlocal || !swap)) {
-        pvector[0] += 1.0;
-        pvector[1] += out.points;
+      batch_pairs.push_back((uint32_t) (swap ? j : i));
+      batch_pairs.push_back((uint32_t) (swap ? i : j));
+      batch_history.insert(batch_history.end(), h, h + HISTORY);
+      batch_meta.push_back(BatchPair{i, j, &touch[jj], h, swap});
+    }
+  }
+  // Two spheres: the batch evaluates them as shearcell_pair_sphere_sphere on the first 7
+  // doubles of the history.
+  const size_t count = batch_meta.size();
+  batch_out.resize(count);
+  size_t bad = 0;
+  const int status = shearcell_pair_shape_pair_batch(
+      params, atom_body_cache.data(), atom_handle.data(), (size_t) nall, batch_pairs.data(),
+      count, reinterpret_cast<ShearcellShapeHistory *>(batch_history.data()), advance,
+      batch_out.data(), &bad);
+  if (status != SHEARCELL_STATUS_OK) {
+    if (bad < count)
+      error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[batch_meta[bad].i],
+                                    tag[batch_meta[bad].j], shearcell_status_string(status)));
+    error->one(FLERR, fmt::format("pair shearcell: {}", shearcell_status_string(status)));
+  }
+  // Scatter, in the list's order.
+  for (size_t k = 0; k < count; k++) {
+    const BatchPair &p = batch_meta[k];
+    const ShearcellPairForce &out = batch_out[k];
+    const int i = p.i, j = p.j;
+    const bool swap = p.swap;
+    memcpy(p.h, &batch_history[HISTORY * k], sizeof(double) * HISTORY);
+    *p.touch = out.touching ? 1 : 0;
+    if (out.points && (newton_pair || j < nlocal || !swap)) {
+      pvector[0] += 1.0;
+      pvector[1] += out.points;
+    }
+    const double sign = swap ? -1.0 : 1.0;
+    const double fi[3] = {sign * out.force[0], sign * out.force[1], sign * out.force[2]};
+    const double fj[3] = {-fi[0], -fi[1], -fi[2]};
+    // Torques about shearcell's centres, moved to the atoms' positions.
+    double ti[3], tj[3];
+    shearcell_lammps::torque_about_atom(swap ? out.torque_b : out.torque_a, &atom_arm[3 * i], fi, ti);
+    shearcell_lammps::torque_about_atom(swap ? out.torque_a : out.torque_b, &atom_arm[3 * j], fj, tj);
+    for (int k3 = 0; k3 < 3; k3++) {
+      f[i][k3] += fi[k3];
+      torque[i][k3] += ti[k3];
+    }
+    if (newton_pair || j < nlocal) {
+      for (int k3 = 0; k3 < 3; k3++) {
+        f[j][k3] += fj[k3];
+        torque[j][k3] += tj[k3];
       }
-      const double sign = swap ? -1.0 : 1.0;
-      const double fi[3] = {sign * out.force[0], sign * out.force[1], sign * out.force[2]};
-      const double fj[3] = {-fi[0], -fi[1], -fi[2]};
-      // Torques about shearcell's centres, moved to the atoms' positions.
-      double ti[3], tj[3];
-      shearcell_lammps::torque_about_atom(swap ? out.torque_b : out.torque_a, &atom_arm[3 * i], fi, ti);
-      shearcell_lammps::torque_about_atom(swap ? out.torque_a : out.torque_b, &atom_arm[3 * j], fj, tj);
-      for (int k = 0; k < 3; k++) {
-        f[i][k] += fi[k];
-        torque[i][k] += ti[k];
-      }
-      if (newton_pair || j < nlocal) {
-        for (int k = 0; k < 3; k++) {
-          f[j][k] += fj[k];
-          torque[j][k] += tj[k];
-        }
-      }
-      if (evflag)
-        ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fi[0], fi[1], fi[2], delx, dely, delz);
+    }
+    if (evflag) {
+      const double delx = x[i][0] - x[j][0], dely = x[i][1] - x[j][1], delz = x[i][2] - x[j][2];
+      ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, fi[0], fi[1], fi[2], delx, dely, delz);
     }
   }
 }

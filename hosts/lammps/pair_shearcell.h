@@ -60,6 +60,22 @@ class PairShearcell : public Pair {
   std::vector<double> atom_arm;
   std::vector<bigint> atom_stamp;
   bigint stamp;
+  std::vector<const ShearcellPairShape *> atom_handle;    // atom_shape[i]->shape
+
+  // One batched call per force evaluation (shearcell_pair_*_batch): the pairs that need a
+  // call, collected from the whole neighbour list, then their results scattered back.
+  struct BatchPair {
+    int i, j;       // LAMMPS's atoms (i owns the list entry)
+    int *touch;     // the list entry's touch flag
+    double *h;      // the list entry's history
+    bool swap;      // A is j (the atom of smaller ID)
+  };
+  std::vector<ShearcellPairBody> sphere_bodies;    // atom_style sphere: filled when used
+  std::vector<bigint> sphere_stamp;
+  std::vector<uint32_t> batch_pairs;
+  std::vector<BatchPair> batch_meta;
+  std::vector<double> batch_history;
+  std::vector<ShearcellPairForce> batch_out;
 
   void allocate();
   void make_params();
