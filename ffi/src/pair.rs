@@ -579,36 +579,27 @@ unsafe fn batch_slice_mut<'a, T>(p: *mut T, len: usize, what: &str) -> BatchResu
     unsafe { slice_mut(p, len, what) }.map_err(|f| (f.status, NO_PAIR))
 }
 
-/// Every body converted and checked once: a bad body fails only the pairs that use it.
-fn batch_bodies(
+/// Bodies `a` and `b` of pair `k` (`pairs[2k]`, `pairs[2k + 1]`), each checked once per batch
+/// (`checked[i]`; `sphere(i)`: body `i` must be a sphere). Only the pairs' bodies are checked:
+/// a stale body no pair uses is no error.
+fn batch_pair(
     bodies: &[ShearcellPairBody],
-    sphere: impl Fn(usize) -> bool,
-) -> Vec<Result<PairBody, ShearcellStatus>> {
-    bodies
-        .iter()
-        .enumerate()
-        .map(|(k, b)| {
-            let body = kernel_body(b);
-            body.validate(sphere(k))
-                .map(|()| body)
-                .map_err(|e| status_of(&e))
-        })
-        .collect()
-}
-
-/// Bodies `a` and `b` of pair `k` (`pairs[2k]`, `pairs[2k + 1]`).
-fn batch_pair<'a>(
-    bodies: &'a [Result<PairBody, ShearcellStatus>],
+    checked: &mut [bool],
     pairs: &[u32],
     k: usize,
-) -> BatchResult<(usize, usize, &'a PairBody, &'a PairBody)> {
+    sphere: impl Fn(usize) -> bool,
+) -> BatchResult<(usize, usize)> {
     let (ia, ib) = (pairs[2 * k] as usize, pairs[2 * k + 1] as usize);
-    let body = |i: usize| match bodies.get(i) {
-        None => Err((ShearcellStatus::OutOfRange, k)),
-        Some(Err(s)) => Err((*s, k)),
-        Some(Ok(b)) => Ok(b),
-    };
-    Ok((ia, ib, body(ia)?, body(ib)?))
+    for i in [ia, ib] {
+        let b = bodies.get(i).ok_or((ShearcellStatus::OutOfRange, k))?;
+        if !checked[i] {
+            kernel_body(b)
+                .validate(sphere(i))
+                .map_err(|e| (status_of(&e), k))?;
+            checked[i] = true;
+        }
+    }
+    Ok((ia, ib))
 }
 
 /// Run a batch: the status alone, `*bad_index` (optional) gets the first bad pair.
@@ -639,9 +630,9 @@ unsafe fn evaluate_batch(
 /// &bodies[pairs[2k]], &bodies[pairs[2k + 1]], &histories[k], advance, &out[k])`, in order
 /// (a pair of a body with itself included; the batch is for distinct pairs).
 ///
-/// All or nothing: the whole batch is checked before any force is computed, and the results
-/// are written only when every pair has succeeded, so on any failure `histories` and `out`
-/// are untouched. `*bad_index` (optional) receives `count` on success, else the index of the
+/// All or nothing: the whole batch is checked before any force is computed or anything
+/// written, so on any failure of the input `histories` and `out` are untouched. (A `PANIC`
+/// status, a bug of shearcell's and never the input's, may leave them partly written.) `*bad_index` (optional) receives `count` on success, else the index of the
 /// first bad pair (an index outside `bodies`, a bad body that the pair uses, a non-finite
 /// history), or `SIZE_MAX` for a failure of the whole call (NULL or misaligned arrays, a
 /// flag other than 0/1, a panic). A bad body that no pair uses is not an error, so `bodies`
@@ -674,26 +665,20 @@ pub unsafe extern "C" fn shearcell_pair_sphere_sphere_batch(
             )?;
             let histories = batch_slice_mut(histories, count, "histories")?;
             let out = batch_slice_mut(out, count, "out")?;
-            let bodies = batch_bodies(bodies, |_| true);
-            let mut work = Vec::with_capacity(count);
+            // Pass 1: every pair checked, nothing written.
+            let mut checked = vec![false; bodies.len()];
             for (k, h) in histories.iter().enumerate() {
-                let (_, _, a, b) = batch_pair(&bodies, pairs, k)?;
-                let h = sphere_history(h).map_err(|f| (f.status, k))?;
-                work.push((a, b, h));
+                batch_pair(bodies, &mut checked, pairs, k, |_| true)?;
+                sphere_history(h).map_err(|f| (f.status, k))?;
             }
-            let results: Vec<_> = work
-                .into_iter()
-                .map(|(a, b, mut h)| {
-                    let f = pair::sphere_sphere(params, a, b, &mut h, advance);
-                    (
-                        sphere_history_out(&h),
-                        force_out(f, h != SphereHistory::default()),
-                    )
-                })
-                .collect();
-            for ((h, o), (rh, ro)) in histories.iter_mut().zip(out.iter_mut()).zip(results) {
-                *h = rh;
-                *o = ro;
+            // Pass 2: cannot fail (but for a panic, a bug of shearcell's).
+            for (k, (h, o)) in histories.iter_mut().zip(out.iter_mut()).enumerate() {
+                let (ia, ib) = (pairs[2 * k] as usize, pairs[2 * k + 1] as usize);
+                let (a, b) = (kernel_body(&bodies[ia]), kernel_body(&bodies[ib]));
+                let mut kh = sphere_history(h).map_err(|f| (f.status, k))?;
+                let f = pair::sphere_sphere(params, &a, &b, &mut kh, advance);
+                *h = sphere_history_out(&kh);
+                *o = force_out(f, kh != SphereHistory::default());
             }
             Ok(())
         })
@@ -746,51 +731,41 @@ pub unsafe extern "C" fn shearcell_pair_shape_pair_batch(
             )?;
             let histories = batch_slice_mut(histories, count, "histories")?;
             let out = batch_slice_mut(out, count, "out")?;
-            let bodies = batch_bodies(bodies, |i| shapes[i].is_none());
-            let mut work = Vec::with_capacity(count);
+            let sphere = |i: usize| shapes[i].is_none();
+            // The first SHEARCELL_SPHERE_HISTORY_DOUBLES words as a sphere history.
+            let as_sphere = |h: &ShearcellShapeHistory| ShearcellSphereHistory {
+                tangential: [h.words[0], h.words[1], h.words[2]],
+                rolling_torque: [h.words[3], h.words[4], h.words[5]],
+                touching: h.words[6],
+            };
+            // Pass 1: every pair checked, nothing written.
+            let mut checked = vec![false; bodies.len()];
             for (k, h) in histories.iter().enumerate() {
-                let (ia, ib, a, b) = batch_pair(&bodies, pairs, k)?;
-                let (sa, sb) = (shapes[ia], shapes[ib]);
-                if sa.is_none() && sb.is_none() {
-                    let words = &h.words[..SHEARCELL_SPHERE_HISTORY_DOUBLES];
-                    let sh = ShearcellSphereHistory {
-                        tangential: [words[0], words[1], words[2]],
-                        rolling_torque: [words[3], words[4], words[5]],
-                        touching: words[6],
-                    };
-                    let sh = sphere_history(&sh).map_err(|f| (f.status, k))?;
-                    work.push((a, sa, b, sb, Err(sh)));
-                } else {
-                    work.push((a, sa, b, sb, Ok(shape_history(h))));
+                let (ia, ib) = batch_pair(bodies, &mut checked, pairs, k, sphere)?;
+                if sphere(ia) && sphere(ib) {
+                    sphere_history(&as_sphere(h)).map_err(|f| (f.status, k))?;
                 }
             }
-            let results: Vec<_> = work
-                .into_iter()
-                .map(|(a, sa, b, sb, h)| match h {
-                    Ok(mut h) => {
-                        let f = pair::shape_pair(params, a, sa, b, sb, &mut h, advance);
-                        let stored = shape_history_out(&h);
-                        let touching = stored.words.iter().any(|w| w.to_bits() != 0);
-                        (Ok(stored), force_out(f, touching))
-                    }
-                    Err(mut h) => {
-                        let f = pair::sphere_sphere(params, a, b, &mut h, advance);
-                        let touching = h != SphereHistory::default();
-                        (Err(sphere_history_out(&h)), force_out(f, touching))
-                    }
-                })
-                .collect();
-            for ((h, o), (rh, ro)) in histories.iter_mut().zip(out.iter_mut()).zip(results) {
-                match rh {
-                    Ok(stored) => *h = stored,
-                    Err(s) => {
-                        let words = &mut h.words[..SHEARCELL_SPHERE_HISTORY_DOUBLES];
-                        words[..3].copy_from_slice(&s.tangential);
-                        words[3..6].copy_from_slice(&s.rolling_torque);
-                        words[6] = s.touching;
-                    }
+            // Pass 2: cannot fail (but for a panic, a bug of shearcell's).
+            for (k, (h, o)) in histories.iter_mut().zip(out.iter_mut()).enumerate() {
+                let (ia, ib) = (pairs[2 * k] as usize, pairs[2 * k + 1] as usize);
+                let (a, b) = (kernel_body(&bodies[ia]), kernel_body(&bodies[ib]));
+                let (sa, sb) = (shapes[ia], shapes[ib]);
+                if sa.is_none() && sb.is_none() {
+                    let mut kh = sphere_history(&as_sphere(h)).map_err(|f| (f.status, k))?;
+                    let f = pair::sphere_sphere(params, &a, &b, &mut kh, advance);
+                    let s = sphere_history_out(&kh);
+                    h.words[..3].copy_from_slice(&s.tangential);
+                    h.words[3..6].copy_from_slice(&s.rolling_torque);
+                    h.words[6] = s.touching;
+                    *o = force_out(f, kh != SphereHistory::default());
+                } else {
+                    let mut kh = shape_history(h);
+                    let f = pair::shape_pair(params, &a, sa, &b, sb, &mut kh, advance);
+                    *h = shape_history_out(&kh);
+                    let touching = h.words.iter().any(|w| w.to_bits() != 0);
+                    *o = force_out(f, touching);
                 }
-                *o = ro;
             }
             Ok(())
         })
