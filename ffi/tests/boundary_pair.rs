@@ -389,7 +389,7 @@ fn sphere_row(k: usize) -> Vec<ShearcellPairBody> {
             );
             b.velocity = DVec3::new(-0.01 * n as f64, 0.05, 0.02 * n as f64);
             b.half_velocity = b.velocity;
-            b.angular_velocity = DVec3::new(3.0, -1.0 * n as f64, 2.0);
+            b.angular_velocity = DVec3::new(3.0, -(n as f64), 2.0);
             b.half_angular_velocity = b.angular_velocity;
             c_body(&b)
         })
