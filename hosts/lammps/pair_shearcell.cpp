@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 // pair_style shearcell: shearcell's contact law for LAMMPS spheres and rounded polyhedra (see
 // pair_shearcell.h and docs/lammps.md). The physics is all shearcell's
-// (shearcell_pair_sphere_sphere, shearcell_pair_shape_pair); this file moves LAMMPS's
-// per-atom data in and the forces out, and keeps the per-pair history in LAMMPS's
+// (shearcell_pair_sphere_sphere_batch, shearcell_pair_shape_pair_batch: one call per force
+// evaluation over the neighbour list's pairs); this file moves LAMMPS's per-atom data in and
+// the forces out, and keeps the per-pair history in LAMMPS's
 // neighbour-history fix, which carries it across neighbour rebuilds, between MPI ranks and
 // into restart files.
 //
@@ -265,6 +266,11 @@ double PairShearcell::memory_usage()
   bytes += (double) atom_shape.capacity() * sizeof(void *);
   bytes += (double) atom_body_cache.capacity() * sizeof(ShearcellPairBody);
   bytes += (double) (atom_arm.capacity() + atom_stamp.capacity()) * sizeof(double);
+  bytes += (double) sphere_bodies.capacity() * sizeof(ShearcellPairBody);
+  bytes += (double) (sphere_stamp.capacity() + batch_history.capacity()) * sizeof(double);
+  bytes += (double) batch_pairs.capacity() * sizeof(uint32_t);
+  bytes += (double) batch_meta.capacity() * sizeof(BatchPair);
+  bytes += (double) batch_out.capacity() * sizeof(ShearcellPairForce);
   return bytes;
 }
 
