@@ -195,8 +195,12 @@ fn try_polyhedron_polyhedron(u: &mut Unstructured) -> Result<bool> {
     if reach - d_ref > tol {
         assert!(
             !cold.is_empty(),
-            "missed contact: overlap {}",
-            reach - d_ref
+            "missed contact: overlap {}\na {:?} r {}\nb {:?} r {}\npa {pa:?}\npb {pb:?}\nmode {mode:?} d_ref {d_ref} reach {reach} tol {tol}",
+            reach - d_ref,
+            a.vertices(),
+            a.rounding(),
+            b.vertices(),
+            b.rounding(),
         );
         assert!(
             (total(&cold) - (reach - d_ref)).abs() <= tol,

@@ -17,6 +17,9 @@ use glam::DVec3;
 
 /// Relative duality-gap tolerance of GJK (on the squared distance).
 pub(super) const GJK_REL: f64 = 1e-13;
+/// The duality gap's rounding relative to the squared scale of the pair (about 50 ulps):
+/// a finite-convergence exit within it is accepted at any distance.
+const GAP_ROUNDING: f64 = 1e-14;
 /// Most GJK iterations (a polytope pair converges in far fewer).
 const GJK_MAX_ITER: usize = 64;
 
@@ -243,7 +246,13 @@ pub(super) fn gjk(
         None => return Gjk::Intersecting,
     };
     let touch2 = (TOUCH_REL * rel.scale) * (TOUCH_REL * rel.scale);
+    // The rounding of the duality gap: v carries an absolute error of a few ulps of the
+    // support points (|w| ≤ scale), so vv − v·w is only known to about eps·scale·|w|.
+    let gap_rounding = GAP_ROUNDING * rel.scale * rel.scale;
     let mut vv = v.length_squared();
+    // The closest simplex seen: what a restart that cycles falls back to.
+    let mut best = (*s, v, vv);
+    let mut restarted = false;
     for _ in 0..GJK_MAX_ITER {
         if !(vv > touch2) {
             return Gjk::Intersecting;
@@ -260,10 +269,18 @@ pub(super) fn gjk(
         }
         if s.contains(ia as u8, ib as u8) {
             // Finite convergence: the support is already in the simplex. Only trustworthy with a
-            // small duality gap; otherwise the simplex was degenerate: restart from w.
-            if vv - vw <= 1e-9 * vv {
+            // small duality gap (relative, or at the rounding of a tiny distance between large
+            // cores); otherwise the simplex was degenerate: restart from w, once, then take the
+            // closest simplex seen.
+            if vv - vw <= 1e-9 * vv + gap_rounding {
                 return Gjk::Separated(v);
             }
+            if restarted {
+                let (bs, bv, _) = best;
+                *s = bs;
+                return Gjk::Separated(bv);
+            }
+            restarted = true;
             s.v[0] = SV {
                 w,
                 ia: ia as u8,
@@ -293,10 +310,16 @@ pub(super) fn gjk(
                 }
                 v = nv;
                 vv = nvv;
+                if vv < best.2 {
+                    best = (*s, v, vv);
+                }
             }
         }
     }
-    Gjk::Separated(v)
+    // Out of iterations (a cycling degenerate simplex): the closest simplex seen.
+    let (bs, bv, _) = best;
+    *s = bs;
+    Gjk::Separated(bv)
 }
 
 #[inline]
