@@ -209,6 +209,19 @@ impl Counts {
     }
 }
 
+/// A pair's periodic image of `j` is −1, 0 or 1 (the neighbour search's only values): any
+/// other would put the pair, and a gap certificate computed for it, at another distance than
+/// the one its entry stands for once the lists are rebuilt.
+fn periodic_image(image: f64) -> Result<()> {
+    if image == -1.0 || image == 0.0 || image == 1.0 {
+        Ok(())
+    } else {
+        Err(Error::BadSnapshot(
+            "a pair's periodic image other than -1, 0 or 1",
+        ))
+    }
+}
+
 /// The particle index of a saved list entry, checked against the particle count.
 fn particle_index(i: u32, n: usize, what: &'static str) -> Result<usize> {
     if (i as usize) < n {
@@ -577,6 +590,7 @@ impl<S: Storage> ShearCell<S> {
             if pair(p.i, p.j)? != (SPHERE, SPHERE) {
                 return Err(Error::BadSnapshot("a sphere pair involves a polyhedron"));
             }
+            periodic_image(p.image)?;
         }
         let mut order = WallOrder::new(n);
         for _ in 0..counts.sphere_walls {
@@ -608,6 +622,7 @@ impl<S: Storage> ShearCell<S> {
             if pair(p.i, p.j)? == (SPHERE, SPHERE) {
                 return Err(Error::BadSnapshot("a polyhedron pair of two spheres"));
             }
+            periodic_image(p.image)?;
             if !p.gap_threshold.is_finite() {
                 return Err(Error::BadSnapshot("a gap certificate not finite"));
             }
