@@ -579,6 +579,32 @@ unsafe fn batch_slice_mut<'a, T>(p: *mut T, len: usize, what: &str) -> BatchResu
     unsafe { slice_mut(p, len, what) }.map_err(|f| (f.status, NO_PAIR))
 }
 
+/// The inputs both batch calls share, checked: the parameters, the `advance` flag, the
+/// `body_count` bodies and the `2 count` pair indices.
+///
+/// # Safety
+/// As the batch calls' contracts for these arguments.
+unsafe fn batch_inputs<'a>(
+    params: *const ShearcellPairParams,
+    advance: u32,
+    bodies: *const ShearcellPairBody,
+    body_count: usize,
+    pairs: *const u32,
+    count: usize,
+) -> BatchResult<(&'a PairParams, bool, &'a [ShearcellPairBody], &'a [u32])> {
+    // SAFETY: the caller's contract.
+    unsafe {
+        let params = params_ref(params).map_err(|f| (f.status, NO_PAIR))?;
+        let advance = flag(advance, "advance").map_err(|f| (f.status, NO_PAIR))?;
+        let bodies = batch_slice(bodies, body_count, "bodies")?;
+        let indices = count
+            .checked_mul(2)
+            .ok_or((ShearcellStatus::OutOfRange, NO_PAIR))?;
+        let pairs = batch_slice(pairs, indices, "pairs")?;
+        Ok((params, advance, bodies, pairs))
+    }
+}
+
 /// Bodies `a` and `b` of pair `k` (`pairs[2k]`, `pairs[2k + 1]`), each checked once per batch
 /// (`checked[i]`; `sphere(i)`: body `i` must be a sphere). Only the pairs' bodies are checked:
 /// a stale body no pair uses is no error.
@@ -653,16 +679,8 @@ pub unsafe extern "C" fn shearcell_pair_sphere_sphere_batch(
     // SAFETY: the caller's contract.
     unsafe {
         evaluate_batch(count, bad_index, || {
-            let params = params_ref(params).map_err(|f| (f.status, NO_PAIR))?;
-            let advance = flag(advance, "advance").map_err(|f| (f.status, NO_PAIR))?;
-            let bodies = batch_slice(bodies, body_count, "bodies")?;
-            let pairs = batch_slice(
-                pairs,
-                count
-                    .checked_mul(2)
-                    .ok_or((ShearcellStatus::OutOfRange, NO_PAIR))?,
-                "pairs",
-            )?;
+            let (params, advance, bodies, pairs) =
+                batch_inputs(params, advance, bodies, body_count, pairs, count)?;
             let histories = batch_slice_mut(histories, count, "histories")?;
             let out = batch_slice_mut(out, count, "out")?;
             // Pass 1: every pair checked, nothing written.
@@ -713,22 +731,14 @@ pub unsafe extern "C" fn shearcell_pair_shape_pair_batch(
     // SAFETY: the caller's contract.
     unsafe {
         evaluate_batch(count, bad_index, || {
-            let params = params_ref(params).map_err(|f| (f.status, NO_PAIR))?;
-            let advance = flag(advance, "advance").map_err(|f| (f.status, NO_PAIR))?;
-            let bodies = batch_slice(bodies, body_count, "bodies")?;
+            let (params, advance, bodies, pairs) =
+                batch_inputs(params, advance, bodies, body_count, pairs, count)?;
             let shapes = batch_slice(shapes, body_count, "shapes")?;
             let shapes = shapes
                 .iter()
                 .map(|&s| shape_ref(s, "shapes[i]"))
                 .collect::<FfiResult<Vec<_>>>()
                 .map_err(|f| (f.status, NO_PAIR))?;
-            let pairs = batch_slice(
-                pairs,
-                count
-                    .checked_mul(2)
-                    .ok_or((ShearcellStatus::OutOfRange, NO_PAIR))?,
-                "pairs",
-            )?;
             let histories = batch_slice_mut(histories, count, "histories")?;
             let out = batch_slice_mut(out, count, "out")?;
             let sphere = |i: usize| shapes[i].is_none();

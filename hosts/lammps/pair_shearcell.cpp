@@ -344,24 +344,14 @@ void PairShearcell::compute_spheres()
       params, sphere_bodies.data(), (size_t) nall, batch_pairs.data(), count,
       reinterpret_cast<ShearcellSphereHistory *>(batch_history.data()), advance, batch_out.data(),
       &bad);
-  if (status != SHEARCELL_STATUS_OK) {
-    if (bad < count)
-      error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[batch_meta[bad].i],
-                                    tag[batch_meta[bad].j], shearcell_status_string(status)));
-    error->one(FLERR, fmt::format("pair shearcell: {}", shearcell_status_string(status)));
-  }
+  check_batch(status, bad);
   // Scatter, in the list's order.
   for (size_t k = 0; k < count; k++) {
     const BatchPair &p = batch_meta[k];
     const ShearcellPairForce &out = batch_out[k];
     const int i = p.i, j = p.j;
     const bool swap = p.swap;
-    memcpy(p.h, &batch_history[HISTORY * k], sizeof(double) * HISTORY);
-    *p.touch = out.touching ? 1 : 0;
-    if (out.points && (newton_pair || j < nlocal || !swap)) {
-      pvector[0] += 1.0;
-      pvector[1] += out.points;
-    }
+    keep_history(k, nlocal, HISTORY);
     const double sign = swap ? -1.0 : 1.0;
     const double fx = sign * out.force[0], fy = sign * out.force[1], fz = sign * out.force[2];
     const double *ti = swap ? out.torque_b : out.torque_a;
@@ -513,24 +503,14 @@ void PairShearcell::compute_bodies()
       params, atom_body_cache.data(), atom_handle.data(), (size_t) nall, batch_pairs.data(),
       count, reinterpret_cast<ShearcellShapeHistory *>(batch_history.data()), advance,
       batch_out.data(), &bad);
-  if (status != SHEARCELL_STATUS_OK) {
-    if (bad < count)
-      error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", tag[batch_meta[bad].i],
-                                    tag[batch_meta[bad].j], shearcell_status_string(status)));
-    error->one(FLERR, fmt::format("pair shearcell: {}", shearcell_status_string(status)));
-  }
+  check_batch(status, bad);
   // Scatter, in the list's order.
   for (size_t k = 0; k < count; k++) {
     const BatchPair &p = batch_meta[k];
     const ShearcellPairForce &out = batch_out[k];
     const int i = p.i, j = p.j;
     const bool swap = p.swap;
-    memcpy(p.h, &batch_history[HISTORY * k], sizeof(double) * HISTORY);
-    *p.touch = out.touching ? 1 : 0;
-    if (out.points && (newton_pair || j < nlocal || !swap)) {
-      pvector[0] += 1.0;
-      pvector[1] += out.points;
-    }
+    keep_history(k, nlocal, HISTORY);
     const double sign = swap ? -1.0 : 1.0;
     const double fi[3] = {sign * out.force[0], sign * out.force[1], sign * out.force[2]};
     const double fj[3] = {-fi[0], -fi[1], -fi[2]};
@@ -587,4 +567,34 @@ void PairShearcell::read_restart_settings(FILE *fp)
   }
   MPI_Bcast(&law, sizeof(law), MPI_BYTE, 0, world);
   MPI_Bcast(&corrections, 1, MPI_INT, 0, world);
+}
+
+/* ----------------------------------------------------------------------
+   A failed batch call ends the run with its message (and the first bad pair's atoms).
+------------------------------------------------------------------------- */
+
+void PairShearcell::check_batch(int status, size_t bad)
+{
+  if (status == SHEARCELL_STATUS_OK) return;
+  if (bad < batch_meta.size())
+    error->one(FLERR, fmt::format("pair shearcell: atoms {} and {}: {}", atom->tag[batch_meta[bad].i],
+                                  atom->tag[batch_meta[bad].j], shearcell_status_string(status)));
+  error->one(FLERR, fmt::format("pair shearcell: {}", shearcell_status_string(status)));
+}
+
+/* ----------------------------------------------------------------------
+   Batch pair k's new history (`history` doubles) and touch flag back into its list entry, and its contact
+   counted once (by the rank that owns A, or i's rank with newton on).
+------------------------------------------------------------------------- */
+
+void PairShearcell::keep_history(size_t k, int nlocal, int history)
+{
+  const BatchPair &p = batch_meta[k];
+  const ShearcellPairForce &out = batch_out[k];
+  memcpy(p.h, &batch_history[history * k], sizeof(double) * history);
+  *p.touch = out.touching ? 1 : 0;
+  if (out.points && (force->newton_pair || p.j < nlocal || !p.swap)) {
+    pvector[0] += 1.0;
+    pvector[1] += out.points;
+  }
 }

@@ -83,6 +83,8 @@ class PairShearcell : public Pair {
   const shearcell_lammps::BodyShape *shape_of(int i);
   void compute_spheres();
   void compute_bodies();
+  void check_batch(int status, size_t bad);
+  void keep_history(size_t k, int nlocal, int history);
 };
 
 }    // namespace LAMMPS_NS
