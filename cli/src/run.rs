@@ -55,6 +55,10 @@ pub struct RunArgs {
     /// Friction coefficient of the front and back (y) walls (default: the wall friction, 0.9).
     #[arg(long)]
     pub side_wall_friction: Option<f64>,
+    /// Particle–particle Coulomb friction coefficient (default: Table 1's 0.6). The dense
+    /// preparation's frictionless stage still switches it off until 2.5 s.
+    #[arg(long)]
+    pub friction: Option<f64>,
     /// What the dense preparation's frictionless stage (to 2.5 s) switches off: `all`
     /// (particle and wall friction and rolling resistance) or `particle` (particle–particle
     /// friction only, the paper's words).
@@ -129,6 +133,7 @@ impl RunArgs {
             ("cell_length", self.cell_length),
             ("dt_fraction", self.dt_fraction),
             ("stiffness", self.stiffness),
+            ("friction", self.friction),
         ] {
             if let Some(v) = value {
                 parts.push(format!("{name}={v}"));
@@ -173,6 +178,9 @@ pub fn sample_def(args: &RunArgs) -> Result<SampleDef, String> {
     }
     if let Some(mu) = args.side_wall_friction {
         def.law.side_wall_friction = mu;
+    }
+    if let Some(mu) = args.friction {
+        def.law.friction = mu;
     }
     def.validate().map_err(|e| format!("invalid sample: {e}"))?;
     Ok(def)

@@ -115,6 +115,8 @@ fn bad_options_give_one_error_line_and_a_nonzero_exit() {
         &["run", "--t-end", "nan", "--out", dir],
         &["run", "--t-end", "-1", "--out", dir],
         &["run", "--output-interval", "0", "--out", dir],
+        &["run", "--friction", "-0.5", "--out", dir],
+        &["run", "--friction", "nan", "--out", dir],
         &["run", "--no-such-option"],
         &["peer-scene", "--packing", "/nonexistent/packing.csv"],
         &[

@@ -95,6 +95,7 @@ fn run_args(args: &ReproduceArgs, scenario: &str, out: PathBuf) -> RunArgs {
         skin_fraction: 0.125,
         stiffness: None,
         side_wall_friction: None,
+        friction: None,
         frictionless_stage: crate::run::FrictionlessStage::All,
         manifold: crate::run::ManifoldChoice::Multi,
         quiet: true,
