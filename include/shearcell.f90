@@ -760,6 +760,22 @@ module shearcell
       integer(c_int32_t) :: status
     end function
 
+    function shearcell_cell_bind_to_walls(cell, within, bound) bind(c, name="shearcell_cell_bind_to_walls") &
+        result(status)
+      import :: c_int32_t, c_ptr, c_double, c_size_t
+      type(c_ptr), value :: cell
+      real(c_double), value :: within
+      integer(c_size_t), intent(out) :: bound
+      integer(c_int32_t) :: status
+    end function
+
+    function shearcell_cell_bound_count(cell, out) bind(c, name="shearcell_cell_bound_count") result(status)
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: cell
+      integer(c_size_t), intent(out) :: out
+      integer(c_int32_t) :: status
+    end function
+
     function shearcell_cell_info(cell, out) bind(c, name="shearcell_cell_info") result(status)
       import :: c_int32_t, c_ptr, ShearcellCellInfo
       type(c_ptr), value :: cell

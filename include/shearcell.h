@@ -1233,6 +1233,17 @@ SHEARCELL_API
 ShearcellStatus shearcell_cell_set_gravity(struct ShearcellCell *cell,
                                            struct ShearcellVec3 gravity);
 
+/// Bind the particles within `within` m of the top or bottom wall to it (rough platens).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_bind_to_walls(struct ShearcellCell *cell,
+                                             double within,
+                                             size_t *bound);
+
+/// The number of particles bound to the walls (see `shearcell_cell_bind_to_walls`).
+SHEARCELL_API
+ShearcellStatus shearcell_cell_bound_count(const struct ShearcellCell *cell,
+                                           size_t *out);
+
 /// A summary: counts, capacity, time (s), time steps (s), geometry (m), last step, energy (J).
 SHEARCELL_API
 ShearcellStatus shearcell_cell_info(const struct ShearcellCell *cell,

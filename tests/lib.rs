@@ -4,7 +4,8 @@ pub mod certificate_checks;
 pub mod contact_checks;
 pub mod snapshot_checks;
 
-use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ShearCell};
+use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ParallelFor, ShearCell};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A heap-backed cell with the given definition and capacity.
 pub fn cell(def: &CellDef, capacity: Capacity) -> ShearCell<Heap> {
@@ -26,4 +27,33 @@ pub fn crossing(samples: &[(f64, f64)], rising: bool, after: f64) -> Option<f64>
         };
         hit.then(|| t0 + (t1 - t0) * (-y0) / (y1 - y0))
     })
+}
+
+/// A minimal pool: `threads` scoped threads pull work items from a shared counter, so items
+/// run in a nondeterministic order on nondeterministic threads.
+pub struct ScopedPool {
+    /// Worker threads.
+    pub threads: usize,
+}
+
+impl ParallelFor for ScopedPool {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..self.threads {
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= count {
+                            break;
+                        }
+                        task(k);
+                    }
+                });
+            }
+        });
+    }
+    fn threads(&self) -> usize {
+        self.threads
+    }
 }

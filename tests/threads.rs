@@ -2,37 +2,9 @@
 //! spheres and with polyhedra, across neighbour-list rebuilds.
 
 use shearcell_kernel::{
-    Capacity, Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
+    Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
 };
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// A minimal pool: `threads` scoped threads pull work items from a shared counter, so items
-/// run in a nondeterministic order on nondeterministic threads.
-struct ScopedPool {
-    threads: usize,
-}
-
-impl ParallelFor for ScopedPool {
-    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
-        let next = AtomicUsize::new(0);
-        std::thread::scope(|s| {
-            for _ in 0..self.threads {
-                s.spawn(|| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        if k >= count {
-                            break;
-                        }
-                        task(k);
-                    }
-                });
-            }
-        });
-    }
-    fn threads(&self) -> usize {
-        self.threads
-    }
-}
+use shearcell_tests::ScopedPool;
 
 fn loaded(scenario: Scenario, n: usize) -> (ShearCell<Heap>, ProtocolRun) {
     let def = SampleDef::scaled(scenario, n);

@@ -55,6 +55,11 @@ pub struct RunArgs {
     /// Friction coefficient of the front and back (y) walls (default: the wall friction, 0.9).
     #[arg(long)]
     pub side_wall_friction: Option<f64>,
+    /// Rough shearing walls: at shear start the particles touching the top or bottom wall
+    /// (surface within a tenth of the smallest particle radius) are bound to it and move
+    /// with it, like the rough platens of a laboratory cell (default: flat frictional walls).
+    #[arg(long)]
+    pub rough_walls: bool,
     /// Particle–particle Coulomb friction coefficient (default: Table 1's 0.6). The dense
     /// preparation's frictionless stage still switches it off until 2.5 s.
     #[arg(long)]
@@ -128,6 +133,9 @@ impl RunArgs {
         }
         if self.manifold == ManifoldChoice::Single {
             parts.push("manifold=single".to_owned());
+        }
+        if self.rough_walls {
+            parts.push("rough_walls".to_owned());
         }
         for (name, value) in [
             ("cell_length", self.cell_length),
@@ -374,6 +382,16 @@ pub fn run_cell(
         }
         let n = steps_per_row.min((total_steps - cell.steps()) as usize);
         for _ in 0..n {
+            if args.rough_walls && cell.bound_count() == 0 && cell.time() >= shear_start - 0.5 * dt
+            {
+                let within = 0.1
+                    * cell
+                        .bodies()
+                        .iter()
+                        .map(|b| b.radius)
+                        .fold(f64::INFINITY, f64::min);
+                cell.bind_to_walls(within).map_err(|e| e.to_string())?;
+            }
             protocol.update(cell).map_err(|e| e.to_string())?;
             cell.step_parallel(pool).map_err(|e| {
                 format!("step {} (t = {:.6} s): {e}", cell.steps() + 1, cell.time())

@@ -5,7 +5,7 @@
 
 use crate::cell::{ShearcellCell, with_cell};
 use crate::defs::{ShearcellCapacity, ShearcellContactLaw};
-use crate::guard::{finite, put, read};
+use crate::guard::{check_ptr, finite, put, read};
 use crate::results::{ShearcellCellInfo, ShearcellWallState};
 use crate::status::ShearcellStatus;
 use crate::types::{ShearcellVec3, flag, wall_id};
@@ -244,6 +244,37 @@ pub unsafe extern "C" fn shearcell_cell_set_gravity(
         let g = gravity.to_kernel("gravity")?;
         c.cell.set_gravity(g)?;
         Ok(())
+    })
+}
+
+/// Bind the particles within `within` m of the top or bottom wall to it (rough platens).
+///
+/// `within` is finite and >= 0 (0: the particles touching a wall). A bound particle moves
+/// with its wall from now on, without turning, and the forces on it act on the wall. Writes how many particles this call bound to `*bound`. Bound particles are kept in
+/// snapshots; velocities set on them later are replaced by their wall's at the next step.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_bind_to_walls(
+    cell: *mut ShearcellCell,
+    within: f64,
+    bound: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_bind_to_walls", |c| {
+        check_ptr(bound, "bound")?;
+        let count = c.cell.bind_to_walls(finite(within, "within")?)?;
+        // SAFETY: the caller's contract.
+        unsafe { put(bound, count) }
+    })
+}
+
+/// The number of particles bound to the walls (see `shearcell_cell_bind_to_walls`).
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn shearcell_cell_bound_count(
+    cell: *const ShearcellCell,
+    out: *mut usize,
+) -> ShearcellStatus {
+    with_cell(cell, "shearcell_cell_bound_count", |c| {
+        // SAFETY: the caller's contract.
+        unsafe { put(out, c.cell.bound_count()) }
     })
 }
 

@@ -305,3 +305,54 @@ fn walls_law_and_time_step_refuse_bad_values() {
     assert_eq!(info.gravity, [0.5, -1.0, 2.0]);
     assert_eq!(ws.velocity, [0.25, -0.5, 0.0]);
 }
+
+#[test]
+fn binding_to_the_walls_refuses_bad_values_and_counts_what_it_binds() {
+    let h = stepped_lattice();
+    let mut bound = usize::MAX;
+    for (x, want) in [
+        (f64::NAN, S::NotFinite),
+        (f64::INFINITY, S::NotFinite),
+        (-1e-3, S::OutOfRange),
+    ] {
+        refused(
+            &h,
+            want,
+            "shearcell_cell_bind_to_walls",
+            "within",
+            || unsafe { shearcell_cell_bind_to_walls(h.ptr(), x, &mut bound) },
+        );
+    }
+    refused(
+        &h,
+        S::NullPointer,
+        "shearcell_cell_bind_to_walls",
+        "bound is NULL",
+        || unsafe { shearcell_cell_bind_to_walls(h.ptr(), 1.0, null_mut()) },
+    );
+    let mut count = usize::MAX;
+    unsafe {
+        assert_eq!(shearcell_cell_bound_count(h.ptr(), &mut count), S::Ok);
+        assert_eq!(count, 0);
+        // Everything within a cell height of a wall: every particle.
+        assert_eq!(
+            shearcell_cell_bind_to_walls(h.ptr(), 1.0, &mut bound),
+            S::Ok
+        );
+        let mut info = std::mem::zeroed::<ShearcellCellInfo>();
+        assert_eq!(shearcell_cell_info(h.ptr(), &mut info), S::Ok);
+        assert_eq!(bound, info.particles);
+        assert_eq!(shearcell_cell_bound_count(h.ptr(), &mut count), S::Ok);
+        assert_eq!(count, bound);
+        assert_eq!(
+            shearcell_cell_bind_to_walls(h.ptr(), 1.0, &mut bound),
+            S::Ok
+        );
+        assert_eq!(bound, 0, "binding again binds nothing new");
+        assert_eq!(shearcell_cell_step(h.ptr(), 3, null_mut()), S::Ok);
+        assert_eq!(
+            shearcell_cell_bound_count(null(), &mut count),
+            S::NullPointer
+        );
+    }
+}

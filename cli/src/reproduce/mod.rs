@@ -96,6 +96,7 @@ fn run_args(args: &ReproduceArgs, scenario: &str, out: PathBuf) -> RunArgs {
         stiffness: None,
         side_wall_friction: None,
         friction: None,
+        rough_walls: false,
         frictionless_stage: crate::run::FrictionlessStage::All,
         manifold: crate::run::ManifoldChoice::Multi,
         quiet: true,

@@ -9,6 +9,7 @@
 //! Measurements ([`crate::measure`]) read the state and never change it; they cost nothing
 //! unless asked for.
 
+mod bound;
 mod buffers;
 mod controls;
 mod particles;
@@ -200,6 +201,9 @@ pub struct ShearCell<S: Storage> {
     /// The contact scale: the smallest sphere radius or polyhedron inscribed radius, m
     /// (derived, not in snapshots).
     pub(crate) contact_scale: f64,
+    /// Particles bound to the walls (derived from the zero inverse masses, not in snapshots;
+    /// see [`ShearCell::bind_to_walls`]).
+    pub(crate) bound: usize,
     /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
     #[cfg_attr(not(feature = "internals"), allow(dead_code))]
     parallel_searches: u64,
@@ -269,6 +273,7 @@ impl<S: Storage> ShearCell<S> {
             overlap_before: 0.0,
             overlap_fraction: DEFAULT_ADMISSIBLE_OVERLAP,
             contact_scale: f64::INFINITY,
+            bound: 0,
             parallel_searches: 0,
         })
     }

@@ -284,6 +284,7 @@ impl<S: Storage> ShearCell<S> {
         self.state.min_mass = f64::INFINITY;
         self.state.lists_valid = false;
         self.contact_scale = f64::INFINITY;
+        self.bound = 0;
         self.motion_changed();
     }
 
@@ -455,6 +456,7 @@ impl<S: Storage> ShearCell<S> {
         st.min_mass = min_mass;
         st.n_polyhedra = polyhedra;
         self.contact_scale = self.compute_contact_scale();
+        self.bound = self.count_bound();
         if self.state.auto_dt {
             self.state.dt = if n == 0 {
                 0.0

@@ -195,6 +195,7 @@ impl<S: Storage> ShearCell<S> {
             self.state.lx *= libm::exp(l.col(0).x * dt);
         }
         self.walls_half_kick_and_drift(dt);
+        self.follow_walls();
         let stretch = libm::fabs(self.state.lx - lx_before);
         let max_disp = libm::sqrt(self.kick_drift(schedule, stretch));
         let mut wall_drift = 0.0f64;
@@ -218,6 +219,7 @@ impl<S: Storage> ShearCell<S> {
         for (w, f) in self.state.walls.iter_mut().zip(on_walls) {
             w.force = f;
         }
+        self.transfer_bound_forces();
         let (finite_state, next_motion) = self.kick(schedule);
         self.next_motion = Some(next_motion);
         self.walls_half_kick(dt);

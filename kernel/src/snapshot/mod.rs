@@ -542,11 +542,16 @@ impl<S: Storage> ShearCell<S> {
                     "a particle radius not finite and positive",
                 ));
             }
+            // A particle bound to a wall has zero inverse mass and inertia.
+            let inverse = if props.is_bound() {
+                props.inv_inertia == DVec3::ZERO
+            } else {
+                positive(props.inv_mass) && positive3(props.inv_inertia)
+            };
             if !(positive(props.mass)
-                && positive(props.inv_mass)
+                && inverse
                 && positive(props.volume)
-                && positive3(props.inertia)
-                && positive3(props.inv_inertia))
+                && positive3(props.inertia))
             {
                 return Err(Error::BadSnapshot(
                     "a particle's mass properties not finite and positive",
@@ -716,6 +721,7 @@ impl<S: Storage> ShearCell<S> {
         self.recount_blocks();
         self.motion_changed();
         self.contact_scale = self.compute_contact_scale();
+        self.bound = self.count_bound();
         run
     }
 
