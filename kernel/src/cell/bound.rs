@@ -107,11 +107,11 @@ impl<S: Storage> ShearCell<S> {
         }
     }
 
-    /// The wall a bound particle belongs to: the nearer of the top and bottom walls.
+    /// Mid-height of the gap: a bound particle above it belongs to the top wall, below it to
+    /// the bottom wall (each is bound to the nearer one).
     #[inline]
-    fn wall_of(&self, z: f64) -> WallId {
-        let mid = 0.5 * (self.bottom_z() + self.top_z());
-        if z > mid { WallId::Top } else { WallId::Bottom }
+    fn mid_height(&self) -> f64 {
+        0.5 * (self.bottom_z() + self.top_z())
     }
 
     /// Give every bound particle its wall's velocity for this step (after the walls' drift,
@@ -121,19 +121,19 @@ impl<S: Storage> ShearCell<S> {
         if self.bound == 0 {
             return;
         }
-        let n = self.state.n;
+        let mid = self.mid_height();
         let lead = self.state.gravity * (0.5 * self.state.dt);
-        for i in 0..n {
-            if !self.buf.props[i].is_bound() {
-                continue;
+        let v = [WallId::Bottom, WallId::Top]
+            .map(|w| self.state.walls[w as usize].half_velocity - lead);
+        let n = self.state.n;
+        for (body, props) in self.buf.bodies[..n].iter_mut().zip(&self.buf.props[..n]) {
+            if props.is_bound() {
+                let v = v[usize::from(body.position.z > mid)];
+                body.velocity = v;
+                body.half_velocity = v;
+                body.angular_velocity = DVec3::ZERO;
+                body.half_angular_velocity = DVec3::ZERO;
             }
-            let wall = self.wall_of(self.buf.bodies[i].position.z);
-            let v = self.state.walls[wall as usize].half_velocity - lead;
-            let body = &mut self.buf.bodies[i];
-            body.velocity = v;
-            body.half_velocity = v;
-            body.angular_velocity = DVec3::ZERO;
-            body.half_angular_velocity = DVec3::ZERO;
         }
     }
 
@@ -143,13 +143,23 @@ impl<S: Storage> ShearCell<S> {
         if self.bound == 0 {
             return;
         }
+        let mid = self.mid_height();
         let n = self.state.n;
-        for i in 0..n {
-            if !self.buf.props[i].is_bound() {
-                continue;
+        let b = &self.buf;
+        let walls = &mut self.state.walls;
+        for ((body, props), w) in b.bodies[..n]
+            .iter()
+            .zip(&b.props[..n])
+            .zip(&b.wrenches[..n])
+        {
+            if props.is_bound() {
+                let wall = if body.position.z > mid {
+                    WallId::Top
+                } else {
+                    WallId::Bottom
+                };
+                walls[wall as usize].force += w.force;
             }
-            let wall = self.wall_of(self.buf.bodies[i].position.z);
-            self.state.walls[wall as usize].force += self.buf.wrenches[i].force;
         }
     }
 }
