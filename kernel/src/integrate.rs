@@ -8,15 +8,43 @@
 //! with the mid-step velocity.
 
 use crate::particle::{Body, BodyProps, SPHERE, Wrench};
+use crate::vector::VectorUnits;
 use glam::{DQuat, DVec3};
 
-/// First half kick and drift of spheres. Returns the largest squared displacement from
-/// `reference` (the positions at the last neighbour build).
+/// First half kick and drift of spheres, clearing each accumulator once read (for this
+/// step's forces). Returns the largest squared displacement from `reference` (the positions
+/// at the last neighbour build). `units` only changes how the loop is compiled, never its
+/// bits (see [`kick_drift_spheres_in`]).
 #[inline]
 pub(crate) fn kick_drift_spheres(
+    units: VectorUnits,
     bodies: &mut [Body],
     props: &[BodyProps],
-    wrenches: &[Wrench],
+    wrenches: &mut [Wrench],
+    reference: &[DVec3],
+    dt: f64,
+    gravity: DVec3,
+) -> f64 {
+    #[cfg(all(target_arch = "x86_64", not(miri)))]
+    if units == VectorUnits::Avx2 {
+        assert!(units.available(), "AVX2 is not available");
+        // SAFETY: AVX2 is available (asserted).
+        return unsafe {
+            avx2::kick_drift_spheres(bodies, props, wrenches, reference, dt, gravity)
+        };
+    }
+    let _ = units;
+    kick_drift_spheres_in(bodies, props, wrenches, reference, dt, gravity)
+}
+
+/// The loop of [`kick_drift_spheres`], compiled once for each set of vector units. The
+/// units change the instructions only (VEX encodings, wider registers), never an
+/// operation: Rust contracts no multiply-add, so the bits are the scalar ones.
+#[inline(always)]
+fn kick_drift_spheres_in(
+    bodies: &mut [Body],
+    props: &[BodyProps],
+    wrenches: &mut [Wrench],
     reference: &[DVec3],
     dt: f64,
     gravity: DVec3,
@@ -26,6 +54,7 @@ pub(crate) fn kick_drift_spheres(
     for (((b, p), w), r) in bodies.iter_mut().zip(props).zip(wrenches).zip(reference) {
         let dv = (w.force * p.inv_mass + gravity) * half;
         let dw = w.torque * (p.inv_inertia.x * half);
+        *w = Wrench::default();
         b.half_velocity = b.velocity + dv;
         b.half_angular_velocity = b.angular_velocity + dw;
         b.velocity = b.half_velocity + dv;
@@ -40,8 +69,29 @@ pub(crate) fn kick_drift_spheres(
 /// Second half kick of spheres. Returns whether every velocity stayed finite, and the
 /// largest distance a sphere's centre will move in the next step if the forces stay as
 /// they are ([`motion_bound`]): the next drift uses `v + a dt/2` with the same `a`.
+/// `units` as for [`kick_drift_spheres`].
 #[inline]
 pub(crate) fn kick_spheres(
+    units: VectorUnits,
+    bodies: &mut [Body],
+    props: &[BodyProps],
+    wrenches: &[Wrench],
+    dt: f64,
+    gravity: DVec3,
+) -> (bool, f64) {
+    #[cfg(all(target_arch = "x86_64", not(miri)))]
+    if units == VectorUnits::Avx2 {
+        assert!(units.available(), "AVX2 is not available");
+        // SAFETY: AVX2 is available (asserted).
+        return unsafe { avx2::kick_spheres(bodies, props, wrenches, dt, gravity) };
+    }
+    let _ = units;
+    kick_spheres_in(bodies, props, wrenches, dt, gravity)
+}
+
+/// The loop of [`kick_spheres`] (see [`kick_drift_spheres_in`]).
+#[inline(always)]
+fn kick_spheres_in(
     bodies: &mut [Body],
     props: &[BodyProps],
     wrenches: &[Wrench],
@@ -61,6 +111,43 @@ pub(crate) fn kick_spheres(
         next2 = max_or_nan(next2, (b.velocity + dv).length_squared());
     }
     (finite, libm::sqrt(next2) * dt)
+}
+
+/// The sphere loops compiled for AVX2.
+#[cfg(all(target_arch = "x86_64", not(miri)))]
+mod avx2 {
+    use super::*;
+
+    /// [`kick_drift_spheres_in`] for AVX2.
+    ///
+    /// # Safety
+    /// AVX2 is available.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn kick_drift_spheres(
+        bodies: &mut [Body],
+        props: &[BodyProps],
+        wrenches: &mut [Wrench],
+        reference: &[DVec3],
+        dt: f64,
+        gravity: DVec3,
+    ) -> f64 {
+        kick_drift_spheres_in(bodies, props, wrenches, reference, dt, gravity)
+    }
+
+    /// [`kick_spheres_in`] for AVX2.
+    ///
+    /// # Safety
+    /// AVX2 is available.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn kick_spheres(
+        bodies: &mut [Body],
+        props: &[BodyProps],
+        wrenches: &[Wrench],
+        dt: f64,
+        gravity: DVec3,
+    ) -> (bool, f64) {
+        kick_spheres_in(bodies, props, wrenches, dt, gravity)
+    }
 }
 
 /// Principal-frame inertia helpers for the rotation of a non-spherical body.

@@ -41,6 +41,7 @@ pub mod scenario;
 pub mod shape;
 pub mod snapshot;
 pub mod storage;
+pub mod vector;
 pub mod wall;
 
 #[cfg(feature = "internals")]
@@ -58,4 +59,5 @@ pub use scenario::{SampleDef, Scenario};
 #[cfg(feature = "alloc")]
 pub use storage::Heap;
 pub use storage::{Borrowed, Capacity, Storage};
+pub use vector::VectorUnits;
 pub use wall::{WallControl, WallId};

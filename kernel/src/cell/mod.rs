@@ -27,6 +27,7 @@ use crate::error::{Error, Result, finite, finite_vec, non_negative, positive};
 use crate::law::ContactLaw;
 use crate::neighbour::{RollingState, ShapePair, ShapeWallContact, SpherePair, SphereWallContact};
 use crate::storage::Storage;
+use crate::vector::VectorUnits;
 use crate::wall::{WALL_COUNT, Wall};
 use glam::{DMat3, DVec3};
 
@@ -207,6 +208,9 @@ pub struct ShearCell<S: Storage> {
     /// Builds whose pair search ran on the host's threads (diagnostic; not in snapshots).
     #[cfg_attr(not(feature = "internals"), allow(dead_code))]
     parallel_searches: u64,
+    /// The vector units the loops use (a setting, not in snapshots: it never changes the
+    /// state, only the speed; see [`crate::vector`]).
+    pub(crate) vector_units: VectorUnits,
 }
 
 impl<S: Storage> ShearCell<S> {
@@ -275,7 +279,26 @@ impl<S: Storage> ShearCell<S> {
             contact_scale: f64::INFINITY,
             bound: 0,
             parallel_searches: 0,
+            vector_units: VectorUnits::best(),
         })
+    }
+
+    /// The vector units the loops use: [`VectorUnits::best`] for a new cell.
+    pub fn vector_units(&self) -> VectorUnits {
+        self.vector_units
+    }
+
+    /// Choose the vector units the loops use. Every choice gives the same bits (see
+    /// [`crate::vector`]); [`VectorUnits::Scalar`] forces the portable loops (to compare, or
+    /// to measure them). Refused, with nothing changed, for units this processor lacks.
+    pub fn set_vector_units(&mut self, units: VectorUnits) -> Result<()> {
+        if !units.available() {
+            return Err(Error::OutOfRange(
+                "vector units (not available on this processor)",
+            ));
+        }
+        self.vector_units = units;
+        Ok(())
     }
 
     // ----- crate-internal views for measurement and snapshots -------------------------------

@@ -258,6 +258,7 @@ impl<S: Storage> ShearCell<S> {
         let n = self.state.n;
         let (dt, g) = (self.state.dt, self.state.gravity);
         let mixed = self.state.n_polyhedra > 0;
+        let units = self.vector_units;
         let b = &mut self.buf;
         let bodies = SharedSlice::new(&mut b.bodies[..n]);
         let orientations = SharedSlice::new(&mut b.orientations[..n]);
@@ -280,12 +281,16 @@ impl<S: Storage> ShearCell<S> {
                         sums: travel,
                         stretch,
                     };
-                    integrate::kick_drift_mixed(bodies, props, q, wrenches, reference, moved, dt, g)
+                    let max = integrate::kick_drift_mixed(
+                        bodies, props, q, wrenches, reference, moved, dt, g,
+                    );
+                    // The accumulators are read; clear them for this step's forces.
+                    wrenches.fill(Wrench::default());
+                    max
                 } else {
-                    integrate::kick_drift_spheres(bodies, props, wrenches, reference, dt, g)
+                    // Clears each accumulator once read.
+                    integrate::kick_drift_spheres(units, bodies, props, wrenches, reference, dt, g)
                 };
-                // The accumulators are read; clear them for this step's forces.
-                wrenches.fill(Wrench::default());
                 ChunkStats {
                     max,
                     ..ChunkStats::default()
@@ -302,6 +307,7 @@ impl<S: Storage> ShearCell<S> {
         let n = self.state.n;
         let (dt, g) = (self.state.dt, self.state.gravity);
         let mixed = self.state.n_polyhedra > 0;
+        let units = self.vector_units;
         let b = &mut self.buf;
         let bodies = SharedSlice::new(&mut b.bodies[..n]);
         let (props, wrenches, q) = (&b.props[..n], &b.wrenches[..n], &b.orientations[..n]);
@@ -317,7 +323,7 @@ impl<S: Storage> ShearCell<S> {
                 let (ok, motion) = if mixed {
                     integrate::kick_mixed(bodies, props, &q[r], wrenches, dt, g)
                 } else {
-                    integrate::kick_spheres(bodies, props, wrenches, dt, g)
+                    integrate::kick_spheres(units, bodies, props, wrenches, dt, g)
                 };
                 ChunkStats {
                     contacts: usize::from(!ok),
@@ -362,6 +368,7 @@ impl<S: Storage> ShearCell<S> {
             wall_friction: st.law.has_wall_friction(),
             rolling: st.law.has_rolling(),
             polyhedra: st.n_polyhedra > 0,
+            units: self.vector_units,
         };
         let wrenches = &mut b.wrenches[..n];
         let (sphere_ends, shape_ends) = (&b.sphere_block_end[..], &b.shape_block_end[..]);

@@ -45,6 +45,7 @@ macro_rules! with_features {
 pub(crate) use with_features;
 
 mod evaluate;
+mod lanes;
 mod walls;
 pub(crate) use evaluate::*;
 pub(crate) use walls::*;
@@ -107,6 +108,8 @@ pub(crate) trait WrenchSink {
     fn sub_force(&mut self, i: usize, f: DVec3);
     /// `torque` of particle `i` += `t`.
     fn add_torque(&mut self, i: usize, t: DVec3);
+    /// The accumulators of particle `i` (for loops that add whole rows at once).
+    fn wrench(&mut self, i: usize) -> &mut Wrench;
 }
 
 impl WrenchSink for [Wrench] {
@@ -121,6 +124,10 @@ impl WrenchSink for [Wrench] {
     #[inline(always)]
     fn add_torque(&mut self, i: usize, t: DVec3) {
         self[i].torque += t;
+    }
+    #[inline(always)]
+    fn wrench(&mut self, i: usize) -> &mut Wrench {
+        &mut self[i]
     }
 }
 
@@ -173,6 +180,10 @@ impl WrenchSink for SharedWrenches<'_> {
     #[inline(always)]
     fn add_torque(&mut self, i: usize, t: DVec3) {
         self.at(i).torque += t;
+    }
+    #[inline(always)]
+    fn wrench(&mut self, i: usize) -> &mut Wrench {
+        self.at(i)
     }
 }
 
@@ -345,6 +356,27 @@ fn release_tail(
     })
 }
 
+/// Add one evaluated sphere contact between `i` and `j` to the accumulators (torques only
+/// `with_torques`, a constant at every call) and to the statistics: the one place the sphere loops, scalar or in lanes,
+/// apply a contact.
+#[inline(always)]
+pub(crate) fn add_sphere_contact(
+    wrenches: &mut (impl WrenchSink + ?Sized),
+    (i, j): (usize, usize),
+    c: &SphereContactForce,
+    with_torques: bool,
+    stats: &mut LoopStats,
+) {
+    stats.contacts += usize::from(c.overlap > 0.0);
+    stats.max_overlap = stats.max_overlap.max(c.overlap);
+    wrenches.add_force(i, c.force);
+    wrenches.sub_force(j, c.force);
+    if with_torques {
+        wrenches.add_torque(i, c.torque_i);
+        wrenches.add_torque(j, c.torque_j);
+    }
+}
+
 /// All sphere pairs of a step: forces and torques are added to `wrenches`.
 pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
     pairs: &mut [SpherePair],
@@ -360,14 +392,7 @@ pub(crate) fn sphere_pairs<const FRICTION: bool, const ROLLING: bool>(
         let (bi, bj) = (&bodies[i], &bodies[j]);
         let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
         if let Some(c) = sphere_pair::<FRICTION, ROLLING, true>(pair, roll, bi, bj, p) {
-            stats.contacts += usize::from(c.overlap > 0.0);
-            stats.max_overlap = stats.max_overlap.max(c.overlap);
-            wrenches.add_force(i, c.force);
-            wrenches.sub_force(j, c.force);
-            if FRICTION || ROLLING {
-                wrenches.add_torque(i, c.torque_i);
-                wrenches.add_torque(j, c.torque_j);
-            }
+            add_sphere_contact(wrenches, (i, j), &c, FRICTION || ROLLING, &mut stats);
         }
     }
     stats
@@ -817,6 +842,8 @@ pub(crate) struct ForceScene<'a> {
     pub rolling: bool,
     /// Whether the cell holds polyhedra.
     pub polyhedra: bool,
+    /// The vector units the cell chose ([`crate::ShearCell::set_vector_units`]).
+    pub units: crate::vector::VectorUnits,
 }
 
 impl ForceScene<'_> {
@@ -829,9 +856,13 @@ impl ForceScene<'_> {
         sink: &mut (impl WrenchSink + ?Sized),
     ) -> LoopStats {
         let (bodies, p) = (self.shapes.bodies, &self.p);
-        let mut stats = with_features!(self.friction, self.rolling, |F, R| {
-            sphere_pairs::<F, R>(pairs, rolling, bodies, sink, p)
-        });
+        let mut stats = if lanes::applicable(self.units, self.friction, self.rolling, p) {
+            lanes::sphere_pairs(pairs, bodies, sink, p)
+        } else {
+            with_features!(self.friction, self.rolling, |F, R| {
+                sphere_pairs::<F, R>(pairs, rolling, bodies, sink, p)
+            })
+        };
         if self.polyhedra && !shapes.is_empty() {
             let scene = &self.shapes;
             let s = with_features!(self.friction, self.rolling, |F, R| {

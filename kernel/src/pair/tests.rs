@@ -204,9 +204,10 @@ fn replay_one_step(cell: &mut ShearCell<Heap>) -> Option<(usize, usize)> {
         );
     } else {
         integrate::kick_drift_spheres(
+            crate::vector::VectorUnits::Scalar,
             &mut bodies,
             &old.props,
-            &old.wrenches,
+            &mut old.wrenches.clone(),
             &reference,
             dt,
             gravity,

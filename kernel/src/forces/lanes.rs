@@ -1,0 +1,376 @@
+//! Sphere pairs four at a time on AVX2 (x86-64), with the scalar loop's bits.
+//!
+//! Four consecutive entries of a block's pair list fill the four `f64` lanes. Their fields
+//! and both particles' kinematics are gathered straight from the records (`vgatherqpd`: the
+//! pair entries and [`Body`] records are read where they are, no copy is built), the contact
+//! is evaluated with the operations of [`super::sphere_pair`] in the same order (glam's `dot`
+//! and `cross` as glam writes them, no fused multiply-add, the Coulomb cap as a blend), and
+//! each lane's force and torques are transposed into rows that are added to the particles'
+//! accumulators in lane order, which is the pair order of the scalar loop. Every particle
+//! thus receives the same additions in the same sequence as on the scalar path, and the
+//! state is bit for bit the same.
+//!
+//! Only steady contacts are finished in the lanes: a lane whose pair touches down this step,
+//! has just opened, has a normal force at its floor, or holds a non-finite state is evaluated
+//! by the scalar routine instead, in its place in the sequence; a lane whose pair is apart
+//! and was apart is skipped, as the scalar routine would return at once.
+//!
+//! Used for scenes with friction, without rolling resistance and without a tangential
+//! dashpot (the peer scene's law, [`crate::law::ContactLaw::PEER_SCENE`]); any other scene
+//! runs the scalar loop, whatever the cell's [`VectorUnits`].
+
+use super::{LoopParams, LoopStats, WrenchSink, add_sphere_contact, sphere_pair};
+use crate::neighbour::{RollingState, SpherePair};
+use crate::particle::Body;
+use crate::vector::VectorUnits;
+
+/// Whether the lanes evaluate the sphere pairs of a scene with these units, particle
+/// `friction`, `rolling` resistance and loop parameters.
+#[inline]
+pub(crate) fn applicable(
+    units: VectorUnits,
+    friction: bool,
+    rolling: bool,
+    p: &LoopParams,
+) -> bool {
+    units == VectorUnits::Avx2 && friction && !rolling && p.gamma_t == 0.0 && p.kt > 0.0
+}
+
+/// The sphere pairs of one block through the lanes: what `sphere_pairs::<true, false>`
+/// computes, bit for bit. The caller has checked [`applicable`].
+pub(crate) fn sphere_pairs(
+    pairs: &mut [SpherePair],
+    bodies: &[Body],
+    sink: &mut (impl WrenchSink + ?Sized),
+    p: &LoopParams,
+) -> LoopStats {
+    // The cell accepts `VectorUnits::Avx2` only where it is available; checked again here
+    // (a relaxed atomic load per block) so that this safe function is sound on its own.
+    assert!(VectorUnits::Avx2.available(), "AVX2 is not available");
+    #[cfg(all(target_arch = "x86_64", not(miri)))]
+    {
+        // SAFETY: AVX2 is available (asserted above).
+        unsafe { avx2::sphere_pairs(pairs, bodies, sink, p) }
+    }
+    #[cfg(not(all(target_arch = "x86_64", not(miri))))]
+    {
+        let _ = (pairs, bodies, sink, p);
+        unreachable!("AVX2 is never available here")
+    }
+}
+
+#[cfg(all(target_arch = "x86_64", not(miri)))]
+mod avx2 {
+    use super::*;
+    use core::arch::x86_64::*;
+    use core::mem::{offset_of, size_of};
+
+    // The gathers address fields as `f64` (or `u32`) offsets from a record's start.
+    const BODY_F64S: usize = 16;
+    const _: () = {
+        assert!(size_of::<Body>() == 8 * BODY_F64S);
+        assert!(offset_of!(Body, position) == 0);
+        assert!(offset_of!(Body, radius) == 8 * RADIUS);
+        assert!(offset_of!(Body, velocity) == 8 * VELOCITY);
+        assert!(offset_of!(Body, half_velocity) == 8 * HALF_VELOCITY);
+        assert!(offset_of!(Body, half_angular_velocity) == 8 * HALF_ANGULAR);
+        assert!(size_of::<SpherePair>() == 64);
+        assert!(offset_of!(SpherePair, i) == 0);
+        assert!(offset_of!(SpherePair, j) == 4);
+        assert!(offset_of!(SpherePair, image) == 8 * IMAGE);
+        assert!(offset_of!(SpherePair, damping) == 8 * DAMPING);
+        assert!(offset_of!(SpherePair, effective_mass) == 8 * EFFECTIVE_MASS);
+        assert!(offset_of!(SpherePair, tangential) == 8 * TANGENTIAL);
+        // The history row [ξx, ξy, ξz, touching + padding] is stored as four f64.
+        assert!(offset_of!(SpherePair, touching) == 8 * TANGENTIAL + 24);
+        assert!(size_of::<crate::particle::Wrench>() == 48);
+    };
+    const RADIUS: usize = 3;
+    const VELOCITY: usize = 4;
+    const HALF_VELOCITY: usize = 10;
+    const HALF_ANGULAR: usize = 13;
+    const IMAGE: usize = 1;
+    const DAMPING: usize = 2;
+    const EFFECTIVE_MASS: usize = 3;
+    const TANGENTIAL: usize = 4;
+    /// `u32` offset of `touching` in a pair entry.
+    const TOUCHING_U32: usize = 14;
+
+    /// Rows of four lane vectors: row `l` is `[a_l, b_l, c_l, d_l]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn transpose(a: __m256d, b: __m256d, c: __m256d, d: __m256d) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(a, b);
+        let t1 = _mm256_unpackhi_pd(a, b);
+        let t2 = _mm256_unpacklo_pd(c, d);
+        let t3 = _mm256_unpackhi_pd(c, d);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+
+    /// glam's `dot`: `(a.x b.x + a.y b.y) + a.z b.z`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn dot(a: [__m256d; 3], b: [__m256d; 3]) -> __m256d {
+        _mm256_add_pd(
+            _mm256_add_pd(_mm256_mul_pd(a[0], b[0]), _mm256_mul_pd(a[1], b[1])),
+            _mm256_mul_pd(a[2], b[2]),
+        )
+    }
+
+    /// glam's `cross`: `(a.y b.z − b.y a.z, a.z b.x − b.z a.x, a.x b.y − b.x a.y)`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn cross(a: [__m256d; 3], b: [__m256d; 3]) -> [__m256d; 3] {
+        let m = _mm256_mul_pd;
+        [
+            _mm256_sub_pd(m(a[1], b[2]), m(b[1], a[2])),
+            _mm256_sub_pd(m(a[2], b[0]), m(b[2], a[0])),
+            _mm256_sub_pd(m(a[0], b[1]), m(b[0], a[1])),
+        ]
+    }
+
+    /// `a − b`, component-wise.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn sub3(a: [__m256d; 3], b: [__m256d; 3]) -> [__m256d; 3] {
+        [0, 1, 2].map(|c| _mm256_sub_pd(a[c], b[c]))
+    }
+
+    /// `a × s`, component-wise.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn scale3(a: [__m256d; 3], s: __m256d) -> [__m256d; 3] {
+        [0, 1, 2].map(|c| _mm256_mul_pd(a[c], s))
+    }
+
+    /// See [`super::sphere_pairs`].
+    ///
+    /// # Safety
+    /// AVX2 is available.
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn sphere_pairs(
+        pairs: &mut [SpherePair],
+        bodies: &[Body],
+        sink: &mut (impl WrenchSink + ?Sized),
+        p: &LoopParams,
+    ) -> LoopStats {
+        let mut stats = LoopStats::default();
+        let mut dummy = RollingState::default();
+        // Largest particle index the gathers may read (none when there are no bodies).
+        let Some(last) = bodies.len().checked_sub(1) else {
+            assert!(pairs.is_empty(), "pairs without particles");
+            return stats;
+        };
+        let last = _mm_set1_epi32(last.min(u32::MAX as usize) as u32 as i32);
+        let bodies_f64 = bodies.as_ptr().cast::<f64>();
+        // Entry l of four consecutive pair entries, as u32 and as f64 offsets.
+        let entry_u32 = _mm_setr_epi32(0, 16, 32, 48);
+        let entry_f64 = _mm256_setr_epi64x(0, 8, 16, 24);
+        let splat = _mm256_set1_pd;
+        let zero = _mm256_setzero_pd();
+        let (one, sign) = (splat(1.0), splat(-0.0));
+        let (lx, kn, floor, dt) = (splat(p.lx), splat(p.kn), splat(p.force_floor), splat(p.dt));
+        let (kt, neg_kt, gamma_t, mu) = (
+            splat(p.kt),
+            splat(-p.kt),
+            splat(p.gamma_t),
+            splat(p.friction),
+        );
+        // The last f64 of a history row: `touching = 1` and zero padding.
+        let touching_row = _mm256_castsi256_pd(_mm256_set1_epi64x(1));
+        let mut max_overlap = zero;
+        let full = pairs.len() & !3;
+        let mut k = 0;
+        while k < full {
+            let entries = pairs[k..k + 4].as_ptr();
+            let (eu, ef) = (entries.cast::<i32>(), entries.cast::<f64>());
+            // SAFETY (all gathers of entries): entries k..k+4 are in the slice, and every
+            // offset is of a field inside its entry.
+            let (iv, jv, touch) = unsafe {
+                (
+                    _mm_i32gather_epi32::<4>(eu, entry_u32),
+                    _mm_i32gather_epi32::<4>(eu.add(1), entry_u32),
+                    _mm_i32gather_epi32::<4>(eu.add(TOUCHING_U32), entry_u32),
+                )
+            };
+            let in_range = _mm_cmpeq_epi32(_mm_max_epu32(_mm_max_epu32(iv, jv), last), last);
+            assert!(
+                _mm_movemask_epi8(in_range) == 0xffff,
+                "pair entry names a particle out of range"
+            );
+            let (gi, gj) = (
+                _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(iv)),
+                _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(jv)),
+            );
+            // SAFETY (all gathers of bodies): every index is at most `last` (asserted), and
+            // every offset is of a field inside its record.
+            let bi = |field: usize| unsafe { _mm256_i64gather_pd::<8>(bodies_f64.add(field), gi) };
+            let bj = |field: usize| unsafe { _mm256_i64gather_pd::<8>(bodies_f64.add(field), gj) };
+            let entry =
+                |field: usize| unsafe { _mm256_i64gather_pd::<8>(ef.add(field), entry_f64) };
+
+            // The distance test of `sphere_pair`.
+            let image = entry(IMAGE);
+            let d = [
+                _mm256_sub_pd(bi(0), _mm256_add_pd(bj(0), _mm256_mul_pd(image, lx))),
+                _mm256_sub_pd(bi(1), bj(1)),
+                _mm256_sub_pd(bi(2), bj(2)),
+            ];
+            let (ri, rj) = (bi(RADIUS), bj(RADIUS));
+            let reach = _mm256_add_pd(ri, rj);
+            let dist2 = dot(d, d);
+            let reach2 = _mm256_mul_pd(reach, reach);
+            let apart = _mm256_or_pd(
+                _mm256_cmp_pd::<_CMP_GE_OQ>(dist2, reach2),
+                _mm256_cmp_pd::<_CMP_EQ_OQ>(dist2, zero),
+            );
+            let inside = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_LT_OQ>(dist2, reach2),
+                _mm256_cmp_pd::<_CMP_GT_OQ>(dist2, zero),
+            );
+            let not_touching = _mm256_castsi256_pd(_mm256_cvtepi32_epi64(_mm_cmpeq_epi32(
+                touch,
+                _mm_setzero_si128(),
+            )));
+            let skip = _mm256_movemask_pd(_mm256_and_pd(apart, not_touching));
+            if skip == 0b1111 {
+                k += 4;
+                continue;
+            }
+
+            // The normal force.
+            let dist = _mm256_sqrt_pd(dist2);
+            let inv = _mm256_div_pd(one, dist);
+            let n = scale3(d, inv);
+            let overlap = _mm256_sub_pd(reach, dist);
+            let dv = [VELOCITY, VELOCITY + 1, VELOCITY + 2].map(|f| _mm256_sub_pd(bi(f), bj(f)));
+            let vn = dot(dv, n);
+            let raw = _mm256_sub_pd(
+                _mm256_mul_pd(kn, overlap),
+                _mm256_mul_pd(entry(DAMPING), vn),
+            );
+            // `max(floor)` is the identity above the floor; at it, below it or NaN the lane
+            // is left to the scalar routine.
+            let steady = _mm256_andnot_pd(
+                not_touching,
+                _mm256_and_pd(inside, _mm256_cmp_pd::<_CMP_GT_OQ>(raw, floor)),
+            );
+            let fn_mag = raw;
+
+            // The tangential spring (`law::tangential_force` with no dashpot velocity).
+            let dashpot = _mm256_mul_pd(entry(EFFECTIVE_MASS), gamma_t);
+            let vt_dashpot = _mm256_mul_pd(zero, dashpot);
+            let dv_half = [HALF_VELOCITY, HALF_VELOCITY + 1, HALF_VELOCITY + 2]
+                .map(|f| _mm256_sub_pd(bi(f), bj(f)));
+            let arm = [HALF_ANGULAR, HALF_ANGULAR + 1, HALF_ANGULAR + 2]
+                .map(|f| _mm256_add_pd(_mm256_mul_pd(bi(f), ri), _mm256_mul_pd(bj(f), rj)));
+            let slip = sub3(dv_half, cross(arm, n));
+            let slip_t = sub3(slip, scale3(n, dot(slip, n)));
+            let history = [TANGENTIAL, TANGENTIAL + 1, TANGENTIAL + 2].map(entry);
+            let projected = sub3(history, scale3(n, dot(n, history)));
+            let xi = [0, 1, 2].map(|c| _mm256_add_pd(projected[c], _mm256_mul_pd(slip_t[c], dt)));
+            let spring = [0, 1, 2].map(|c| _mm256_sub_pd(_mm256_mul_pd(xi[c], neg_kt), vt_dashpot));
+            let limit = _mm256_mul_pd(mu, _mm256_andnot_pd(sign, fn_mag));
+            let f2 = dot(spring, spring);
+            let sliding = _mm256_cmp_pd::<_CMP_GT_OQ>(f2, _mm256_mul_pd(limit, limit));
+            let cap = _mm256_div_pd(limit, _mm256_sqrt_pd(f2));
+            let mut ft = spring;
+            let mut xi_new = xi;
+            for c in 0..3 {
+                let capped = _mm256_mul_pd(spring[c], cap);
+                let reset =
+                    _mm256_div_pd(_mm256_xor_pd(_mm256_add_pd(capped, vt_dashpot), sign), kt);
+                ft[c] = _mm256_blendv_pd(spring[c], capped, sliding);
+                xi_new[c] = _mm256_blendv_pd(xi[c], reset, sliding);
+            }
+            let force = [0, 1, 2].map(|c| _mm256_add_pd(_mm256_mul_pd(n[c], fn_mag), ft[c]));
+            let nxf = cross(n, ft);
+            let torque_i = scale3(nxf, _mm256_xor_pd(ri, sign));
+            let torque_j = scale3(nxf, _mm256_xor_pd(rj, sign));
+
+            // Statistics of the steady lanes (the others are counted by the scalar routine).
+            let positive = _mm256_and_pd(steady, _mm256_cmp_pd::<_CMP_GT_OQ>(overlap, zero));
+            stats.contacts += (_mm256_movemask_pd(positive) as u32).count_ones() as usize;
+            max_overlap = _mm256_max_pd(max_overlap, _mm256_and_pd(steady, overlap));
+
+            // Rows per lane: the history, [force, torque_i.x] for i, [force, −torque_j.x]
+            // (subtracted) for j, and [torque_i.yz, torque_j.yz].
+            let xi_rows = transpose(xi_new[0], xi_new[1], xi_new[2], touching_row);
+            let i_rows = transpose(force[0], force[1], force[2], torque_i[0]);
+            let j_rows = transpose(
+                force[0],
+                force[1],
+                force[2],
+                _mm256_xor_pd(torque_j[0], sign),
+            );
+            let yz_rows = transpose(torque_i[1], torque_i[2], torque_j[1], torque_j[2]);
+            let mut ij = [0u32; 8];
+            // SAFETY: eight u32 into an array of eight (unaligned stores).
+            unsafe {
+                _mm_storeu_si128(ij.as_mut_ptr().cast(), iv);
+                _mm_storeu_si128(ij.as_mut_ptr().add(4).cast(), jv);
+            }
+            let steady = _mm256_movemask_pd(steady);
+            for l in 0..4 {
+                let pair = &mut pairs[k + l];
+                if steady & (1 << l) != 0 {
+                    let (i, j) = (ij[l] as usize, ij[4 + l] as usize);
+                    let row = core::ptr::from_mut(pair).cast::<f64>();
+                    // SAFETY: the row is the entry's `tangential` and `touching` with its
+                    // padding (layout asserted above), inside the exclusively borrowed entry.
+                    unsafe { _mm256_storeu_pd(row.add(TANGENTIAL), xi_rows[l]) };
+                    let w = core::ptr::from_mut(sink.wrench(i)).cast::<f64>();
+                    // SAFETY: a `Wrench` is six f64 (force, torque); exclusively borrowed.
+                    unsafe {
+                        _mm256_storeu_pd(w, _mm256_add_pd(_mm256_loadu_pd(w), i_rows[l]));
+                        let t = _mm256_castpd256_pd128(yz_rows[l]);
+                        _mm_storeu_pd(w.add(4), _mm_add_pd(_mm_loadu_pd(w.add(4)), t));
+                    }
+                    let w = core::ptr::from_mut(sink.wrench(j)).cast::<f64>();
+                    // SAFETY: as above.
+                    unsafe {
+                        _mm256_storeu_pd(w, _mm256_sub_pd(_mm256_loadu_pd(w), j_rows[l]));
+                        let t = _mm256_extractf128_pd::<1>(yz_rows[l]);
+                        _mm_storeu_pd(w.add(4), _mm_add_pd(_mm_loadu_pd(w.add(4)), t));
+                    }
+                } else if skip & (1 << l) == 0 {
+                    scalar(pair, bodies, sink, p, &mut dummy, &mut stats);
+                }
+            }
+            k += 4;
+        }
+        for pair in &mut pairs[full..] {
+            scalar(pair, bodies, sink, p, &mut dummy, &mut stats);
+        }
+        let mut lanes = [0.0f64; 4];
+        // SAFETY: four f64 into an array of four (unaligned store).
+        unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), max_overlap) };
+        // Non-negative, non-NaN lane maxima: the order of the maxima does not matter.
+        for m in lanes {
+            stats.max_overlap = stats.max_overlap.max(m);
+        }
+        stats
+    }
+
+    /// One pair through the scalar routine, in its place in the sequence.
+    #[inline]
+    fn scalar(
+        pair: &mut SpherePair,
+        bodies: &[Body],
+        sink: &mut (impl WrenchSink + ?Sized),
+        p: &LoopParams,
+        dummy: &mut RollingState,
+        stats: &mut LoopStats,
+    ) {
+        let (i, j) = (pair.i as usize, pair.j as usize);
+        let (bi, bj) = (&bodies[i], &bodies[j]);
+        if let Some(c) = sphere_pair::<true, false, true>(pair, dummy, bi, bj, p) {
+            add_sphere_contact(sink, (i, j), &c, true, stats);
+        }
+    }
+}
