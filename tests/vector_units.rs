@@ -1,0 +1,114 @@
+//! The vector path gives the scalar path's bits: the same sheared sample stepped with
+//! [`VectorUnits::Scalar`] and with [`VectorUnits::best`] (AVX2 where the processor has it)
+//! on 1 and 2 threads ends in the same state hash, across neighbour-list rebuilds, with
+//! contacts touching down, sliding and opening in the window.
+
+use shearcell_kernel::{
+    Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, VectorUnits,
+};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// `threads` scoped threads pulling work items from a shared counter.
+struct ScopedPool {
+    threads: usize,
+}
+
+impl ParallelFor for ScopedPool {
+    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
+        let next = AtomicUsize::new(0);
+        std::thread::scope(|s| {
+            for _ in 0..self.threads {
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        if k >= count {
+                            break;
+                        }
+                        task(k);
+                    }
+                });
+            }
+        });
+    }
+    fn threads(&self) -> usize {
+        self.threads
+    }
+}
+
+/// A dense sphere sample with friction and without rolling resistance (the law the lanes
+/// evaluate), loaded and sheared until friction is on.
+fn loaded(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
+    let mut def = SampleDef::scaled(Scenario::SpheresDense, n);
+    def.law.rolling_friction = 0.0;
+    let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
+    def.populate(&mut c).unwrap();
+    let protocol = ShearProtocol {
+        approach_velocity: 0.5,
+        load_change_time: 0.12,
+        friction_start_time: 0.12,
+        shear_start_time: 0.14,
+        shear_rate: 2.0,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
+    while c.time() < 0.15 {
+        run.step(&mut c).unwrap();
+    }
+    (c, run)
+}
+
+#[test]
+fn vector_and_scalar_paths_give_the_same_bits_on_1_and_2_threads() {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        assert_eq!(
+            VectorUnits::best(),
+            VectorUnits::Avx2,
+            "AVX2 detected by std"
+        );
+    }
+    let (mut cell, run) = loaded(600);
+    // A thin skin makes the window include several neighbour-list rebuilds.
+    cell.set_skin(0.02 * cell.skin()).unwrap();
+    let mut snapshot = vec![0u8; cell.snapshot_size()];
+    cell.write_snapshot(&mut snapshot).unwrap();
+    let mut hashes = Vec::new();
+    for units in [VectorUnits::Scalar, VectorUnits::best()] {
+        for threads in [1usize, 2] {
+            cell.restore_snapshot(&snapshot).unwrap();
+            cell.set_vector_units(units).unwrap();
+            let mut run = run;
+            let pool = ScopedPool { threads };
+            let builds = cell.neighbour_builds();
+            let mut contacts = 0;
+            for _ in 0..300 {
+                run.update(&mut cell).unwrap();
+                if threads == 1 {
+                    cell.step().unwrap();
+                } else {
+                    cell.step_parallel(&pool).unwrap();
+                }
+                contacts = contacts.max(cell.diagnostics().pair_contacts);
+            }
+            assert!(
+                cell.neighbour_builds() > builds,
+                "the window includes rebuilds"
+            );
+            assert!(contacts > 600, "a dense packing: {contacts} contacts");
+            hashes.push((units, threads, cell.state_hash()));
+        }
+    }
+    assert!(hashes.iter().all(|h| h.2 == hashes[0].2), "{hashes:x?}");
+}
+
+#[test]
+fn units_the_processor_lacks_are_refused() {
+    let (mut cell, _) = loaded(50);
+    assert!(cell.set_vector_units(VectorUnits::Scalar).is_ok());
+    assert_eq!(cell.vector_units(), VectorUnits::Scalar);
+    let avx2 = VectorUnits::Avx2;
+    assert_eq!(cell.set_vector_units(avx2).is_ok(), avx2.available());
+    if !avx2.available() {
+        assert_eq!(cell.vector_units(), VectorUnits::Scalar, "nothing changed");
+    }
+}
