@@ -213,6 +213,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             skin: 1.0e-3,
             threads: 1,
             pool: PoolKind::Builtin,
+            scalar: false,
         })?;
         vec![Prepared::new("peer-scene", cell)?]
     } else {

@@ -34,6 +34,10 @@ pub struct PeerArgs {
     /// Thread pool of the parallel step (same bits either way).
     #[arg(long, value_enum, default_value_t = crate::pool::PoolKind::Builtin)]
     pub pool: crate::pool::PoolKind,
+    /// Force the portable scalar loops (default: the best vector units of the processor;
+    /// the same bits either way).
+    #[arg(long)]
+    pub scalar: bool,
 }
 
 /// The scene's box: x periodic, y and z walls.
@@ -146,6 +150,10 @@ pub(crate) fn build_cell(args: &PeerArgs) -> Result<(ShearCell<Heap>, f64), Stri
     // Spatial order for cache locality (LAMMPS sorts its atoms likewise).
     cell.reorder_for_locality().map_err(|e| e.to_string())?;
     cell.set_time_step(args.dt).map_err(|e| e.to_string())?;
+    if args.scalar {
+        cell.set_vector_units(shearcell_kernel::VectorUnits::Scalar)
+            .map_err(|e| e.to_string())?;
+    }
     let vw = 0.1 * (b.z1 - b.z0) / 2.0;
     cell.set_wall_control(WallId::Bottom, WallControl::Kinematic)
         .map_err(|e| e.to_string())?;
@@ -198,6 +206,7 @@ pub fn run(args: &PeerArgs) -> Result<(), String> {
         "particles={n} steps={} dt={:e} threads={} pool={:?}",
         args.steps, args.dt, args.threads, args.pool
     );
+    println!("vector_units={:?}", cell.vector_units());
     println!("state_hash={:016x}", cell.state_hash());
     println!("neighbour_builds={}", cell.neighbour_builds());
     println!(

@@ -1,8 +1,10 @@
 //! Sphere pairs four at a time on AVX2 (x86-64), with the scalar loop's bits.
 //!
 //! Four consecutive entries of a block's pair list fill the four `f64` lanes. Their fields
-//! and both particles' kinematics are gathered straight from the records (`vgatherqpd`: the
-//! pair entries and [`Body`] records are read where they are, no copy is built), the contact
+//! and both particles' kinematics are read straight from the records as rows of four (or
+//! two) `f64` and transposed into lane vectors (no copy of the particles is built; the
+//! hardware gathers were tried and are slower on AMD Zen 3 for the same instruction count,
+//! see `docs/performance.md`), the contact
 //! is evaluated with the operations of [`super::sphere_pair`] in the same order (glam's `dot`
 //! and `cross` as glam writes them, no fused multiply-add, the Coulomb cap as a blend), and
 //! each lane's force and torques are transposed into rows that are added to the particles'
@@ -65,7 +67,7 @@ mod avx2 {
     use core::arch::x86_64::*;
     use core::mem::{offset_of, size_of};
 
-    // The gathers address fields as `f64` (or `u32`) offsets from a record's start.
+    // The row reads address fields as `f64` offsets from a record's start.
     const BODY_F64S: usize = 16;
     const _: () = {
         assert!(size_of::<Body>() == 8 * BODY_F64S);
@@ -84,6 +86,9 @@ mod avx2 {
         // The history row [ξx, ξy, ξz, touching + padding] is stored as four f64.
         assert!(offset_of!(SpherePair, touching) == 8 * TANGENTIAL + 24);
         assert!(size_of::<crate::particle::Wrench>() == 48);
+        // Rows read several fields at once: [v½, ω½x], [image, damping, m_eff, ξx].
+        assert!(HALF_ANGULAR == HALF_VELOCITY + 3);
+        assert!(DAMPING == IMAGE + 1 && EFFECTIVE_MASS == IMAGE + 2 && TANGENTIAL == IMAGE + 3);
     };
     const RADIUS: usize = 3;
     const VELOCITY: usize = 4;
@@ -93,8 +98,6 @@ mod avx2 {
     const DAMPING: usize = 2;
     const EFFECTIVE_MASS: usize = 3;
     const TANGENTIAL: usize = 4;
-    /// `u32` offset of `touching` in a pair entry.
-    const TOUCHING_U32: usize = 14;
 
     /// Rows of four lane vectors: row `l` is `[a_l, b_l, c_l, d_l]`.
     #[inline]
@@ -110,6 +113,33 @@ mod avx2 {
             _mm256_permute2f128_pd::<0x31>(t0, t2),
             _mm256_permute2f128_pd::<0x31>(t1, t3),
         ]
+    }
+
+    /// The four columns of four rows of four f64, row `l` read at `rows[l] + offset`.
+    ///
+    /// # Safety
+    /// Each row's four f64 from `offset` on are readable and initialised.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn columns4(rows: [*const f64; 4], offset: usize) -> [__m256d; 4] {
+        // SAFETY: by the caller.
+        let r = rows.map(|p| unsafe { _mm256_loadu_pd(p.add(offset)) });
+        transpose(r[0], r[1], r[2], r[3])
+    }
+
+    /// The two columns of four rows of two f64, row `l` read at `rows[l] + offset`.
+    ///
+    /// # Safety
+    /// Each row's two f64 from `offset` on are readable and initialised.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn columns2(rows: [*const f64; 4], offset: usize) -> [__m256d; 2] {
+        // SAFETY: by the caller.
+        let r = rows.map(|p| unsafe { _mm_loadu_pd(p.add(offset)) });
+        // [r0, r2] and [r1, r3] as halves, then the columns.
+        let a = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(r[0]), r[2]);
+        let b = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(r[1]), r[3]);
+        [_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b)]
     }
 
     /// glam's `dot`: `(a.x b.x + a.y b.y) + a.z b.z`.
@@ -161,16 +191,6 @@ mod avx2 {
     ) -> LoopStats {
         let mut stats = LoopStats::default();
         let mut dummy = RollingState::default();
-        // Largest particle index the gathers may read (none when there are no bodies).
-        let Some(last) = bodies.len().checked_sub(1) else {
-            assert!(pairs.is_empty(), "pairs without particles");
-            return stats;
-        };
-        let last = _mm_set1_epi32(last.min(u32::MAX as usize) as u32 as i32);
-        let bodies_f64 = bodies.as_ptr().cast::<f64>();
-        // Entry l of four consecutive pair entries, as u32 and as f64 offsets.
-        let entry_u32 = _mm_setr_epi32(0, 16, 32, 48);
-        let entry_f64 = _mm256_setr_epi64x(0, 8, 16, 24);
         let splat = _mm256_set1_pd;
         let zero = _mm256_setzero_pd();
         let (one, sign) = (splat(1.0), splat(-0.0));
@@ -187,41 +207,34 @@ mod avx2 {
         let full = pairs.len() & !3;
         let mut k = 0;
         while k < full {
-            let entries = pairs[k..k + 4].as_ptr();
-            let (eu, ef) = (entries.cast::<i32>(), entries.cast::<f64>());
-            // SAFETY (all gathers of entries): entries k..k+4 are in the slice, and every
-            // offset is of a field inside its entry.
-            let (iv, jv, touch) = unsafe {
-                (
-                    _mm_i32gather_epi32::<4>(eu, entry_u32),
-                    _mm_i32gather_epi32::<4>(eu.add(1), entry_u32),
-                    _mm_i32gather_epi32::<4>(eu.add(TOUCHING_U32), entry_u32),
-                )
-            };
-            let in_range = _mm_cmpeq_epi32(_mm_max_epu32(_mm_max_epu32(iv, jv), last), last);
-            assert!(
-                _mm_movemask_epi8(in_range) == 0xffff,
-                "pair entry names a particle out of range"
+            let e: &[SpherePair; 4] = pairs[k..k + 4].try_into().expect("four entries");
+            let ij: [usize; 8] = core::array::from_fn(|l| {
+                let e = &e[l % 4];
+                (if l < 4 { e.i } else { e.j }) as usize
+            });
+            // Each lane's records as rows of f64 (bounds-checked).
+            let row = |b: &Body| core::ptr::from_ref(b).cast::<f64>();
+            let ri4: [*const f64; 4] = core::array::from_fn(|l| row(&bodies[ij[l]]));
+            let rj4: [*const f64; 4] = core::array::from_fn(|l| row(&bodies[ij[4 + l]]));
+            let er4: [*const f64; 4] = e.each_ref().map(|e| core::ptr::from_ref(e).cast::<f64>());
+            // SAFETY (all row reads): every offset reads whole f64 fields inside the record
+            // (layouts asserted above), never its padding.
+            let [xi, yi, zi, ri] = unsafe { columns4(ri4, 0) };
+            let [xj, yj, zj, rj] = unsafe { columns4(rj4, 0) };
+            let touch = _mm_setr_epi32(
+                e[0].touching as i32,
+                e[1].touching as i32,
+                e[2].touching as i32,
+                e[3].touching as i32,
             );
-            let (gi, gj) = (
-                _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(iv)),
-                _mm256_slli_epi64::<4>(_mm256_cvtepu32_epi64(jv)),
-            );
-            // SAFETY (all gathers of bodies): every index is at most `last` (asserted), and
-            // every offset is of a field inside its record.
-            let bi = |field: usize| unsafe { _mm256_i64gather_pd::<8>(bodies_f64.add(field), gi) };
-            let bj = |field: usize| unsafe { _mm256_i64gather_pd::<8>(bodies_f64.add(field), gj) };
-            let entry =
-                |field: usize| unsafe { _mm256_i64gather_pd::<8>(ef.add(field), entry_f64) };
+            let [image, damping, effective_mass, h_x] = unsafe { columns4(er4, IMAGE) };
 
             // The distance test of `sphere_pair`.
-            let image = entry(IMAGE);
             let d = [
-                _mm256_sub_pd(bi(0), _mm256_add_pd(bj(0), _mm256_mul_pd(image, lx))),
-                _mm256_sub_pd(bi(1), bj(1)),
-                _mm256_sub_pd(bi(2), bj(2)),
+                _mm256_sub_pd(xi, _mm256_add_pd(xj, _mm256_mul_pd(image, lx))),
+                _mm256_sub_pd(yi, yj),
+                _mm256_sub_pd(zi, zj),
             ];
-            let (ri, rj) = (bi(RADIUS), bj(RADIUS));
             let reach = _mm256_add_pd(ri, rj);
             let dist2 = dot(d, d);
             let reach2 = _mm256_mul_pd(reach, reach);
@@ -248,12 +261,15 @@ mod avx2 {
             let inv = _mm256_div_pd(one, dist);
             let n = scale3(d, inv);
             let overlap = _mm256_sub_pd(reach, dist);
-            let dv = [VELOCITY, VELOCITY + 1, VELOCITY + 2].map(|f| _mm256_sub_pd(bi(f), bj(f)));
+            let [vxi, vyi, vzi, _] = unsafe { columns4(ri4, VELOCITY) };
+            let [vxj, vyj, vzj, _] = unsafe { columns4(rj4, VELOCITY) };
+            let dv = [
+                _mm256_sub_pd(vxi, vxj),
+                _mm256_sub_pd(vyi, vyj),
+                _mm256_sub_pd(vzi, vzj),
+            ];
             let vn = dot(dv, n);
-            let raw = _mm256_sub_pd(
-                _mm256_mul_pd(kn, overlap),
-                _mm256_mul_pd(entry(DAMPING), vn),
-            );
+            let raw = _mm256_sub_pd(_mm256_mul_pd(kn, overlap), _mm256_mul_pd(damping, vn));
             // `max(floor)` is the identity above the floor; at it, below it or NaN the lane
             // is left to the scalar routine.
             let steady = _mm256_andnot_pd(
@@ -263,15 +279,24 @@ mod avx2 {
             let fn_mag = raw;
 
             // The tangential spring (`law::tangential_force` with no dashpot velocity).
-            let dashpot = _mm256_mul_pd(entry(EFFECTIVE_MASS), gamma_t);
+            let dashpot = _mm256_mul_pd(effective_mass, gamma_t);
             let vt_dashpot = _mm256_mul_pd(zero, dashpot);
-            let dv_half = [HALF_VELOCITY, HALF_VELOCITY + 1, HALF_VELOCITY + 2]
-                .map(|f| _mm256_sub_pd(bi(f), bj(f)));
-            let arm = [HALF_ANGULAR, HALF_ANGULAR + 1, HALF_ANGULAR + 2]
-                .map(|f| _mm256_add_pd(_mm256_mul_pd(bi(f), ri), _mm256_mul_pd(bj(f), rj)));
+            // [v½x, v½y, v½z, ω½x] and [ω½y, ω½z] of each side.
+            let [hxi, hyi, hzi, wxi] = unsafe { columns4(ri4, HALF_VELOCITY) };
+            let [hxj, hyj, hzj, wxj] = unsafe { columns4(rj4, HALF_VELOCITY) };
+            let [wyi, wzi] = unsafe { columns2(ri4, HALF_ANGULAR + 1) };
+            let [wyj, wzj] = unsafe { columns2(rj4, HALF_ANGULAR + 1) };
+            let dv_half = [
+                _mm256_sub_pd(hxi, hxj),
+                _mm256_sub_pd(hyi, hyj),
+                _mm256_sub_pd(hzi, hzj),
+            ];
+            let arm = [(wxi, wxj), (wyi, wyj), (wzi, wzj)]
+                .map(|(wi, wj)| _mm256_add_pd(_mm256_mul_pd(wi, ri), _mm256_mul_pd(wj, rj)));
             let slip = sub3(dv_half, cross(arm, n));
             let slip_t = sub3(slip, scale3(n, dot(slip, n)));
-            let history = [TANGENTIAL, TANGENTIAL + 1, TANGENTIAL + 2].map(entry);
+            let [h_y, h_z] = unsafe { columns2(er4, TANGENTIAL + 1) };
+            let history = [h_x, h_y, h_z];
             let projected = sub3(history, scale3(n, dot(n, history)));
             let xi = [0, 1, 2].map(|c| _mm256_add_pd(projected[c], _mm256_mul_pd(slip_t[c], dt)));
             let spring = [0, 1, 2].map(|c| _mm256_sub_pd(_mm256_mul_pd(xi[c], neg_kt), vt_dashpot));
@@ -309,17 +334,11 @@ mod avx2 {
                 _mm256_xor_pd(torque_j[0], sign),
             );
             let yz_rows = transpose(torque_i[1], torque_i[2], torque_j[1], torque_j[2]);
-            let mut ij = [0u32; 8];
-            // SAFETY: eight u32 into an array of eight (unaligned stores).
-            unsafe {
-                _mm_storeu_si128(ij.as_mut_ptr().cast(), iv);
-                _mm_storeu_si128(ij.as_mut_ptr().add(4).cast(), jv);
-            }
             let steady = _mm256_movemask_pd(steady);
             for l in 0..4 {
                 let pair = &mut pairs[k + l];
                 if steady & (1 << l) != 0 {
-                    let (i, j) = (ij[l] as usize, ij[4 + l] as usize);
+                    let (i, j) = (ij[l], ij[4 + l]);
                     let row = core::ptr::from_mut(pair).cast::<f64>();
                     // SAFETY: the row is the entry's `tangential` and `touching` with its
                     // padding (layout asserted above), inside the exclusively borrowed entry.
