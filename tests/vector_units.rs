@@ -1,7 +1,8 @@
 //! The vector path gives the scalar path's bits: the same sheared sample stepped with
 //! [`VectorUnits::Scalar`] and with [`VectorUnits::best`] (AVX2 where the processor has it)
 //! on 1 and 2 threads ends in the same state hash, across neighbour-list rebuilds, with
-//! contacts touching down, sliding and opening in the window.
+//! contacts touching down, sliding and opening in the window, with and without rolling
+//! resistance.
 
 use shearcell_kernel::{
     Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, VectorUnits,
@@ -35,11 +36,11 @@ impl ParallelFor for ScopedPool {
     }
 }
 
-/// A dense sphere sample with friction and without rolling resistance (the law the lanes
-/// evaluate), loaded and sheared until friction is on.
-fn loaded(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
+/// A dense sphere sample with friction (the laws the lanes evaluate) and rolling resistance
+/// `rolling_friction`, loaded and sheared until friction is on.
+fn loaded(n: usize, rolling_friction: f64) -> (ShearCell<Heap>, ProtocolRun) {
     let mut def = SampleDef::scaled(Scenario::SpheresDense, n);
-    def.law.rolling_friction = 0.0;
+    def.law.rolling_friction = rolling_friction;
     let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
     def.populate(&mut c).unwrap();
     let protocol = ShearProtocol {
@@ -57,8 +58,9 @@ fn loaded(n: usize) -> (ShearCell<Heap>, ProtocolRun) {
     (c, run)
 }
 
-#[test]
-fn vector_and_scalar_paths_give_the_same_bits_on_1_and_2_threads() {
+/// Steps the sample with rolling resistance `rolling_friction` on both paths and 1 and 2
+/// threads; asserts one state hash.
+fn same_bits(rolling_friction: f64) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         assert_eq!(
@@ -67,7 +69,7 @@ fn vector_and_scalar_paths_give_the_same_bits_on_1_and_2_threads() {
             "AVX2 detected by std"
         );
     }
-    let (mut cell, run) = loaded(600);
+    let (mut cell, run) = loaded(600, rolling_friction);
     // A thin skin makes the window include several neighbour-list rebuilds.
     cell.set_skin(0.02 * cell.skin()).unwrap();
     let mut snapshot = vec![0u8; cell.snapshot_size()];
@@ -102,8 +104,22 @@ fn vector_and_scalar_paths_give_the_same_bits_on_1_and_2_threads() {
 }
 
 #[test]
+fn vector_and_scalar_paths_give_the_same_bits_on_1_and_2_threads() {
+    same_bits(0.0);
+}
+
+#[test]
+fn vector_and_scalar_paths_give_the_same_bits_with_rolling_resistance() {
+    same_bits(
+        SampleDef::scaled(Scenario::SpheresDense, 600)
+            .law
+            .rolling_friction,
+    );
+}
+
+#[test]
 fn units_the_processor_lacks_are_refused() {
-    let (mut cell, _) = loaded(50);
+    let (mut cell, _) = loaded(50, 0.0);
     assert!(cell.set_vector_units(VectorUnits::Scalar).is_ok());
     assert_eq!(cell.vector_units(), VectorUnits::Scalar);
     let avx2 = VectorUnits::Avx2;

@@ -17,8 +17,9 @@
 //! by the scalar routine instead, in its place in the sequence; a lane whose pair is apart
 //! and was apart is skipped, as the scalar routine would return at once.
 //!
-//! Used for scenes with friction, without rolling resistance and without a tangential
-//! dashpot (the peer scene's law, [`crate::law::ContactLaw::PEER_SCENE`]); any other scene
+//! Used for scenes with friction and without a tangential dashpot, with or without rolling
+//! resistance (the peer scene's law, [`crate::law::ContactLaw::PEER_SCENE`], and the paper's,
+//! [`crate::law::ContactLaw::PAPER`]); a frictionless scene or one with a tangential dashpot
 //! runs the scalar loop, whatever the cell's [`VectorUnits`].
 
 use super::{LoopParams, LoopStats, WrenchSink, add_sphere_contact, sphere_pair};
@@ -27,21 +28,18 @@ use crate::particle::Body;
 use crate::vector::VectorUnits;
 
 /// Whether the lanes evaluate the sphere pairs of a scene with these units, particle
-/// `friction`, `rolling` resistance and loop parameters.
+/// `friction` and loop parameters.
 #[inline]
-pub(crate) fn applicable(
-    units: VectorUnits,
-    friction: bool,
-    rolling: bool,
-    p: &LoopParams,
-) -> bool {
-    units == VectorUnits::Avx2 && friction && !rolling && p.gamma_t == 0.0 && p.kt > 0.0
+pub(crate) fn applicable(units: VectorUnits, friction: bool, p: &LoopParams) -> bool {
+    units == VectorUnits::Avx2 && friction && p.gamma_t == 0.0 && p.kt > 0.0
 }
 
-/// The sphere pairs of one block through the lanes: what `sphere_pairs::<true, false>`
-/// computes, bit for bit. The caller has checked [`applicable`].
-pub(crate) fn sphere_pairs(
+/// The sphere pairs of one block through the lanes: what `sphere_pairs::<true, ROLLING>`
+/// computes, bit for bit (`rolling` is read only with `ROLLING`). The caller has checked
+/// [`applicable`].
+pub(crate) fn sphere_pairs<const ROLLING: bool>(
     pairs: &mut [SpherePair],
+    rolling: &mut [RollingState],
     bodies: &[Body],
     sink: &mut (impl WrenchSink + ?Sized),
     p: &LoopParams,
@@ -52,11 +50,11 @@ pub(crate) fn sphere_pairs(
     #[cfg(all(target_arch = "x86_64", not(miri)))]
     {
         // SAFETY: AVX2 is available (asserted above).
-        unsafe { avx2::sphere_pairs(pairs, bodies, sink, p) }
+        unsafe { avx2::sphere_pairs::<ROLLING>(pairs, rolling, bodies, sink, p) }
     }
     #[cfg(not(all(target_arch = "x86_64", not(miri))))]
     {
-        let _ = (pairs, bodies, sink, p);
+        let _ = (pairs, rolling, bodies, sink, p);
         unreachable!("AVX2 is never available here")
     }
 }
@@ -86,11 +84,21 @@ mod avx2 {
         // The history row [ξx, ξy, ξz, touching + padding] is stored as four f64.
         assert!(offset_of!(SpherePair, touching) == 8 * TANGENTIAL + 24);
         assert!(size_of::<crate::particle::Wrench>() == 48);
+        assert!(offset_of!(Body, angular_velocity) == 8 * ANGULAR);
+        assert!(VELOCITY + 3 == ANGULAR);
+        assert!(size_of::<RollingState>() == 48);
+        assert!(offset_of!(RollingState, torque) == 0);
+        assert!(offset_of!(RollingState, stiffness) == 24);
+        assert!(offset_of!(RollingState, dashpot) == 8 * ROLLING_DASHPOT);
+        assert!(offset_of!(RollingState, radius) == 8 * ROLLING_DASHPOT + 8);
         // Rows read several fields at once: [v½, ω½x], [image, damping, m_eff, ξx].
         assert!(HALF_ANGULAR == HALF_VELOCITY + 3);
         assert!(DAMPING == IMAGE + 1 && EFFECTIVE_MASS == IMAGE + 2 && TANGENTIAL == IMAGE + 3);
     };
     const RADIUS: usize = 3;
+    const ANGULAR: usize = 7;
+    /// f64 offset of the dashpot (then the radius) in a [`RollingState`].
+    const ROLLING_DASHPOT: usize = 4;
     const VELOCITY: usize = 4;
     const HALF_VELOCITY: usize = 10;
     const HALF_ANGULAR: usize = 13;
@@ -183,14 +191,19 @@ mod avx2 {
     /// # Safety
     /// AVX2 is available.
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn sphere_pairs(
+    pub(super) unsafe fn sphere_pairs<const ROLLING: bool>(
         pairs: &mut [SpherePair],
+        rolling: &mut [RollingState],
         bodies: &[Body],
         sink: &mut (impl WrenchSink + ?Sized),
         p: &LoopParams,
     ) -> LoopStats {
         let mut stats = LoopStats::default();
         let mut dummy = RollingState::default();
+        if ROLLING {
+            assert_eq!(rolling.len(), pairs.len(), "one rolling state per pair");
+        }
+        let mu_r = _mm256_set1_pd(p.rolling_friction);
         let splat = _mm256_set1_pd;
         let zero = _mm256_setzero_pd();
         let (one, sign) = (splat(1.0), splat(-0.0));
@@ -261,8 +274,8 @@ mod avx2 {
             let inv = _mm256_div_pd(one, dist);
             let n = scale3(d, inv);
             let overlap = _mm256_sub_pd(reach, dist);
-            let [vxi, vyi, vzi, _] = unsafe { columns4(ri4, VELOCITY) };
-            let [vxj, vyj, vzj, _] = unsafe { columns4(rj4, VELOCITY) };
+            let [vxi, vyi, vzi, axi] = unsafe { columns4(ri4, VELOCITY) };
+            let [vxj, vyj, vzj, axj] = unsafe { columns4(rj4, VELOCITY) };
             let dv = [
                 _mm256_sub_pd(vxi, vxj),
                 _mm256_sub_pd(vyi, vyj),
@@ -315,8 +328,42 @@ mod avx2 {
             }
             let force = [0, 1, 2].map(|c| _mm256_add_pd(_mm256_mul_pd(n[c], fn_mag), ft[c]));
             let nxf = cross(n, ft);
-            let torque_i = scale3(nxf, _mm256_xor_pd(ri, sign));
-            let torque_j = scale3(nxf, _mm256_xor_pd(rj, sign));
+            let mut torque_i = scale3(nxf, _mm256_xor_pd(ri, sign));
+            let mut torque_j = scale3(nxf, _mm256_xor_pd(rj, sign));
+
+            // Rolling resistance (`law::rolling_torque`): the new spring torque rows.
+            let mut rolling_rows = [zero; 4];
+            if ROLLING {
+                let rr4: [*const f64; 4] =
+                    core::array::from_fn(|l| core::ptr::from_ref(&rolling[k + l]).cast::<f64>());
+                // SAFETY: whole f64 fields of the rolling states (layout asserted above).
+                let [mx, my, mz, k_r] = unsafe { columns4(rr4, 0) };
+                let [c_r, r_r] = unsafe { columns2(rr4, ROLLING_DASHPOT) };
+                // SAFETY: whole f64 fields of the records, as above.
+                let [ayi, azi] = unsafe { columns2(ri4, ANGULAR + 1) };
+                let [ayj, azj] = unsafe { columns2(rj4, ANGULAR + 1) };
+                let w_half = sub3([wxi, wyi, wzi], [wxj, wyj, wzj]);
+                let w_end = sub3([axi, ayi, azi], [axj, ayj, azj]);
+                let w_roll = sub3(w_half, scale3(n, dot(n, w_half)));
+                let m_old = [mx, my, mz];
+                let m_projected = sub3(m_old, scale3(n, dot(n, m_old)));
+                let m_spring = sub3(m_projected, scale3(w_roll, _mm256_mul_pd(k_r, dt)));
+                let w_dashpot = sub3(w_end, scale3(n, dot(n, w_end)));
+                let limit = _mm256_mul_pd(_mm256_mul_pd(mu_r, r_r), _mm256_andnot_pd(sign, fn_mag));
+                let m2 = dot(m_spring, m_spring);
+                let saturated = _mm256_cmp_pd::<_CMP_GT_OQ>(m2, _mm256_mul_pd(limit, limit));
+                let cap = _mm256_div_pd(limit, _mm256_sqrt_pd(m2));
+                let m_new = [0, 1, 2].map(|c| {
+                    _mm256_blendv_pd(m_spring[c], _mm256_mul_pd(m_spring[c], cap), saturated)
+                });
+                let m = [0, 1, 2].map(|c| {
+                    let damped = _mm256_sub_pd(m_spring[c], _mm256_mul_pd(w_dashpot[c], c_r));
+                    _mm256_blendv_pd(damped, m_new[c], saturated)
+                });
+                torque_i = [0, 1, 2].map(|c| _mm256_add_pd(torque_i[c], m[c]));
+                torque_j = [0, 1, 2].map(|c| _mm256_sub_pd(torque_j[c], m[c]));
+                rolling_rows = transpose(m_new[0], m_new[1], m_new[2], k_r);
+            }
 
             // Statistics of the steady lanes (the others are counted by the scalar routine).
             let positive = _mm256_and_pd(steady, _mm256_cmp_pd::<_CMP_GT_OQ>(overlap, zero));
@@ -343,6 +390,12 @@ mod avx2 {
                     // SAFETY: the row is the entry's `tangential` and `touching` with its
                     // padding (layout asserted above), inside the exclusively borrowed entry.
                     unsafe { _mm256_storeu_pd(row.add(TANGENTIAL), xi_rows[l]) };
+                    if ROLLING {
+                        let row = core::ptr::from_mut(&mut rolling[k + l]).cast::<f64>();
+                        // SAFETY: the row is the state's torque and stiffness (rewritten
+                        // unchanged), inside the exclusively borrowed state.
+                        unsafe { _mm256_storeu_pd(row, rolling_rows[l]) };
+                    }
                     let w = core::ptr::from_mut(sink.wrench(i)).cast::<f64>();
                     // SAFETY: a `Wrench` is six f64 (force, torque); exclusively borrowed.
                     unsafe {
@@ -358,13 +411,19 @@ mod avx2 {
                         _mm_storeu_pd(w.add(4), _mm_add_pd(_mm_loadu_pd(w.add(4)), t));
                     }
                 } else if skip & (1 << l) == 0 {
-                    scalar(pair, bodies, sink, p, &mut dummy, &mut stats);
+                    let roll = if ROLLING {
+                        &mut rolling[k + l]
+                    } else {
+                        &mut dummy
+                    };
+                    scalar::<ROLLING>(pair, roll, bodies, sink, p, &mut stats);
                 }
             }
             k += 4;
         }
-        for pair in &mut pairs[full..] {
-            scalar(pair, bodies, sink, p, &mut dummy, &mut stats);
+        for (k, pair) in pairs.iter_mut().enumerate().skip(full) {
+            let roll = if ROLLING { &mut rolling[k] } else { &mut dummy };
+            scalar::<ROLLING>(pair, roll, bodies, sink, p, &mut stats);
         }
         let mut lanes = [0.0f64; 4];
         // SAFETY: four f64 into an array of four (unaligned store).
@@ -378,17 +437,17 @@ mod avx2 {
 
     /// One pair through the scalar routine, in its place in the sequence.
     #[inline]
-    fn scalar(
+    fn scalar<const ROLLING: bool>(
         pair: &mut SpherePair,
+        rolling: &mut RollingState,
         bodies: &[Body],
         sink: &mut (impl WrenchSink + ?Sized),
         p: &LoopParams,
-        dummy: &mut RollingState,
         stats: &mut LoopStats,
     ) {
         let (i, j) = (pair.i as usize, pair.j as usize);
         let (bi, bj) = (&bodies[i], &bodies[j]);
-        if let Some(c) = sphere_pair::<true, false, true>(pair, dummy, bi, bj, p) {
+        if let Some(c) = sphere_pair::<true, ROLLING, true>(pair, rolling, bi, bj, p) {
             add_sphere_contact(sink, (i, j), &c, true, stats);
         }
     }

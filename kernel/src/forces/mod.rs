@@ -856,8 +856,12 @@ impl ForceScene<'_> {
         sink: &mut (impl WrenchSink + ?Sized),
     ) -> LoopStats {
         let (bodies, p) = (self.shapes.bodies, &self.p);
-        let mut stats = if lanes::applicable(self.units, self.friction, self.rolling, p) {
-            lanes::sphere_pairs(pairs, bodies, sink, p)
+        let mut stats = if lanes::applicable(self.units, self.friction, p) {
+            if self.rolling {
+                lanes::sphere_pairs::<true>(pairs, rolling, bodies, sink, p)
+            } else {
+                lanes::sphere_pairs::<false>(pairs, rolling, bodies, sink, p)
+            }
         } else {
             with_features!(self.friction, self.rolling, |F, R| {
                 sphere_pairs::<F, R>(pairs, rolling, bodies, sink, p)
