@@ -5,36 +5,9 @@
 //! resistance.
 
 use shearcell_kernel::{
-    Heap, ParallelFor, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, VectorUnits,
+    Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, VectorUnits,
 };
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// `threads` scoped threads pulling work items from a shared counter.
-struct ScopedPool {
-    threads: usize,
-}
-
-impl ParallelFor for ScopedPool {
-    fn run(&self, count: usize, task: &(dyn Fn(usize) + Sync)) {
-        let next = AtomicUsize::new(0);
-        std::thread::scope(|s| {
-            for _ in 0..self.threads {
-                s.spawn(|| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::Relaxed);
-                        if k >= count {
-                            break;
-                        }
-                        task(k);
-                    }
-                });
-            }
-        });
-    }
-    fn threads(&self) -> usize {
-        self.threads
-    }
-}
+use shearcell_tests::ScopedPool;
 
 /// A dense sphere sample with friction (the laws the lanes evaluate) and rolling resistance
 /// `rolling_friction`, loaded and sheared until friction is on.
