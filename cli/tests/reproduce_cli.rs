@@ -106,6 +106,21 @@ fn a_tiny_reproduction_writes_its_report_and_resumes_without_rerunning() {
         );
     }
     assert!(!pieces.join("spheres-dense/checkpoint.snap").exists());
+
+    // Another reading of the walls is another run: both are run again, with that reading.
+    let rough = reproduce_with(&out, &["--rough-walls", "--side-wall-friction", "0"]);
+    assert!(rough.success, "{}", rough.stderr);
+    assert_eq!(
+        rough.stdout.matches("not rerun").count(),
+        0,
+        "{}",
+        rough.stdout
+    );
+    let text = std::fs::read_to_string(&summary).unwrap();
+    assert!(
+        text.contains("reading=side_wall_friction=0 rough_walls"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&pieces).unwrap();
 }
@@ -122,6 +137,7 @@ fn bad_reproduce_options_give_one_clear_error() {
         (vec!["--t-end=-1"], "--t-end"),
         (vec!["--checkpoint-minutes=-2"], "--checkpoint-minutes"),
         (vec!["--wall-limit-minutes=nan"], "--wall-limit-minutes"),
+        (vec!["--side-wall-friction=-1"], "side_wall_friction"),
     ] {
         let mut all = vec!["reproduce", "--out", out.to_str().unwrap(), "--quiet"];
         all.extend(args);

@@ -349,12 +349,19 @@ pub fn report(out: &Path, args: &ReproduceArgs) -> Result<String, String> {
     ];
     continuum(&mut rows, out, with(md.as_ref()), with(ml.as_ref()), &fits);
 
+    let mut walls = String::new();
+    if args.rough_walls {
+        walls.push_str(" --rough-walls");
+    }
+    if let Some(mu) = args.side_wall_friction {
+        let _ = write!(walls, " --side-wall-friction {mu}");
+    }
     let mut text = String::new();
     let _ = writeln!(
         text,
         "# shearcell against Langston, Ai & Yu (2013), Figs. 4–10\n\n\
-         Written by `shearcell reproduce --out {} --particles {} --t-end {} --seed {}` (the \
-         runs it found are listed with their own settings below). The paper's runs: 5000 \
+         Written by `shearcell reproduce --out {} --particles {} --t-end {} --seed {}{walls}` \
+         (the runs it found are listed with their own settings below). The paper's runs: 5000 \
          particles, shear from 3.0 s to 6.0 s at 0.1 s⁻¹.\n",
         out.display(),
         args.particles,

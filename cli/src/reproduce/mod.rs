@@ -67,15 +67,25 @@ pub struct ReproduceArgs {
     /// at the DEM runs' output rows); run the same command again to continue.
     #[arg(long)]
     pub wall_limit_minutes: Option<f64>,
+    /// Rough shearing walls in every DEM run (`run --rough-walls`).
+    #[arg(long)]
+    pub rough_walls: bool,
+    /// Friction coefficient of the front and back walls in every DEM run (default 0.9).
+    /// With `--rough-walls --side-wall-friction 0` the dense runs follow the paper's
+    /// statements about the walls and the stress rotation (docs/reproduction.md).
+    #[arg(long)]
+    pub side_wall_friction: Option<f64>,
 }
 
-/// Whether `dir` holds a finished run of `name` to `t_end` (a complete summary and a series).
-fn finished(dir: &Path, name: &RunName, t_end: f64) -> bool {
+/// Whether `dir` holds a finished run of `name` to `t_end` with `reading` (a complete
+/// summary and a series).
+fn finished(dir: &Path, name: &RunName, t_end: f64, reading: &str) -> bool {
     let Ok(text) = std::fs::read_to_string(dir.join(SUMMARY_FILE)) else {
         return false;
     };
     RunName::parse(&text).as_ref() == Some(name)
         && summary_value(&text, "t_end_s").and_then(|v| v.parse::<f64>().ok()) == Some(t_end)
+        && summary_value(&text, "reading").unwrap_or("default") == reading
         && summary_value(&text, "state_hash").is_some_and(|h| !h.is_empty())
         && dir.join(shearcell_cli::series::SERIES_FILE).exists()
 }
@@ -94,9 +104,9 @@ fn run_args(args: &ReproduceArgs, scenario: &str, out: PathBuf) -> RunArgs {
         dt_fraction: None,
         skin_fraction: 0.125,
         stiffness: None,
-        side_wall_friction: None,
+        side_wall_friction: args.side_wall_friction,
         friction: None,
-        rough_walls: false,
+        rough_walls: args.rough_walls,
         frictionless_stage: crate::run::FrictionlessStage::All,
         manifold: crate::run::ManifoldChoice::Multi,
         quiet: true,
@@ -182,7 +192,7 @@ fn run_in(args: &ReproduceArgs, pool: &crate::pool::StepPool) -> Result<(), Stri
         let dir = args.out.join(scenario);
         let run = run_args(args, scenario, dir.clone());
         let def = sample_def(&run)?;
-        if finished(&dir, &RunName::of(&def), args.t_end) {
+        if finished(&dir, &RunName::of(&def), args.t_end, &run.reading()) {
             log.push(format!(
                 "{scenario}: finished run found in {}, not rerun",
                 dir.display()
