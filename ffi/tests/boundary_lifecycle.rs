@@ -786,6 +786,14 @@ fn call_all_with_handle(cell: *mut ShearcellCell) -> Vec<(&'static str, S)> {
                 "shearcell_cell_set_gravity",
                 shearcell_cell_set_gravity(cell, v3),
             ),
+            (
+                "shearcell_cell_bind_to_walls",
+                shearcell_cell_bind_to_walls(cell, 0.0, &mut n),
+            ),
+            (
+                "shearcell_cell_bound_count",
+                shearcell_cell_bound_count(cell, &mut n),
+            ),
             ("shearcell_cell_info", shearcell_cell_info(cell, &mut info)),
             (
                 "shearcell_cell_central_region",
