@@ -29,12 +29,7 @@ fn loaded(scenario: Scenario, n: usize) -> (ShearCell<Heap>, ProtocolRun) {
 }
 
 fn bind(c: &mut ShearCell<Heap>) -> usize {
-    let r_min = c
-        .bodies()
-        .iter()
-        .map(|b| b.radius)
-        .fold(f64::INFINITY, f64::min);
-    c.bind_to_walls(0.1 * r_min).unwrap()
+    c.bind_wall_layer().unwrap()
 }
 
 /// Bound particles keep their offsets from their wall while it shears and moves, do not

@@ -384,13 +384,7 @@ pub fn run_cell(
         for _ in 0..n {
             if args.rough_walls && cell.bound_count() == 0 && cell.time() >= shear_start - 0.5 * dt
             {
-                let within = 0.1
-                    * cell
-                        .bodies()
-                        .iter()
-                        .map(|b| b.radius)
-                        .fold(f64::INFINITY, f64::min);
-                cell.bind_to_walls(within).map_err(|e| e.to_string())?;
+                cell.bind_wall_layer().map_err(|e| e.to_string())?;
             }
             protocol.update(cell).map_err(|e| e.to_string())?;
             cell.step_parallel(pool).map_err(|e| {

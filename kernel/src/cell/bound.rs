@@ -70,6 +70,16 @@ impl<S: Storage> ShearCell<S> {
         Ok(bound)
     }
 
+    /// Bind the layer touching each shearing wall: [`ShearCell::bind_to_walls`] with a tenth
+    /// of the smallest particle radius (bounding radius for a polyhedron) as the distance,
+    /// the rough platens of `shearcell run --rough-walls`. Returns how many were bound.
+    pub fn bind_wall_layer(&mut self) -> Result<usize> {
+        if self.state.n == 0 {
+            return Ok(0);
+        }
+        self.bind_to_walls(0.1 * self.state.min_radius)
+    }
+
     /// Particles bound to the walls.
     pub fn bound_count(&self) -> usize {
         self.bound
