@@ -22,7 +22,9 @@
 //! [`crate::law::ContactLaw::PAPER`]); a frictionless scene or one with a tangential dashpot
 //! runs the scalar loop, whatever the cell's [`VectorUnits`].
 
-use super::{LoopParams, LoopStats, WrenchSink, add_sphere_contact, sphere_pair};
+use super::{LoopParams, LoopStats, WrenchSink};
+#[cfg(all(target_arch = "x86_64", not(miri)))]
+use super::{add_sphere_contact, sphere_pair};
 use crate::neighbour::{RollingState, SpherePair};
 use crate::particle::Body;
 use crate::vector::VectorUnits;

@@ -108,7 +108,9 @@ pub(crate) trait WrenchSink {
     fn sub_force(&mut self, i: usize, f: DVec3);
     /// `torque` of particle `i` += `t`.
     fn add_torque(&mut self, i: usize, t: DVec3);
-    /// The accumulators of particle `i` (for loops that add whole rows at once).
+    /// The accumulators of particle `i` (for loops that add whole rows at once: the AVX2
+    /// lanes, so unused where they are not built).
+    #[cfg_attr(not(all(target_arch = "x86_64", not(miri))), allow(dead_code))]
     fn wrench(&mut self, i: usize) -> &mut Wrench;
 }
 
