@@ -4,28 +4,13 @@
 
 use glam::DVec3;
 use shearcell_kernel::{
-    CellDef, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, SphereDef, WallId,
+    CellDef, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, SphereDef, WallId,
 };
-use shearcell_tests::{ScopedPool, cell};
+use shearcell_tests::{ScopedPool, cell, fast_sheared};
 
 /// A small sample compressed and about to shear (shear starts at 0.14 s).
 fn loaded(scenario: Scenario, n: usize) -> (ShearCell<Heap>, ProtocolRun) {
-    let def = SampleDef::scaled(scenario, n);
-    let mut c = cell(&def.cell_def(), def.capacity());
-    def.populate(&mut c).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.12,
-        friction_start_time: 0.12,
-        shear_start_time: 0.14,
-        shear_rate: 2.0,
-        ..def.protocol()
-    };
-    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
-    while c.time() < 0.14 {
-        run.step(&mut c).unwrap();
-    }
-    (c, run)
+    fast_sheared(&SampleDef::scaled(scenario, n), 0.14)
 }
 
 fn bind(c: &mut ShearCell<Heap>) -> usize {

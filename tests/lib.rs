@@ -4,12 +4,35 @@ pub mod certificate_checks;
 pub mod contact_checks;
 pub mod snapshot_checks;
 
-use shearcell_kernel::{Buffers, Capacity, CellDef, Heap, ParallelFor, ShearCell};
+use shearcell_kernel::{
+    Buffers, Capacity, CellDef, Heap, ParallelFor, ProtocolRun, SampleDef, ShearCell, ShearProtocol,
+};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// A heap-backed cell with the given definition and capacity.
 pub fn cell(def: &CellDef, capacity: Capacity) -> ShearCell<Heap> {
     ShearCell::new(def, Buffers::allocate(&capacity)).expect("valid cell definition")
+}
+
+/// A sample of `def` under a fast protocol (approach at 0.5 m/s, load change and friction at
+/// 0.12 s, shear from 0.14 s at 2 s⁻¹), stepped until `until` s: a small loaded, shearing
+/// cell in a second or two.
+pub fn fast_sheared(def: &SampleDef, until: f64) -> (ShearCell<Heap>, ProtocolRun) {
+    let mut c = cell(&def.cell_def(), def.capacity());
+    def.populate(&mut c).unwrap();
+    let protocol = ShearProtocol {
+        approach_velocity: 0.5,
+        load_change_time: 0.12,
+        friction_start_time: 0.12,
+        shear_start_time: 0.14,
+        shear_rate: 2.0,
+        ..def.protocol()
+    };
+    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
+    while c.time() < until {
+        run.step(&mut c).unwrap();
+    }
+    (c, run)
 }
 
 /// Time at which the sampled signal `(t, y)` first crosses zero in the given direction

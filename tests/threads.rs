@@ -1,28 +1,11 @@
 //! The parallel step gives the same bits as the serial step, for any number of threads, with
 //! spheres and with polyhedra, across neighbour-list rebuilds.
 
-use shearcell_kernel::{
-    Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol,
-};
+use shearcell_kernel::{Capacity, Heap, ProtocolRun, SampleDef, Scenario, ShearCell};
 use shearcell_tests::ScopedPool;
 
 fn loaded(scenario: Scenario, n: usize) -> (ShearCell<Heap>, ProtocolRun) {
-    let def = SampleDef::scaled(scenario, n);
-    let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
-    def.populate(&mut c).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.12,
-        friction_start_time: 0.12,
-        shear_start_time: 0.14,
-        shear_rate: 2.0,
-        ..def.protocol()
-    };
-    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
-    while c.time() < 0.15 {
-        run.step(&mut c).unwrap();
-    }
-    (c, run)
+    shearcell_tests::fast_sheared(&SampleDef::scaled(scenario, n), 0.15)
 }
 
 fn check(scenario: Scenario, n: usize, steps: usize) {

@@ -4,9 +4,7 @@
 //! contacts touching down, sliding and opening in the window, with and without rolling
 //! resistance.
 
-use shearcell_kernel::{
-    Heap, ProtocolRun, SampleDef, Scenario, ShearCell, ShearProtocol, VectorUnits,
-};
+use shearcell_kernel::{Heap, ProtocolRun, SampleDef, Scenario, ShearCell, VectorUnits};
 use shearcell_tests::ScopedPool;
 
 /// A dense sphere sample with friction (the laws the lanes evaluate) and rolling resistance
@@ -14,21 +12,7 @@ use shearcell_tests::ScopedPool;
 fn loaded(n: usize, rolling_friction: f64) -> (ShearCell<Heap>, ProtocolRun) {
     let mut def = SampleDef::scaled(Scenario::SpheresDense, n);
     def.law.rolling_friction = rolling_friction;
-    let mut c = shearcell_tests::cell(&def.cell_def(), def.capacity());
-    def.populate(&mut c).unwrap();
-    let protocol = ShearProtocol {
-        approach_velocity: 0.5,
-        load_change_time: 0.12,
-        friction_start_time: 0.12,
-        shear_start_time: 0.14,
-        shear_rate: 2.0,
-        ..def.protocol()
-    };
-    let mut run = ProtocolRun::start(protocol, &mut c).unwrap();
-    while c.time() < 0.15 {
-        run.step(&mut c).unwrap();
-    }
-    (c, run)
+    shearcell_tests::fast_sheared(&def, 0.15)
 }
 
 /// Steps the sample with rolling resistance `rolling_friction` on both paths and 1 and 2
